@@ -1,0 +1,43 @@
+"""elastokin — elastokinematics of compliant parallel positioning platforms.
+
+Quick start::
+
+    import elastokin as ek
+    platform = ek.load_platform("hou-6pss")        # or a path to a .toml
+    model = ek.LinearModel(platform)               # or ek.RigidModel(platform)
+    s = model.inverse([6, 0, 0, 0, 0, 0])          # pose (mm, deg) -> actuators (mm)
+    q = model.forward(s)                           # actuators (mm) -> pose (mm, deg)
+
+Conventions: ``docs/conventions.md``.
+"""
+
+from .errors import (
+    ConfigError,
+    ConvergenceError,
+    ElastokinError,
+    LimitError,
+    SolverError,
+    UnreachablePoseError,
+)
+from .models import FKResult, IKResult, KinematicModel, LinearModel, PlatformStiffness, RigidModel
+from .platform import (
+    DEFAULT_PLATFORM,
+    Leg,
+    Material,
+    Platform,
+    Segment,
+    builtin_platforms,
+    load_platform,
+    platform_from_dict,
+)
+
+__version__ = "0.1.0"
+
+MODELS = {cls.name: cls for cls in (RigidModel, LinearModel)}
+
+__all__ = [
+    "ConfigError", "ConvergenceError", "ElastokinError", "LimitError", "SolverError",
+    "UnreachablePoseError", "FKResult", "IKResult", "KinematicModel", "LinearModel",
+    "PlatformStiffness", "RigidModel", "DEFAULT_PLATFORM", "Leg", "Material", "Platform",
+    "Segment", "builtin_platforms", "load_platform", "platform_from_dict", "MODELS",
+]

@@ -1,0 +1,161 @@
+"""The paper's linear elastokinematic model, eqs. (1)–(24).
+
+For leg *i* the three bodies (lower flexure, rod, upper flexure) each have the
+cantilever compliance of eq. (2) at their upper end, in a frame ``b`` with z
+along the leg.  Carried to the upper joint P_i (frame parallel to P) with the
+displacement adjoint ``Ad_Pi_b`` of eq. (11), they add in series (eq. 19)::
+
+    C_Pi = Σ_b  Ad_Pi_b · C_b · Ad_Pi_bᵀ            (wrenches move with Adᵀ)
+
+The slider is a spring of compliance ``c_s`` along its rail ``u = [e, 0]``
+(eq. 6, the paper's "large value").  With the chain stiffness ``K_i = C_Pi⁻¹``
+(eq. 21 without the slider) and ``k_i = uᵀ K_i u``, eqs. (20)–(24) reduce by
+the Sherman–Morrison identity to::
+
+    s_i = c_s / (1 + c_s k_i) · uᵀ K_i · Ad_Pi_P · d_P          (eq. 24)
+
+which is exact for any ``c_s`` and has the limit ``uᵀ K_i Ad d_P / k_i`` at
+``c_s = ∞``: the slider free along its rail (zero rail force), the paper's
+"FEA model" definition.  Both are linear in ``d_P``, so the model is one 6×6
+matrix.  Rotations of the pose enter as the small rotation vector
+``(θx, θy, θz) = (rx, ry, rz)`` in radians, as in the paper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..platform import Platform
+from ..transforms import adjoint, frame_along
+from .base import KinematicModel, closed_form_result
+
+#: Default slider compliance c_s, mm/N: the value that best matches the paper's
+#: elastokinematic column of Table II (scripts/fit_hou_geometry.py).
+DEFAULT_ACTUATOR_COMPLIANCE = 150.25
+
+
+@dataclass(frozen=True)
+class PlatformStiffness:
+    """Stiffness at home with the sliders locked.
+
+    Attributes
+    ----------
+    platform : ndarray, shape (6, 6)
+        At P, platform axes, ``[translation, rotation]`` order: N/mm, N/rad
+        (= N·mm/(mm·rad)) and N·mm/rad blocks.
+    leg_axial : ndarray, shape (6,)
+        Force along leg i's axis at its upper joint per unit displacement along
+        it, all other loads zero, slider locked, N/mm.
+    leg_lateral : ndarray, shape (6,)
+        The same for a force perpendicular to the leg (any direction: the
+        section is round), N/mm.
+    """
+
+    platform: np.ndarray
+    leg_axial: np.ndarray
+    leg_lateral: np.ndarray
+
+
+def chain_compliance(platform: Platform) -> np.ndarray:
+    """Compliance of each flexible chain at its upper joint P_i, eq. (19) without the slider.
+
+    Returns
+    -------
+    ndarray, shape (6, 6, 6)
+        ``C[i]`` in a frame at P_i parallel to P: mm/N, 1/N, rad/(N·mm).
+    """
+    C = np.zeros((6, 6, 6))
+    for i, leg in enumerate(platform.legs):
+        axis = platform.leg_axes[i]
+        R_body = frame_along(axis)
+        upper = platform.upper_joints_home[i]
+        top = 0.0  # distance of the current body's upper end above the base joint
+        for segment in leg.segments:
+            top += segment.length
+            end = platform.base_joints[i] + top * axis
+            Ad = adjoint(R_body, end - upper)
+            C[i] += Ad @ segment.compliance() @ Ad.T
+    return C
+
+
+def chain_stiffness(platform: Platform) -> np.ndarray:
+    """``K_i = C_Pi⁻¹``, shape (6, 6, 6): N/mm, N, N·mm/rad."""
+    return np.linalg.inv(chain_compliance(platform))
+
+
+def joint_adjoints(platform: Platform) -> np.ndarray:
+    """``Ad_Pi_P`` of eq. (14): platform displacement at P → at P_i, shape (6, 6, 6)."""
+    return adjoint(np.eye(3), -platform.platform_joints)
+
+
+class LinearModel(KinematicModel):
+    """The paper's linear compliance-matrix elastokinematic model, eqs. (1)–(24).
+
+    Parameters
+    ----------
+    platform : Platform
+    actuator_compliance : float
+        The slider compliance ``c_s`` along its rail, mm/N (the paper's "large
+        value", eq. 6).  The default, 150.25 mm/N, best matches the paper's
+        elastokinematic column; ``math.inf`` gives the free-slider limit of the
+        paper's FEA column exactly.
+
+    Notes
+    -----
+    The model is linear: ``s = M @ d`` with ``d = (x, y, z, rx, ry, rz)`` in mm
+    and rad.  Rotations are small-angle: a pose's (rx, ry, rz) is used as a
+    rotation vector, as in the paper.
+    """
+
+    name = "linear"
+
+    def __init__(self, platform: Platform, actuator_compliance: float = DEFAULT_ACTUATOR_COMPLIANCE):
+        super().__init__(platform)
+        c_s = float(actuator_compliance)
+        if not c_s > 0:
+            raise ValueError(f"actuator_compliance must be positive (mm/N) or math.inf, got {actuator_compliance}")
+        self.actuator_compliance = c_s
+        self.chain_stiffness = chain_stiffness(platform)
+        self.joint_adjoints = joint_adjoints(platform)
+        rail = np.zeros((6, 6))
+        rail[:, :3] = platform.directions  # u_i = [e_i, 0]
+        self.rail_stiffness = np.einsum("ia,iab,ib->i", rail, self.chain_stiffness, rail)  # k_i, N/mm
+        gain = 1.0 / self.rail_stiffness if math.isinf(c_s) else c_s / (1.0 + c_s * self.rail_stiffness)
+        rows = np.einsum("ia,iab,ibc->ic", rail, self.chain_stiffness, self.joint_adjoints)
+        #: s = jacobian @ d, d in (mm, rad), shape (6, 6).
+        self.jacobian = gain[:, None] * rows
+        self._jacobian_inv = np.linalg.inv(self.jacobian)
+        # poses in (mm, deg) → actuators: one matrix, unit conversion folded in.
+        to_rad = np.r_[np.ones(3), np.full(3, np.pi / 180.0)]
+        self._pose_to_actuators = (self.jacobian * to_rad).T
+        self._actuators_to_pose = (self._jacobian_inv / to_rad[:, None]).T
+
+    def __repr__(self) -> str:
+        return f"LinearModel({self.platform.name!r}, actuator_compliance={self.actuator_compliance!r})"
+
+    def _solve_inverse(self, poses):
+        return closed_form_result(poses, poses @ self._pose_to_actuators)
+
+    def _solve_forward(self, actuators):
+        return closed_form_result(actuators @ self._actuators_to_pose, actuators)
+
+    def stiffness(self) -> PlatformStiffness:
+        """Platform stiffness at P with the sliders locked, and each leg's axial and lateral stiffness.
+
+        ``K_P = Σ_i Ad_Pi_Pᵀ · K_i · Ad_Pi_P`` (the legs in parallel).
+
+        Returns
+        -------
+        PlatformStiffness
+        """
+        Ad, K = self.joint_adjoints, self.chain_stiffness
+        K_P = np.einsum("iba,ibc,icd->ad", Ad, K, Ad)
+        C = chain_compliance(self.platform)
+        axes = self.platform.leg_axes
+        lateral_dirs = frame_along(axes)[:, :, 0]
+        axial = 1.0 / np.einsum("ia,iab,ib->i", axes, C[:, :3, :3], axes)
+        lateral = 1.0 / np.einsum("ia,iab,ib->i", lateral_dirs, C[:, :3, :3], lateral_dirs)
+        return PlatformStiffness(platform=K_P, leg_axial=axial, leg_lateral=lateral)

@@ -1,0 +1,485 @@
+"""Platform description: immutable, typed, read from a TOML file.
+
+A platform is six PSS legs between a fixed base and a rigid moving platform.
+Leg *i* has a slider on the base moving along ``direction`` by ``s_i`` (mm,
+from home), a lower flexure, a rigid rod and an upper flexure, in a straight
+line at home from ``base_joint`` (base frame, slider at 0) to
+``home + platform_joint`` (``platform_joint`` in the platform frame, origin P).
+
+See ``docs/platform-config.md`` for every key, and ``load_platform`` for the
+entry point.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import ConfigError
+from .sections import CircularSection, cantilever_compliance
+
+#: Leg lengths at home must close to within this, mm.
+STRAIGHTNESS_TOLERANCE = 1e-5
+
+N_LEGS = 6
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic linear-elastic material.
+
+    Parameters
+    ----------
+    name : str
+    youngs_modulus : float
+        E, MPa.
+    poisson_ratio : float
+        ν, dimensionless, in (-1, 0.5).
+    density : float
+        kg/m³.
+    yield_strength, fatigue_strength : float or None
+        MPa; optional allowables for the stress checks.
+    """
+
+    name: str
+    youngs_modulus: float
+    poisson_ratio: float
+    density: float
+    yield_strength: float | None = None
+    fatigue_strength: float | None = None
+
+    @property
+    def shear_modulus(self) -> float:
+        """G = E / (2 (1 + ν)), MPa."""
+        return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One straight body of a leg (a flexure or the rod), solid circular section.
+
+    Parameters
+    ----------
+    length, diameter : float
+        mm.
+    material : Material
+    """
+
+    length: float
+    diameter: float
+    material: Material
+
+    @property
+    def section(self) -> CircularSection:
+        return CircularSection(self.diameter)
+
+    def compliance(self) -> np.ndarray:
+        """Cantilever tip compliance, eq. (2), in the body frame (z along the body).
+
+        Returns
+        -------
+        ndarray, shape (6, 6) — mm/N, 1/N, rad/(N·mm)
+        """
+        m = self.material
+        return cantilever_compliance(self.length, self.section, m.youngs_modulus, m.shear_modulus)
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One PSS chain: slider, lower flexure, rod, upper flexure.
+
+    Parameters
+    ----------
+    base_joint : tuple of 3 float
+        Lower joint (bottom of the lower flexure) with the slider at 0, base frame, mm.
+    direction : tuple of 3 float
+        Unit vector of the slider's travel, base frame; ``s > 0`` moves along it.
+    platform_joint : tuple of 3 float
+        Upper joint (top of the upper flexure), platform frame (origin P), mm.
+    stroke : tuple of 2 float
+        Allowed slider travel ``(min, max)`` from home, mm.
+    lower_flexure, rod, upper_flexure : Segment
+        From the base upwards.
+    """
+
+    base_joint: tuple[float, float, float]
+    direction: tuple[float, float, float]
+    platform_joint: tuple[float, float, float]
+    stroke: tuple[float, float]
+    lower_flexure: Segment
+    rod: Segment
+    upper_flexure: Segment
+
+    @property
+    def segments(self) -> tuple[Segment, Segment, Segment]:
+        """The three bodies from the base upwards."""
+        return (self.lower_flexure, self.rod, self.upper_flexure)
+
+    @property
+    def length(self) -> float:
+        """Total leg length, mm."""
+        return sum(s.length for s in self.segments)
+
+
+@dataclass(frozen=True)
+class Platform:
+    """A 6-PSS compliant parallel platform (constant design data, never results).
+
+    Parameters
+    ----------
+    name : str
+    home : tuple of 3 float
+        Position of P in the base frame at home, mm (platform axes parallel to the base's).
+    legs : tuple of 6 Leg
+        In the paper's numbering.
+    materials : tuple of Material
+        Every material the file defines.
+    source : str
+        Where the description came from (file path or built-in name).
+    description : str
+        Free text.
+    """
+
+    name: str
+    home: tuple[float, float, float]
+    legs: tuple[Leg, ...]
+    materials: tuple[Material, ...] = ()
+    source: str = "<python>"
+    description: str = ""
+
+    def __post_init__(self):
+        _check_platform(self)
+
+    # -- array views (read-only) ------------------------------------------------------------
+    @cached_property
+    def base_joints(self) -> np.ndarray:
+        """shape (6, 3), mm, base frame."""
+        return _frozen([leg.base_joint for leg in self.legs])
+
+    @cached_property
+    def directions(self) -> np.ndarray:
+        """shape (6, 3), unit slider directions, base frame."""
+        return _frozen([leg.direction for leg in self.legs])
+
+    @cached_property
+    def platform_joints(self) -> np.ndarray:
+        """shape (6, 3), mm, platform frame."""
+        return _frozen([leg.platform_joint for leg in self.legs])
+
+    @cached_property
+    def strokes(self) -> np.ndarray:
+        """shape (6, 2), mm: (min, max) slider travel."""
+        return _frozen([leg.stroke for leg in self.legs])
+
+    @cached_property
+    def leg_lengths(self) -> np.ndarray:
+        """shape (6,), mm."""
+        return _frozen([leg.length for leg in self.legs])
+
+    @cached_property
+    def home_position(self) -> np.ndarray:
+        """shape (3,), mm."""
+        return _frozen(self.home)
+
+    @cached_property
+    def upper_joints_home(self) -> np.ndarray:
+        """Upper joints at home, base frame, shape (6, 3), mm."""
+        return _frozen(self.home_position + self.platform_joints)
+
+    @cached_property
+    def leg_axes(self) -> np.ndarray:
+        """Unit leg axes at home (lower → upper joint), shape (6, 3)."""
+        v = self.upper_joints_home - self.base_joints
+        return _frozen(v / np.linalg.norm(v, axis=1, keepdims=True))
+
+    def material(self, name: str) -> Material:
+        for m in self.materials:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+    def replace(self, **changes) -> "Platform":
+        """A new platform with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_toml(self) -> str:
+        """This description as TOML text that :func:`load_platform` reads back."""
+        return _to_toml(self)
+
+
+def _frozen(x) -> np.ndarray:
+    a = np.array(x, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+# -------------------------------------------------------------------------------------------
+# Loading
+# -------------------------------------------------------------------------------------------
+_TOP_KEYS = {"name", "description", "home", "materials", "leg", "legs"}
+_HOME_KEYS = {"position"}
+_MATERIAL_KEYS = {"youngs_modulus", "poisson_ratio", "density", "yield_strength", "fatigue_strength"}
+_SEGMENT_NAMES = ("lower_flexure", "rod", "upper_flexure")
+_SEGMENT_KEYS = {"length", "diameter", "material"}
+_SHARED_LEG_KEYS = set(_SEGMENT_NAMES) | {"stroke"}
+_LEG_KEYS = _SHARED_LEG_KEYS | {"base_joint", "direction", "platform_joint"}
+
+
+def builtin_platforms() -> list[str]:
+    """Names of the platforms shipped with elastokin (``hou-6pss`` is the default)."""
+    files = resources.files("elastokin") / "platforms"
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
+
+
+DEFAULT_PLATFORM = "hou-6pss"
+
+
+def load_platform(name_or_path: str | Path = DEFAULT_PLATFORM) -> Platform:
+    """Read a platform description.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A built-in name (see :func:`builtin_platforms`; default ``"hou-6pss"``,
+        the paper's platform) or the path of a ``.toml`` file.
+
+    Raises
+    ------
+    ConfigError
+        File missing or malformed, unknown or missing keys, non-physical values,
+        a leg that is not straight at home.
+    """
+    text, source = _read_source(name_or_path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: not valid TOML ({exc}); fix the syntax at that line") from None
+    return platform_from_dict(data, source=source)
+
+
+def _read_source(name_or_path) -> tuple[str, str]:
+    name = str(name_or_path)
+    if name in builtin_platforms():
+        res = resources.files("elastokin") / "platforms" / f"{name}.toml"
+        return res.read_text(encoding="utf-8"), name
+    path = Path(name)
+    if path.is_file():
+        return path.read_text(encoding="utf-8"), str(path)
+    raise ConfigError(
+        f"platform {name!r} is neither a built-in ({', '.join(builtin_platforms())}) "
+        f"nor an existing .toml file; pass a built-in name or the path of a platform file"
+    )
+
+
+def platform_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Platform:
+    """Build a :class:`Platform` from parsed TOML data (see :func:`load_platform`)."""
+    where = source
+    _check_keys(data, _TOP_KEYS, "the top level", where)
+    name = _require(data, "name", "the top level", where)
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"{where}: 'name' must be a non-empty string")
+
+    raw_materials = _require(data, "materials", "the top level", where)
+    if not isinstance(raw_materials, Mapping) or not raw_materials:
+        raise ConfigError(f"{where}: [materials] must define at least one [materials.NAME] table")
+    materials = {key: _material(key, value, where) for key, value in raw_materials.items()}
+
+    shared = data.get("leg", {})
+    if not isinstance(shared, Mapping):
+        raise ConfigError(f"{where}: [leg] must be a table")
+    _check_keys(shared, _SHARED_LEG_KEYS, "[leg]", where)
+
+    legs_data = _require(data, "legs", "the top level", where)
+    if not isinstance(legs_data, list) or len(legs_data) != N_LEGS:
+        count = len(legs_data) if isinstance(legs_data, list) else "no"
+        raise ConfigError(
+            f"{where}: a 6-PSS platform needs exactly {N_LEGS} [[legs]] entries, found {count}"
+        )
+    legs = tuple(
+        _leg(i + 1, entry, shared, materials, where) for i, entry in enumerate(legs_data)
+    )
+
+    home_data = data.get("home")
+    if home_data is None:
+        home = _home_from_leg_lengths(legs, where)
+    else:
+        if not isinstance(home_data, Mapping):
+            raise ConfigError(f"{where}: [home] must be a table with a 'position' key")
+        _check_keys(home_data, _HOME_KEYS, "[home]", where)
+        home = _vector(_require(home_data, "position", "[home]", where), 3, "[home] position", where)
+
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise ConfigError(f"{where}: 'description' must be a string")
+    return Platform(
+        name=name,
+        home=home,
+        legs=legs,
+        materials=tuple(materials.values()),
+        source=source,
+        description=description,
+    )
+
+
+def _material(key, value, where) -> Material:
+    ctx = f"[materials.{key}]"
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"{where}: {ctx} must be a table")
+    _check_keys(value, _MATERIAL_KEYS, ctx, where)
+    E = _positive(_require(value, "youngs_modulus", ctx, where), f"{ctx} youngs_modulus (MPa)", where)
+    nu = _number(_require(value, "poisson_ratio", ctx, where), f"{ctx} poisson_ratio", where)
+    if not -1.0 < nu < 0.5:
+        raise ConfigError(f"{where}: {ctx} poisson_ratio = {nu} is not physical; it must lie in (-1, 0.5)")
+    rho = _positive(_require(value, "density", ctx, where), f"{ctx} density (kg/m^3)", where)
+    strengths = {
+        k: _positive(value[k], f"{ctx} {k} (MPa)", where)
+        for k in ("yield_strength", "fatigue_strength")
+        if k in value
+    }
+    return Material(key, E, nu, rho, **strengths)
+
+
+def _leg(number, entry, shared, materials, where) -> Leg:
+    ctx = f"[[legs]] entry {number}"
+    if not isinstance(entry, Mapping):
+        raise ConfigError(f"{where}: {ctx} must be a table")
+    _check_keys(entry, _LEG_KEYS, ctx, where)
+    merged = {**shared, **entry}
+    segments = {}
+    for seg in _SEGMENT_NAMES:
+        if seg not in merged:
+            raise ConfigError(f"{where}: {ctx} has no '{seg}'; define it in [leg] or in the entry")
+        segments[seg] = _segment(merged[seg], f"{ctx} {seg}", materials, where)
+    base = _vector(_require(merged, "base_joint", ctx, where), 3, f"{ctx} base_joint", where)
+    direction = np.array(_vector(_require(merged, "direction", ctx, where), 3, f"{ctx} direction", where))
+    norm = float(np.linalg.norm(direction))
+    if not norm > 1e-12:
+        raise ConfigError(f"{where}: {ctx} direction has zero length; give the slider's unit travel vector")
+    upper = _vector(_require(merged, "platform_joint", ctx, where), 3, f"{ctx} platform_joint", where)
+    stroke = _vector(_require(merged, "stroke", ctx, where), 2, f"{ctx} stroke", where)
+    if not stroke[0] <= 0.0 <= stroke[1] or stroke[0] == stroke[1]:
+        raise ConfigError(f"{where}: {ctx} stroke = {list(stroke)} mm must be [min, max] with min <= 0 <= max, min < max")
+    return Leg(
+        base_joint=base,
+        direction=tuple(float(c) for c in direction / norm),
+        platform_joint=upper,
+        stroke=stroke,
+        **segments,
+    )
+
+
+def _segment(value, ctx, materials, where) -> Segment:
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"{where}: {ctx} must be a table {{ length, diameter, material }}")
+    _check_keys(value, _SEGMENT_KEYS, ctx, where)
+    length = _positive(_require(value, "length", ctx, where), f"{ctx} length (mm)", where)
+    diameter = _positive(_require(value, "diameter", ctx, where), f"{ctx} diameter (mm)", where)
+    mat = _require(value, "material", ctx, where)
+    if mat not in materials:
+        raise ConfigError(
+            f"{where}: {ctx} material {mat!r} is not defined; add a [materials.{mat}] table "
+            f"or use one of: {', '.join(materials)}"
+        )
+    return Segment(length, diameter, materials[mat])
+
+
+def _home_from_leg_lengths(legs, where) -> tuple[float, float, float]:
+    """P straight above the base origin at the height that makes every leg straight."""
+    heights = []
+    for i, leg in enumerate(legs, start=1):
+        dxy = np.array(leg.platform_joint[:2]) - np.array(leg.base_joint[:2])
+        rise2 = leg.length**2 - float(dxy @ dxy)
+        if rise2 <= 0:
+            raise ConfigError(f"{where}: leg {i} is too short ({leg.length} mm) to reach its platform joint")
+        heights.append(leg.base_joint[2] + math.sqrt(rise2) - leg.platform_joint[2])
+    spread = max(heights) - min(heights)
+    if spread > STRAIGHTNESS_TOLERANCE:
+        raise ConfigError(
+            f"{where}: no home height makes all six legs straight (heights differ by {spread:.3g} mm); "
+            "give [home] position or fix the joint coordinates"
+        )
+    return (0.0, 0.0, float(np.mean(heights)))
+
+
+def _check_platform(p: Platform) -> None:
+    where = p.source
+    if len(p.legs) != N_LEGS:
+        raise ConfigError(f"{where}: a 6-PSS platform needs exactly {N_LEGS} legs, found {len(p.legs)}")
+    home = np.asarray(p.home, dtype=float)
+    for i, leg in enumerate(p.legs, start=1):
+        span = float(np.linalg.norm(home + leg.platform_joint - np.asarray(leg.base_joint)))
+        if abs(span - leg.length) > STRAIGHTNESS_TOLERANCE:
+            raise ConfigError(
+                f"{where}: leg {i} is not straight at home: |home + platform_joint - base_joint| = "
+                f"{span:.6f} mm but its flexures and rod add up to {leg.length:.6f} mm; "
+                "fix [home] position or the joint coordinates"
+            )
+        axis = (home + leg.platform_joint - np.asarray(leg.base_joint)) / span
+        if abs(float(axis @ leg.direction)) < 1e-6:
+            raise ConfigError(
+                f"{where}: leg {i} is perpendicular to its slider at home, so the slider cannot move it; "
+                "check its direction"
+            )
+
+
+def _check_keys(table, allowed, ctx, where):
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown key {unknown[0]!r} in {ctx}; allowed keys are: {', '.join(sorted(allowed))}"
+        )
+
+
+def _require(table, key, ctx, where):
+    if key not in table:
+        raise ConfigError(f"{where}: missing key {key!r} in {ctx}")
+    return table[key]
+
+
+def _number(value, ctx, where) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{where}: {ctx} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _positive(value, ctx, where) -> float:
+    x = _number(value, ctx, where)
+    if not x > 0:
+        raise ConfigError(f"{where}: {ctx} must be positive, got {x}")
+    return x
+
+
+def _vector(value, n, ctx, where) -> tuple[float, ...]:
+    if not isinstance(value, list) or len(value) != n:
+        raise ConfigError(f"{where}: {ctx} must be a list of {n} numbers, got {value!r}")
+    return tuple(_number(v, ctx, where) for v in value)
+
+
+def _to_toml(p: Platform) -> str:
+    def vec(v):
+        return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+
+    def seg(s: Segment):
+        return f"{{ length = {s.length!r}, diameter = {s.diameter!r}, material = {s.material.name!r} }}".replace("'", '"')
+
+    lines = [f'name = "{p.name}"', f"description = {p.description!r}".replace("'", '"'), "", "[home]", f"position = {vec(p.home)}  # mm", ""]
+    for m in p.materials:
+        lines += [f"[materials.{m.name}]", f"youngs_modulus = {m.youngs_modulus!r}  # MPa",
+                  f"poisson_ratio = {m.poisson_ratio!r}", f"density = {m.density!r}  # kg/m^3"]
+        lines += [f"{k} = {getattr(m, k)!r}  # MPa" for k in ("yield_strength", "fatigue_strength")
+                  if getattr(m, k) is not None]
+        lines.append("")
+    for leg in p.legs:
+        lines += ["[[legs]]", f"base_joint = {vec(leg.base_joint)}", f"direction = {vec(leg.direction)}",
+                  f"platform_joint = {vec(leg.platform_joint)}", f"stroke = {vec(leg.stroke)}"]
+        lines += [f"{name} = {seg(s)}" for name, s in zip(_SEGMENT_NAMES, leg.segments)]
+        lines.append("")
+    return "\n".join(lines)
