@@ -1,0 +1,73 @@
+"""The ``elastokin`` command line: a thin layer over the Python API.
+
+``main(argv=None)`` parses, calls the library, formats, and returns the exit
+code: 0 success; 2 malformed input (config, arguments); 3 a valid request the
+platform cannot do (unreachable pose, stroke or other limit); 1 a solver that
+did not converge or failed.  Each subcommand lives in its own module with a
+``register(subparsers)`` function that adds its parser and sets ``handler``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .. import __version__
+from ..errors import ElastokinError
+from . import kinematics, stiffness, table2
+
+#: Subcommand modules, in the order ``--help`` lists them.
+COMMANDS = [kinematics, stiffness, table2]
+
+CONVENTIONS = """\
+conventions:
+  pose       x y z rx ry rz: displacement of the platform point P from home (mm) and
+             fixed-axis rotations about P (degrees), applied x, then y, then z
+             (R = Rz·Ry·Rx, as PI hexapods apply U, V, W)
+  actuators  s1..s6: slider travel from home along each rail (mm), paper's leg numbering
+exit codes:  0 ok · 1 solver did not converge / failed · 2 malformed input · 3 pose or limit
+             the platform cannot do
+"""
+
+
+def _optional_commands():
+    """Subcommand modules still being built (fea, trajectory, check, workspace): those present."""
+    import importlib
+    import importlib.util
+
+    names = ("fea", "trajectory", "check", "workspace")
+    return [
+        importlib.import_module(f"elastokin.cli.{n}")
+        for n in names
+        if importlib.util.find_spec(f"elastokin.cli.{n}") is not None
+    ]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="elastokin",
+        description="Elastokinematic inverse and forward kinematics of compliant 6-PSS platforms.",
+        epilog=CONVENTIONS,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"elastokin {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module in COMMANDS + _optional_commands():
+        module.register(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except ElastokinError as exc:
+        print(f"elastokin: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except BrokenPipeError:  # e.g. `elastokin ik ... | head`
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

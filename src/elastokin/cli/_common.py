@@ -1,0 +1,145 @@
+"""Argument and output helpers shared by the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import inspect
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..platform import DEFAULT_PLATFORM, load_platform
+
+POSE_COLUMNS = ("x", "y", "z", "rx", "ry", "rz")
+ACTUATOR_COLUMNS = ("s1", "s2", "s3", "s4", "s5", "s6")
+POSE_UNITS = ("mm", "mm", "mm", "deg", "deg", "deg")
+
+
+def formatter():
+    return argparse.RawDescriptionHelpFormatter
+
+
+def add_platform_arg(parser):
+    parser.add_argument(
+        "--platform",
+        default=DEFAULT_PLATFORM,
+        metavar="NAME|FILE",
+        help=f"built-in platform name or path of a platform .toml (default: {DEFAULT_PLATFORM})",
+    )
+
+
+def add_model_args(parser, default="linear"):
+    from .. import MODELS
+
+    parser.add_argument(
+        "--model", default=default, choices=sorted(MODELS), help=f"kinematic model (default: {default})"
+    )
+    parser.add_argument(
+        "--actuator-compliance",
+        type=float,
+        default=None,
+        metavar="MM_PER_N",
+        help="linear model: slider compliance c_s along its rail, mm/N ('inf' = free sliders, "
+        "the paper's FEA column; default 150.25, its elastokinematic column)",
+    )
+    parser.add_argument(
+        "--ik-mode",
+        default=None,
+        metavar="MODE",
+        help="nonlinear model: 'equilibrium' (sliders held, platform free; default) or "
+        "'free-sliders' (platform held, rail forces zero; the paper's FEA definition)",
+    )
+
+
+def load_platform_arg(args):
+    return load_platform(args.platform)
+
+
+def build_model(args, platform):
+    """The model named by ``--model`` with the options it accepts from the command line."""
+    from .. import MODELS
+
+    cls = MODELS[args.model]
+    accepted = inspect.signature(cls).parameters
+    options = {
+        "actuator_compliance": getattr(args, "actuator_compliance", None),
+        "ik_mode": getattr(args, "ik_mode", None),
+    }
+    kwargs = {}
+    for key, value in options.items():
+        if value is None:
+            continue
+        if key not in accepted:
+            flag = "--" + key.replace("_", "-")
+            raise ConfigError(f"{flag} does not apply to --model {args.model}")
+        kwargs[key] = value
+    return cls(platform, **kwargs)
+
+
+def read_csv(path, columns) -> np.ndarray:
+    """Rows of a CSV file with the given header names (header required), shape (n, 6)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"input file {path} does not exist")
+    with path.open(newline="") as fh:
+        reader = csv.DictReader(row for row in fh if not row.lstrip().startswith("#"))
+        if reader.fieldnames is None:
+            raise ConfigError(f"{path} is empty; expected a header line {','.join(columns)}")
+        header = [h.strip() for h in reader.fieldnames]
+        missing = [c for c in columns if c not in header]
+        if missing:
+            raise ConfigError(
+                f"{path} lacks column(s) {', '.join(missing)}; expected a header line {','.join(columns)}"
+            )
+        rows = []
+        for lineno, row in enumerate(reader, start=2):
+            row = {k.strip(): v for k, v in row.items() if k is not None}
+            try:
+                rows.append([float(row[c]) for c in columns])
+            except (TypeError, ValueError):
+                raise ConfigError(f"{path} line {lineno}: not a number in columns {','.join(columns)}") from None
+    if not rows:
+        raise ConfigError(f"{path} has a header but no rows")
+    return np.array(rows)
+
+
+def write_csv(path, header, rows, extra=None):
+    """Write rows (n, k) with a header; numbers with 1e-9 mm resolution (``%.10g`` or better)."""
+    extra = extra or {}
+    with (sys.stdout if str(path) == "-" else open(path, "w", newline="")) as fh:
+        writer = csv.writer(fh, lineterminator="\n")
+        writer.writerow(list(header) + list(extra))
+        for k, row in enumerate(rows):
+            writer.writerow([f"{v:.12g}" for v in row] + [extra[c][k] for c in extra])
+
+
+def print_json(obj):
+    print(json.dumps(obj, indent=2, default=_json_default, allow_nan=False))
+
+
+def _json_default(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(type(x))
+
+
+def json_number(x):
+    """NaN and inf as None (JSON has neither)."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def table(rows, headers) -> str:
+    """A plain-text table with right-aligned columns."""
+    cells = [[str(h) for h in headers]] + [[c if isinstance(c, str) else f"{c:.6f}" for c in r] for r in rows]
+    widths = [max(len(r[j]) for r in cells) for j in range(len(headers))]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
