@@ -38,6 +38,9 @@ class RigidModel(KinematicModel):
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
         self._branch = np.sign(np.einsum("ij,ij->i", platform.leg_axes, platform.directions))
+        #: Leg lengths, mm: the joint spans at home (equal to the flexure + rod lengths within
+        #: the config's straightness tolerance), so that home is exactly s = 0.
+        self.leg_lengths = np.linalg.norm(platform.upper_joints_home - platform.base_joints, axis=1)
 
     def upper_joints(self, poses) -> np.ndarray:
         """Upper joints in the base frame for poses (mm, deg), shape (n, 6, 3), mm."""
@@ -50,12 +53,12 @@ class RigidModel(KinematicModel):
         p = self.platform
         w = self.upper_joints(poses) - p.base_joints  # (n, 6, 3)
         we = np.einsum("nia,ia->ni", w, p.directions)
-        disc = we**2 - np.einsum("nia,nia->ni", w, w) + p.leg_lengths**2
+        disc = we**2 - np.einsum("nia,nia->ni", w, w) + self.leg_lengths**2
         reachable = disc >= 0.0
         root = np.sqrt(np.where(reachable, disc, 0.0))
         # the root continuous with home (s = 0), written without cancellation
         denom = we + self._branch * root
-        s = (np.einsum("nia,nia->ni", w, w) - p.leg_lengths**2) / np.where(denom == 0.0, np.inf, denom)
+        s = (np.einsum("nia,nia->ni", w, w) - self.leg_lengths**2) / np.where(denom == 0.0, np.inf, denom)
         s = np.where(reachable, s, np.nan)
         n = poses.shape[0]
         status = np.full(n, "ok", dtype=object)
@@ -73,7 +76,7 @@ class RigidModel(KinematicModel):
         """``|P_i − B_i − s_i e_i| − L_i`` (mm), shape (n, 6)."""
         p = self.platform
         w = self.upper_joints(poses) - p.base_joints - actuators[:, :, None] * p.directions
-        return np.linalg.norm(w, axis=2) - p.leg_lengths
+        return np.linalg.norm(w, axis=2) - self.leg_lengths
 
     def closure_jacobian(self, poses, actuators) -> np.ndarray:
         """∂(leg closure)/∂(pose), shape (n, 6, 6): mm/mm and mm/rad (rotation columns per rad).
@@ -103,25 +106,21 @@ class RigidModel(KinematicModel):
         active = np.ones(n, dtype=bool)
         singular = np.zeros(n, dtype=bool)
         for it in range(self.max_iterations + 1):
-            f = self.leg_closure(q[active], actuators[active])
-            residual[active] = np.abs(f).max(axis=1)
-            done = residual[active] <= self.tolerance
             idx = np.flatnonzero(active)
+            f = self.leg_closure(q[idx], actuators[idx])
+            residual[idx] = np.abs(f).max(axis=1)
+            done = residual[idx] <= self.tolerance
             active[idx[done]] = False
-            if not active.any() or it == self.max_iterations:
+            idx, f = idx[~done], f[~done]
+            if idx.size == 0 or it == self.max_iterations:
                 break
-            idx = np.flatnonzero(active)
             J = self.closure_jacobian(q[idx], actuators[idx])
-            cond = np.linalg.cond(J)
-            bad = ~(cond < SINGULAR_CONDITION)
+            bad = ~(np.linalg.cond(J) < SINGULAR_CONDITION)
             singular[idx[bad]] = True
             active[idx[bad]] = False
-            good = idx[~bad]
-            if good.size == 0:
-                break
-            step = np.linalg.solve(J[~bad], -f[np.isin(idx, good)][..., None])[..., 0]
-            q[good] += step * deg
-            iterations[good] += 1
+            idx, f, J = idx[~bad], f[~bad], J[~bad]
+            q[idx] += np.linalg.solve(J, -f[..., None])[..., 0] * deg
+            iterations[idx] += 1
         converged = (residual <= self.tolerance) & ~singular
         status = np.where(converged, "ok", np.where(singular, "singular", "not-converged")).astype(object)
         reason = np.full(n, "", dtype=object)

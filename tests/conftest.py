@@ -1,0 +1,33 @@
+import numpy as np
+import pytest
+
+import elastokin as ek
+
+
+@pytest.fixture(scope="session")
+def platform():
+    return ek.load_platform("hou-6pss")
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261213)
+
+
+def random_poses(rng, n, trans=6.0, rot=3.0):
+    """Poses uniformly within ±trans mm and ±rot degrees."""
+    return np.hstack([rng.uniform(-trans, trans, (n, 3)), rng.uniform(-rot, rot, (n, 3))])
+
+
+def mirror_pose(poses):
+    """Mirror about the base xz-plane: y → −y; rotations: rx → −rx, rz → −rz (axial vector)."""
+    return np.asarray(poses) * np.array([1, -1, 1, -1, 1, -1])
+
+
+#: Legs swap 1↔6, 2↔5, 3↔4 under the mirror; sliders along y (2, 5) change sign.
+MIRROR_LEGS = [5, 4, 3, 2, 1, 0]
+MIRROR_SIGN = np.array([1, -1, 1, 1, -1, 1])
+
+
+def mirror_actuators(s):
+    return np.asarray(s)[..., MIRROR_LEGS] * MIRROR_SIGN

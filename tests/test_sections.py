@@ -1,0 +1,38 @@
+"""Eq. (2), the cantilever compliance, against beam theory and a series composition."""
+
+import numpy as np
+import pytest
+
+from elastokin.sections import CircularSection, cantilever_compliance
+from elastokin.transforms import adjoint
+
+E, G = 130000.0, 50000.0  # MPa
+L, D = 13.0, 1.0  # mm
+
+
+def test_tip_deflection_matches_textbook_values():
+    C = cantilever_compliance(L, CircularSection(D), E, G)
+    I = np.pi * D**4 / 64  # mm^4
+    # δ = F L³ / 3EI, θ = M L / EI, axial F L / EA, torsion T L / GJ: written out independently
+    assert C[0, 0] == pytest.approx(L**3 / (3 * E * I), rel=1e-14)
+    assert C[0, 0] == pytest.approx(0.1147613, rel=1e-6)  # mm/N, hand calculation
+    assert C[3, 3] == pytest.approx(L / (E * I), rel=1e-14)
+    assert C[2, 2] == pytest.approx(L / (E * np.pi * D**2 / 4), rel=1e-14)
+    assert C[5, 5] == pytest.approx(L / (G * np.pi * D**4 / 32), rel=1e-14)
+
+
+def test_signs_follow_the_right_hand_rule():
+    C = cantilever_compliance(L, CircularSection(D), E, G)
+    # a force along +x bends the tip about +y; a force along +y bends it about -x
+    assert C[4, 0] > 0 and C[3, 1] < 0
+    np.testing.assert_array_equal(C, C.T)
+    assert np.all(np.linalg.eigvalsh(C) > 0)
+
+
+def test_two_halves_in_series_make_the_whole_beam():
+    """Independent check of eq. (2) and the adjoint: C(L) = Σ Ad C(L/2) Adᵀ over both halves."""
+    sec = CircularSection(D)
+    half = cantilever_compliance(L / 2, sec, E, G)
+    lower = adjoint(np.eye(3), [0.0, 0.0, -L / 2])  # lower half's tip is L/2 below the tip
+    series = lower @ half @ lower.T + half
+    np.testing.assert_allclose(series, cantilever_compliance(L, sec, E, G), rtol=1e-13, atol=0)
