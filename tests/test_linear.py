@@ -160,3 +160,42 @@ def test_stiffness(model, platform):
     # mirror symmetry of the stiffness: M K M with M = diag(1,-1,1,-1,1,-1)
     M = np.diag([1, -1, 1, -1, 1, -1.0])
     np.testing.assert_allclose(M @ K @ M, K, atol=1e-8 * np.abs(K).max())
+
+
+def test_fast_path_equals_the_full_solve(model, rng):
+    poses = random_poses(rng, 50, trans=3.0, rot=1.0)
+    np.testing.assert_array_equal(model.inverse(poses), model.solve_inverse(poses).actuators)
+    s = model.inverse(poses)
+    np.testing.assert_array_equal(model.forward(s), model.solve_forward(s).poses)
+
+
+def test_non_finite_input_is_refused(model):
+    with pytest.raises(ek.ConfigError, match="NaN"):
+        model.inverse([np.nan, 0, 0, 0, 0, 0])
+    with pytest.raises(ek.ConfigError, match="NaN"):
+        model.forward([0, 0, np.inf, 0, 0, 0], check_limits=False)
+    with pytest.raises(ek.ConfigError, match=r"shape \(\.\.\., 6\)"):
+        model.inverse([1.0, 2.0])
+
+
+def test_rail_force_is_the_slider_spring_force(platform, rng):
+    """Eq. (6), d_s = c_s F_s: the drive force along the rail is −s / c_s (N)."""
+    c_s = 150.25
+    res = ek.LinearModel(platform, actuator_compliance=c_s).solve_inverse(random_poses(rng, 5, 3.0, 1.0))
+    np.testing.assert_allclose(res.extras["rail_force"], -res.actuators / c_s, rtol=1e-9, atol=1e-12)
+    free = ek.LinearModel(platform, actuator_compliance=math.inf).solve_inverse(random_poses(rng, 5, 3.0, 1.0))
+    np.testing.assert_allclose(free.extras["rail_force"], 0.0, atol=1e-9)  # N: sliders free
+
+
+def test_flexure_stress_invariants(free, rng):
+    # a translation along the x-rails moves legs 1, 3, 4, 6 rigidly: no stress in their flexures
+    stress = free.solve_inverse([5.0, 0, 0, 0, 0, 0]).extras["flexure_stress"]
+    assert stress.shape == (6, 2)
+    np.testing.assert_allclose(stress[[0, 2, 3, 5]], 0.0, atol=1e-8)  # MPa
+    assert np.all(stress[[1, 4]] > 100.0)
+    # von Mises is homogeneous of degree one in a linear model, and mirror-symmetric
+    q = random_poses(rng, 1, 3.0, 1.0)[0]
+    s1 = free.solve_inverse(q).extras["flexure_stress"]
+    np.testing.assert_allclose(free.solve_inverse(-2.5 * q).extras["flexure_stress"], 2.5 * s1, rtol=1e-9)
+    mirrored = free.solve_inverse(mirror_pose(q)).extras["flexure_stress"]
+    np.testing.assert_allclose(mirrored, s1[[5, 4, 3, 2, 1, 0]], rtol=1e-9)

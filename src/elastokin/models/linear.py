@@ -30,7 +30,7 @@ import numpy as np
 
 from ..platform import Platform
 from ..transforms import adjoint, frame_along
-from .base import KinematicModel, closed_form_result
+from .base import KinematicModel, _as_batch, closed_form_result
 
 #: Default slider compliance c_s, mm/N: the value that best matches the paper's
 #: elastokinematic column of Table II (scripts/fit_hou_geometry.py).
@@ -130,17 +130,121 @@ class LinearModel(KinematicModel):
         self._jacobian_inv = np.linalg.inv(self.jacobian)
         # poses in (mm, deg) → actuators: one matrix, unit conversion folded in.
         to_rad = np.r_[np.ones(3), np.full(3, np.pi / 180.0)]
+        self._to_rad = to_rad
         self._pose_to_actuators = (self.jacobian * to_rad).T
         self._actuators_to_pose = (self._jacobian_inv / to_rad[:, None]).T
+        self._stroke_lo, self._stroke_hi = platform.strokes[:, 0], platform.strokes[:, 1]
 
     def __repr__(self) -> str:
         return f"LinearModel({self.platform.name!r}, actuator_compliance={self.actuator_compliance!r})"
 
+    # -- values: one matrix product (the fast path) -------------------------------------------
+    def inverse(self, poses, *, check_limits: bool = True) -> np.ndarray:
+        """Actuator inputs (mm) for poses (mm, deg), eq. (24); shape like ``poses``.
+
+        Raises
+        ------
+        LimitError
+            An input beyond a slider's stroke (with ``check_limits``).
+        ConfigError
+            Poses not shaped ``(..., 6)`` or not finite.
+        """
+        a = np.asarray(poses, dtype=float)
+        if a.ndim == 0 or a.shape[-1] != 6:
+            _as_batch(a, "poses")  # raises the shape error
+        s = a @ self._pose_to_actuators
+        if not self._within(s, check_limits):
+            return super().inverse(poses, check_limits=check_limits)  # raises, naming the pose
+        return s
+
+    def forward(self, actuators, *, check_limits: bool = True) -> np.ndarray:
+        """Poses (mm, deg) for actuator inputs (mm), eq. (24) inverted; shape like ``actuators``.
+
+        Raises
+        ------
+        LimitError, ConfigError
+        """
+        a = np.asarray(actuators, dtype=float)
+        if a.ndim == 0 or a.shape[-1] != 6:
+            _as_batch(a, "actuators")
+        if not self._within(a, check_limits):
+            return super().forward(actuators, check_limits=check_limits)
+        return a @ self._actuators_to_pose
+
+    def _within(self, s, check_limits) -> bool:
+        """True when every value is finite (and within stroke, if asked), in one pass."""
+        if check_limits:
+            return bool(((s >= self._stroke_lo) & (s <= self._stroke_hi)).all())
+        return bool(np.isfinite(s).all())
+
+    # -- full solves with diagnostics -----------------------------------------------------------
     def _solve_inverse(self, poses):
-        return closed_form_result(poses, poses @ self._pose_to_actuators)
+        actuators = poses @ self._pose_to_actuators
+        return closed_form_result(poses, actuators, extras=self._loads(poses, actuators))
 
     def _solve_forward(self, actuators):
-        return closed_form_result(actuators @ self._actuators_to_pose, actuators)
+        poses = actuators @ self._actuators_to_pose
+        return closed_form_result(poses, actuators, extras=self._loads(poses, actuators))
+
+    def _loads(self, poses, actuators) -> dict:
+        """Linear chain wrenches → rail forces and flexure stresses, see :meth:`chain_wrenches`."""
+        F = self.chain_wrenches(poses, actuators)
+        return {
+            "rail_force": -np.einsum("nia,ia->ni", F[:, :, :3], self.platform.directions),
+            "flexure_stress": self._flexure_stress(F),
+        }
+
+    def chain_wrenches(self, poses, actuators) -> np.ndarray:
+        """Wrench each chain carries at its upper joint, linear theory.
+
+        ``F_i = K_i (Ad_Pi_P d − u_i s_i)``: the wrench the platform applies to chain i at P_i
+        (base axes) when the platform is displaced by ``d`` and slider i by ``s_i``.
+
+        Parameters
+        ----------
+        poses : ndarray, shape (n, 6)
+            mm and degrees (small rotations).
+        actuators : ndarray, shape (n, 6)
+            mm.
+
+        Returns
+        -------
+        ndarray, shape (n, 6, 6)
+            ``[..., leg, :] = [fx, fy, fz, mx, my, mz]``, N and N·mm.
+        """
+        d = np.asarray(poses, dtype=float) * self._to_rad
+        d_joint = np.einsum("iab,nb->nia", self.joint_adjoints, d)
+        d_joint[:, :, :3] -= np.asarray(actuators, dtype=float)[:, :, None] * self.platform.directions
+        return np.einsum("iab,nib->nia", self.chain_stiffness, d_joint)
+
+    def _flexure_stress(self, F) -> np.ndarray:
+        """Max von Mises stress (MPa) in each leg's lower and upper flexure, shape (n, 6, 2).
+
+        With no load along a body, its internal moment varies linearly, so the maximum is at
+        one of its ends.  At a section with axis n: axial N = f·n, bending |M − (M·n) n|,
+        torsion T = M·n; on the surface σ = |N|/A + |M_b|/W and τ = |T| r / J, and
+        σ_vm = √(σ² + 3τ²).  Transverse shear stress (zero at the outer fibre of bending) is
+        left out.
+        """
+        p = self.platform
+        f, m = F[:, :, :3], F[:, :, 3:]
+        out = np.zeros(F.shape[:2] + (2,))
+        for k, (segment, t0) in enumerate(((0, 0.0), (2, p.leg_lengths - p.legs[0].upper_flexure.length))):
+            for i, leg in enumerate(p.legs):
+                flexure = leg.segments[segment]
+                sec = flexure.section
+                n = p.leg_axes[i]
+                start = t0 if np.isscalar(t0) else t0[i]
+                for t in (start, start + flexure.length):
+                    arm = p.upper_joints_home[i] - (p.base_joints[i] + t * n)  # section → P_i
+                    m_c = m[:, i] + np.cross(arm, f[:, i])
+                    axial = f[:, i] @ n
+                    torsion = m_c @ n
+                    bending = np.linalg.norm(m_c - torsion[:, None] * n, axis=1)
+                    sigma = np.abs(axial) / sec.area + bending / sec.section_modulus
+                    tau = np.abs(torsion) * sec.radius / sec.polar_moment
+                    out[:, i, k] = np.maximum(out[:, i, k], np.sqrt(sigma**2 + 3 * tau**2))
+        return out
 
     def stiffness(self) -> PlatformStiffness:
         """Platform stiffness at P with the sliders locked, and each leg's axial and lateral stiffness.

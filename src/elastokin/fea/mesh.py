@@ -1,0 +1,295 @@
+"""The shared beam discretisation of a platform, for every FEA backend.
+
+Each leg is a chain of straight beam elements from its slider node (the bottom
+of the lower flexure) to its upper joint P_i: the lower flexure, the rod and the
+upper flexure, each meshed on its own.  Flexure elements are graded towards both
+flexure ends (geometric growth to the middle), where the bending moment and the
+end effects are largest; without grading the solvers converge only to first
+order.  The moving platform is made rigid by six stiff *spokes* from the node P
+to the upper joints, and every slider node carries a short stiff *stub* at right
+angles to its leg (CalculiX then treats the node as a "knot", so a rotation
+clamp there is exact).
+
+Node and element indices are 0-based; the deck writers renumber.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..platform import Material, Platform
+from ..transforms import frame_along
+
+#: Kinds of element groups.
+FLEXURE_KINDS = ("lower_flexure", "upper_flexure")
+KINDS = ("lower_flexure", "rod", "upper_flexure", "spoke", "stub")
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """Refinement of the beam mesh (the defaults are the converged mesh, see docs/fea.md).
+
+    Parameters
+    ----------
+    flexure_elements : int
+        Elements per flexure, even, ≥ 2.
+    flexure_grading : float
+        Length ratio of the middle to the end elements of a flexure (1 = uniform).
+    rod_elements : int
+        Elements per rod (uniform), ≥ 1.
+    stiff_modulus_factor : float
+        Young's modulus of the spokes and stubs as a multiple of the stiffest
+        material of the platform.
+    stub_length_factor : float
+        Stub length as a multiple of the lower flexure's diameter.
+    """
+
+    flexure_elements: int = 32
+    flexure_grading: float = 16.0
+    rod_elements: int = 4
+    stiff_modulus_factor: float = 1.0e3
+    stub_length_factor: float = 5.0
+
+    def __post_init__(self):
+        if int(self.flexure_elements) != self.flexure_elements or self.flexure_elements < 2 or self.flexure_elements % 2:
+            raise ConfigError(f"flexure_elements must be an even integer >= 2, got {self.flexure_elements!r}")
+        if int(self.rod_elements) != self.rod_elements or self.rod_elements < 1:
+            raise ConfigError(f"rod_elements must be an integer >= 1, got {self.rod_elements!r}")
+        if not self.flexure_grading >= 1.0:
+            raise ConfigError(f"flexure_grading must be >= 1 (middle/end element length), got {self.flexure_grading!r}")
+        if not self.stiff_modulus_factor > 0 or not self.stub_length_factor > 0:
+            raise ConfigError("stiff_modulus_factor and stub_length_factor must be positive")
+
+    def refined(self, factor: int = 2) -> "MeshSpec":
+        """The same mesh with ``factor`` times as many elements (grading ratio kept)."""
+        return replace(self, flexure_elements=self.flexure_elements * factor,
+                       rod_elements=self.rod_elements * factor)
+
+
+def graded_points(length: float, n: int, ratio: float) -> np.ndarray:
+    """Node positions along a flexure, graded towards both ends.
+
+    Element lengths grow geometrically from each end to the middle, the middle
+    ones ``ratio`` times the end ones.
+
+    Parameters
+    ----------
+    length : float
+        mm.
+    n : int
+        Number of elements, even.
+    ratio : float
+        Middle/end element length, ≥ 1.
+
+    Returns
+    -------
+    ndarray, shape (n + 1,)
+        mm, from 0 to ``length``.
+    """
+    half = n // 2
+    q = ratio ** (1.0 / (half - 1)) if half > 1 else 1.0
+    sizes = q ** np.arange(half)
+    sizes = np.r_[sizes, sizes[::-1]]
+    x = np.r_[0.0, np.cumsum(sizes)]
+    return length * x / x[-1]
+
+
+@dataclass(frozen=True)
+class ElementGroup:
+    """Elements sharing section, material and orientation.
+
+    Attributes
+    ----------
+    name : str
+        E.g. ``"L1_LOWER_FLEXURE"``.
+    kind : str
+        One of :data:`KINDS`.
+    leg : int
+        0-based leg index.
+    elements : ndarray of int, shape (k,)
+        Indices into :attr:`PlatformMesh.elements`.
+    diameter : float
+        Solid circular section, mm.
+    material : Material
+    orientation : ndarray, shape (3,)
+        Unit vector perpendicular to the elements: the section's local 1-axis
+        (CalculiX) / the ``vecxz`` vector (OpenSees), base frame.
+    """
+
+    name: str
+    kind: str
+    leg: int
+    elements: np.ndarray
+    diameter: float
+    material: Material
+    orientation: np.ndarray
+
+
+@dataclass(frozen=True)
+class PlatformMesh:
+    """Beam mesh of a whole platform at home (base frame, mm).
+
+    Attributes
+    ----------
+    spec : MeshSpec
+    nodes : ndarray, shape (N, 3)
+        mm, base frame, platform at home.
+    elements : ndarray of int, shape (M, 2)
+        Two end nodes per element (quadratic elements add their mid-nodes in the writer).
+    groups : tuple of ElementGroup
+    centre : int
+        Node P.
+    upper_joints : ndarray of int, shape (6,)
+    sliders : ndarray of int, shape (6,)
+    flexure_nodes : ndarray of int, shape (6, 2, flexure_elements + 1)
+        Nodes of the lower (0) and upper (1) flexure of each leg, bottom to top.
+    """
+
+    spec: MeshSpec
+    nodes: np.ndarray
+    elements: np.ndarray
+    groups: tuple
+    centre: int
+    upper_joints: np.ndarray
+    sliders: np.ndarray
+    flexure_nodes: np.ndarray
+    rigid_material: Material = field(repr=False, default=None)
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.nodes)
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.elements)
+
+    def info(self) -> "MeshInfo":
+        return MeshInfo(spec=self.spec, n_nodes=self.n_nodes, n_elements=self.n_elements,
+                        end_element_length=float(np.linalg.norm(
+                            self.nodes[self.flexure_nodes[0, 0, 1]] - self.nodes[self.flexure_nodes[0, 0, 0]])))
+
+    def lumped_weights(self, g: float = 9810.0) -> np.ndarray:
+        """Nodal weights of the legs (half of each element to each end node), −z, N.
+
+        Parameters
+        ----------
+        g : float
+            mm/s².
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            Magnitude of the downward force per node, N (spokes and stubs weigh nothing).
+        """
+        w = np.zeros(self.n_nodes)
+        for grp in self.groups:
+            if grp.kind in ("spoke", "stub"):
+                continue
+            area = np.pi * grp.diameter**2 / 4.0
+            rho = grp.material.density * 1e-12  # kg/m³ → t/mm³ (N·s²/mm⁴)
+            for e in grp.elements:
+                a, b = self.elements[e]
+                m = rho * area * float(np.linalg.norm(self.nodes[b] - self.nodes[a]))
+                w[a] += 0.5 * m * g
+                w[b] += 0.5 * m * g
+        return w
+
+
+@dataclass(frozen=True)
+class MeshInfo:
+    """Size of the mesh a result was computed on.
+
+    Attributes
+    ----------
+    spec : MeshSpec
+    n_nodes, n_elements : int
+        Beam nodes and elements (before any solver-side expansion).
+    end_element_length : float
+        Length of the shortest (end) flexure element, mm.
+    """
+
+    spec: MeshSpec
+    n_nodes: int
+    n_elements: int
+    end_element_length: float
+
+
+def build_mesh(platform: Platform, spec: MeshSpec | None = None) -> PlatformMesh:
+    """Discretise a platform into beams (see the module docstring).
+
+    Parameters
+    ----------
+    platform : Platform
+    spec : MeshSpec, optional
+        Default: the converged ``MeshSpec()``.
+
+    Returns
+    -------
+    PlatformMesh
+    """
+    if not isinstance(platform, Platform):
+        raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")
+    spec = spec or MeshSpec()
+    E_max = max(s.material.youngs_modulus for leg in platform.legs for s in leg.segments)
+    rigid = Material("rigid", youngs_modulus=spec.stiff_modulus_factor * E_max, poisson_ratio=0.3, density=0.0)
+    d_stiff = max(s.diameter for leg in platform.legs for s in leg.segments)
+
+    nodes: list = []
+    elements: list = []
+    groups: list = []
+
+    def add_node(x) -> int:
+        nodes.append(np.asarray(x, dtype=float))
+        return len(nodes) - 1
+
+    def add_group(name, kind, leg, conn, diameter, material, orientation):
+        first = len(elements)
+        elements.extend(conn)
+        groups.append(ElementGroup(name, kind, leg, np.arange(first, len(elements)), float(diameter),
+                                   material, np.asarray(orientation, dtype=float)))
+
+    centre = add_node(platform.home_position)
+    uppers, sliders, flex_nodes = [], [], []
+    for i, leg in enumerate(platform.legs):
+        axis = platform.leg_axes[i]
+        R = frame_along(axis)
+        perp = R[:, 0]
+        base = platform.base_joints[i]
+        start = 0.0
+        prev = add_node(base)
+        sliders.append(prev)
+        leg_flex = []
+        for kind, seg in zip(("lower_flexure", "rod", "upper_flexure"), leg.segments):
+            if kind == "rod":
+                ts = np.linspace(0.0, seg.length, spec.rod_elements + 1)
+            else:
+                ts = graded_points(seg.length, spec.flexure_elements, spec.flexure_grading)
+            ids = [prev]
+            for t in ts[1:]:
+                ids.append(add_node(base + (start + t) * axis))
+            conn = list(zip(ids[:-1], ids[1:]))
+            add_group(f"L{i + 1}_{kind.upper()}", kind, i, conn, seg.diameter, seg.material, perp)
+            if kind != "rod":
+                leg_flex.append(ids)
+            prev = ids[-1]
+            start += seg.length
+        uppers.append(prev)
+        flex_nodes.append(leg_flex)
+        # spoke P -> P_i (closing the rigid platform)
+        spoke_axis = platform.upper_joints_home[i] - platform.home_position
+        add_group(f"L{i + 1}_SPOKE", "spoke", i, [(centre, prev)], d_stiff, rigid, frame_along(spoke_axis)[:, 0])
+        # stub at the slider, at right angles to the leg
+        stub_len = spec.stub_length_factor * leg.lower_flexure.diameter
+        tip = add_node(base + stub_len * perp)
+        add_group(f"L{i + 1}_STUB", "stub", i, [(sliders[-1], tip)], leg.lower_flexure.diameter, rigid, R[:, 1])
+
+    nodes_a = np.array(nodes)
+    ups = np.array(uppers)
+    if np.max(np.linalg.norm(nodes_a[ups] - platform.upper_joints_home, axis=1)) > 1e-6:
+        raise ConfigError(f"{platform.source}: meshed legs do not reach the upper joints; the platform is not straight at home")
+    return PlatformMesh(spec=spec, nodes=nodes_a, elements=np.array(elements, dtype=int), groups=tuple(groups),
+                        centre=centre, upper_joints=ups, sliders=np.array(sliders),
+                        flexure_nodes=np.array(flex_nodes, dtype=int), rigid_material=rigid)

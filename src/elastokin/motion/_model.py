@@ -1,0 +1,36 @@
+"""Which kinematic model the motion layer uses when none is given."""
+
+from __future__ import annotations
+
+from ..errors import ConfigError
+from ..models.base import KinematicModel
+from ..platform import Platform
+
+
+def default_model_name() -> str:
+    """``"nonlinear"`` when that model is available in ``elastokin.MODELS``, else ``"linear"``."""
+    from .. import MODELS
+
+    return "nonlinear" if "nonlinear" in MODELS else "linear"
+
+
+def resolve_model(platform: Platform, model) -> KinematicModel:
+    """A model instance for ``platform``: an instance (checked), a name in MODELS, or None (default)."""
+    from .. import MODELS
+
+    if not isinstance(platform, Platform):
+        raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")
+    if model is None:
+        model = default_model_name()
+    if isinstance(model, str):
+        if model not in MODELS:
+            raise ConfigError(f"unknown model {model!r}; available: {', '.join(sorted(MODELS))}")
+        return MODELS[model](platform)
+    if isinstance(model, KinematicModel):
+        if model.platform != platform:
+            raise ConfigError(
+                f"the model was built for platform {model.platform.name!r} ({model.platform.source}), "
+                f"not for the platform passed ({platform.name!r}, {platform.source})"
+            )
+        return model
+    raise ConfigError(f"model must be a KinematicModel, a name ({', '.join(sorted(MODELS))}) or None, got {model!r}")

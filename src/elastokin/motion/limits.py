@@ -1,0 +1,464 @@
+"""Limit checks on poses and trajectories: stroke, actuator velocity, flexure stress, solvability.
+
+:func:`check` solves the inverse kinematics of a batch once (limits off, so the actual
+slider travel is known even beyond the stroke) and evaluates every constraint on every
+pose, so all violations are reported together, each with the violated quantity, its
+limit and its *margin* — the signed distance to the limit in the quantity's unit,
+negative when violated:
+
+============================  ====================================================  ======
+constraint                    margin                                                unit
+============================  ====================================================  ======
+``solvable``                  (none: the model solved the pose or it did not)        —
+``stroke``                    ``min_i min(s_i − s_min_i, s_max_i − s_i)``             mm
+``actuator_velocity``         ``min_i (v_max_i − |ṡ_i|)`` along a timed sequence     mm/s
+``stress``                    ``min_k (σ_allow_k / SF − σ_vM_k)`` over 12 flexures   MPa
+============================  ====================================================  ======
+
+Flexure stresses come from the model: ``IKResult.extras["flexure_stress"]``, shape
+``(n, 6, 2)`` MPa, the maximum von Mises stress in the lower and upper flexure of each
+leg.  The allowable is the flexure material's ``yield_strength`` (or
+``fatigue_strength``) from the platform file, divided by the safety factor; a material
+without it, or a model without stresses, makes the stress check *not set*, said in
+:attr:`CheckResult.notes` — never a silent pass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ..errors import ConfigError, LimitError
+from ..platform import Platform
+from ._model import resolve_model
+from .frames import Frames
+
+__all__ = ["CONSTRAINTS", "UNITS", "Violation", "CheckResult", "check", "flexure_allowables"]
+
+#: Constraints in the order they are reported.
+CONSTRAINTS = ("solvable", "stroke", "actuator_velocity", "stress")
+#: Unit of each constraint's margin.
+UNITS = {"solvable": "", "stroke": "mm", "actuator_velocity": "mm/s", "stress": "MPa"}
+#: Key of the model output the stress check reads.
+STRESS_KEY = "flexure_stress"
+#: Default safety factor on the material allowable.
+DEFAULT_SAFETY_FACTOR = 1.5
+_ALLOWABLES = {"yield": "yield_strength", "fatigue": "fatigue_strength"}
+_FLEXURE_END = ("lower", "upper")
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One violated limit at one sample.
+
+    Attributes
+    ----------
+    index : int
+        Sample number in the flattened batch (row of the trajectory).
+    constraint : str
+        One of :data:`CONSTRAINTS`.
+    quantity : str
+        What exceeded its limit, e.g. ``"slider 3 travel"``.
+    value, limit, margin : float
+        The quantity, its bound, and the signed distance to the bound (negative), in ``unit``;
+        NaN for ``solvable``.
+    unit : str
+    detail : str
+        The model's reason for ``solvable``; empty otherwise.
+    time : float or None
+        Timestamp of the sample (s) when the check was given times.
+    """
+
+    index: int
+    constraint: str
+    quantity: str
+    value: float
+    limit: float
+    margin: float
+    unit: str
+    detail: str = ""
+    time: float | None = None
+
+    def __str__(self) -> str:
+        where = f"sample #{self.index}" + (f" (t = {self.time:.6f} s)" if self.time is not None else "")
+        if self.constraint == "solvable":
+            return f"{where}: {self.quantity}: {self.detail}"
+        return (
+            f"{where}: {self.constraint}: {self.quantity} = {self.value:.6g} {self.unit}, "
+            f"limit {self.limit:.6g} {self.unit}, margin {self.margin:.3g} {self.unit}"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class CheckResult:
+    """Every limit evaluated on a batch of poses (design data never changes; this is a result).
+
+    Attributes
+    ----------
+    poses : ndarray, shape (..., 6)
+        Platform poses checked (P from home, mm; degrees about P).
+    actuators : ndarray, shape (..., 6)
+        Slider travel from the model, mm (NaN where unsolved).
+    status, reason : ndarray of str, shape (...)
+        The model's per-pose status and reason (stroke not marked: see ``margins``).
+    margins : dict of str -> ndarray, shape (...)
+        Signed distance to each evaluated limit, in :data:`UNITS`; NaN where not evaluated.
+    values, limits : dict of str -> ndarray, shape (...)
+        The critical quantity (closest to its limit) and that limit, same units.
+    critical : dict of str -> ndarray of int, shape (...)
+        Which leg (stroke, actuator_velocity: 0–5) or flexure (stress: ``2·leg + end``,
+        end 0 lower, 1 upper) is closest to its limit; −1 where not evaluated.
+    scales : dict of str -> float or ndarray
+        What a margin is divided by for :attr:`normalized` (half the stroke range, the
+        velocity limit, the allowable).
+    checked : tuple of str
+        Constraints that were evaluated.
+    notes : tuple of str
+        Limits that are not set or not available, and why.
+    model : str
+    times : ndarray, shape (n,), or None
+        s, when the poses were a timed sequence.
+    stress : ndarray, shape (..., 6, 2), or None
+        Max von Mises stress per flexure from the model, MPa.
+    allowable : ndarray, shape (6, 2), or None
+        Allowable stress per flexure after the safety factor, MPa (NaN where not set).
+    """
+
+    poses: np.ndarray
+    actuators: np.ndarray
+    status: np.ndarray
+    reason: np.ndarray
+    margins: dict
+    values: dict
+    limits: dict
+    critical: dict
+    scales: dict
+    checked: tuple
+    notes: tuple
+    model: str
+    times: np.ndarray | None = None
+    stress: np.ndarray | None = None
+    allowable: np.ndarray | None = None
+    safety_factor: float = DEFAULT_SAFETY_FACTOR
+
+    # -- masks ------------------------------------------------------------------------------
+    @cached_property
+    def violated(self) -> dict:
+        """Constraint -> boolean mask of violating poses, shape (...)."""
+        out = {}
+        for name in self.checked:
+            if name == "solvable":
+                out[name] = np.isin(self.status, ("unreachable", "not-converged", "singular"))
+            else:
+                out[name] = self.margins[name] < 0.0
+        return out
+
+    @cached_property
+    def ok(self) -> np.ndarray:
+        """Poses within every evaluated limit, shape (...)."""
+        mask = np.ones(self.status.shape, dtype=bool)
+        for v in self.violated.values():
+            mask &= ~v
+        return mask
+
+    @property
+    def passed(self) -> bool:
+        """No pose violates any evaluated limit."""
+        return bool(self.ok.all())
+
+    @cached_property
+    def normalized(self) -> dict:
+        """Margins divided by their scale (dimensionless; 1 = far, 0 = at the limit)."""
+        return {k: self.margins[k] / self.scales[k] for k in self.checked if k != "solvable"}
+
+    @cached_property
+    def limiting(self) -> np.ndarray:
+        """Per pose, the violated constraint most beyond its limit ("" where ok), shape (...).
+
+        ``"solvable"`` wins where the model found no solution (the other margins are then unknown).
+        """
+        return self._pick(violated_only=True)
+
+    @cached_property
+    def nearest(self) -> np.ndarray:
+        """Per pose, the constraint with the smallest normalized margin, shape (...)."""
+        return self._pick(violated_only=False)
+
+    def _pick(self, violated_only) -> np.ndarray:
+        names = [k for k in self.checked if k != "solvable"]
+        out = np.full(self.status.shape, "", dtype=object)
+        if names:
+            stack = np.stack([self.normalized[k] for k in names], axis=-1)
+            stack = np.where(np.isnan(stack), np.inf, stack)
+            best = np.argmin(stack, axis=-1)
+            chosen = np.array(names, dtype=object)[best]
+            has = np.isfinite(np.min(stack, axis=-1))
+            if violated_only:
+                has &= np.min(stack, axis=-1) < 0.0
+            out = np.where(has, chosen, out)
+        if "solvable" in self.checked:
+            out = np.where(self.violated["solvable"], "solvable", out)
+        return out
+
+    # -- reporting -------------------------------------------------------------------------
+    @cached_property
+    def violations(self) -> tuple:
+        """Every violation, by sample then by :data:`CONSTRAINTS` order."""
+        flat = {k: v.reshape(-1) for k, v in self.violated.items()}
+        any_bad = np.zeros(self.status.size, dtype=bool)
+        for v in flat.values():
+            any_bad |= v
+        out = []
+        for k in np.flatnonzero(any_bad):
+            for name in CONSTRAINTS:
+                if name in flat and flat[name][k]:
+                    out.append(self._violation(int(k), name))
+        return tuple(out)
+
+    @property
+    def first_violation(self) -> Violation | None:
+        v = self.violations
+        return v[0] if v else None
+
+    def _violation(self, k, name) -> Violation:
+        t = None if self.times is None else float(self.times[k])
+        if name == "solvable":
+            return Violation(k, name, "leg solvability", np.nan, np.nan, np.nan, "",
+                             detail=str(self.reason.reshape(-1)[k]), time=t)
+        j = int(self.critical[name].reshape(-1)[k])
+        if name == "stroke":
+            quantity = f"slider {j + 1} travel"
+        elif name == "actuator_velocity":
+            quantity = f"slider {j + 1} speed"
+        else:
+            quantity = f"von Mises stress in leg {j // 2 + 1} {_FLEXURE_END[j % 2]} flexure"
+        return Violation(
+            k, name, quantity,
+            float(self.values[name].reshape(-1)[k]),
+            float(self.limits[name].reshape(-1)[k]),
+            float(self.margins[name].reshape(-1)[k]),
+            UNITS[name], time=t,
+        )
+
+    def summary(self) -> str:
+        """Counts per constraint, the smallest margins, and the notes, as text."""
+        n = self.status.size
+        lines = [f"{n} pose(s) checked with model {self.model}: "
+                 + ("all within limits" if self.passed else f"{int((~self.ok).sum())} violate a limit")]
+        for name in self.checked:
+            bad = int(self.violated[name].sum())
+            if name == "solvable":
+                lines.append(f"  solvable           {n - bad}/{n} solved")
+                continue
+            m = self.margins[name]
+            worst = np.nanmin(m) if np.isfinite(m).any() else np.nan
+            lines.append(f"  {name:<18} min margin {worst:.6g} {UNITS[name]}, {bad} violating")
+        lines += [f"  note: {s}" for s in self.notes]
+        return "\n".join(lines)
+
+    def error_message(self, what: str = "pose", max_lines: int = 20) -> str:
+        v = self.violations
+        head = f"{len(v)} limit violation(s) in {int((~self.ok).sum())} of {self.status.size} {what}(s)"
+        body = [str(x) for x in v[:max_lines]]
+        if len(v) > max_lines:
+            body.append(f"... and {len(v) - max_lines} more")
+        return head + ":\n  " + "\n  ".join(body)
+
+    def raise_if_violated(self, what: str = "pose") -> None:
+        """Raise :class:`LimitError` listing every violation (all of them, capped at 20 lines)."""
+        if not self.passed:
+            raise LimitError(self.error_message(what))
+
+
+def flexure_allowables(platform: Platform, allowable: str = "yield", safety_factor: float = DEFAULT_SAFETY_FACTOR):
+    """Allowable von Mises stress of each flexure, MPa, and notes on those not set.
+
+    Parameters
+    ----------
+    platform : Platform
+    allowable : {"yield", "fatigue"}
+        Which material strength to use (``yield_strength`` or ``fatigue_strength``).
+    safety_factor : float
+        The strength is divided by this (> 0).
+
+    Returns
+    -------
+    allow : ndarray, shape (6, 2)
+        ``[leg, (lower, upper)]``, MPa; NaN where the material has no such strength.
+    notes : list of str
+    """
+    if allowable not in _ALLOWABLES:
+        raise ConfigError(f"allowable must be one of {', '.join(_ALLOWABLES)}, got {allowable!r}")
+    if not (isinstance(safety_factor, (int, float)) and safety_factor > 0 and np.isfinite(safety_factor)):
+        raise ConfigError(f"safety_factor must be a positive number, got {safety_factor!r}")
+    key = _ALLOWABLES[allowable]
+    allow = np.full((6, 2), np.nan)
+    missing = {}
+    for i, leg in enumerate(platform.legs):
+        for e, seg in enumerate((leg.lower_flexure, leg.upper_flexure)):
+            strength = getattr(seg.material, key)
+            if strength is None:
+                missing.setdefault(seg.material.name, []).append(f"{i + 1}{'LU'[e]}")
+            else:
+                allow[i, e] = strength / safety_factor
+    notes = [
+        f"stress limit not set for flexures {', '.join(where)}: material {name!r} has no {key}; "
+        f"add '{key} = ... # MPa' to [materials.{name}] in the platform file"
+        for name, where in missing.items()
+    ]
+    return allow, notes
+
+
+def check(
+    platform: Platform,
+    poses,
+    *,
+    model=None,
+    frames: Frames | None = None,
+    times=None,
+    actuator_velocity=None,
+    allowable: str = "yield",
+    safety_factor: float = DEFAULT_SAFETY_FACTOR,
+) -> CheckResult:
+    """Check poses against every limit at once.
+
+    Parameters
+    ----------
+    platform : Platform
+    poses : array_like, shape (..., 6)
+        Platform poses (mm, degrees), or user poses when ``frames`` is given.
+    model : KinematicModel, str or None
+        The model whose inverse kinematics (and flexure stresses) are checked; a name in
+        ``elastokin.MODELS``; default ``"nonlinear"`` if available, else ``"linear"``.
+    frames : Frames, optional
+        Poses are user poses in these frames (converted with :meth:`Frames.to_platform`).
+    times : array_like, shape (n,), optional
+        Timestamps, s, increasing, when ``poses`` (shape ``(n, 6)``) is a trajectory;
+        needed for the actuator-velocity check.
+    actuator_velocity : float or array_like, shape (6,), optional
+        Maximum slider speed, mm/s (one for all or one per slider).  Checked along the
+        sequence with central differences of the setpoints (``numpy.gradient``).
+    allowable : {"yield", "fatigue"}
+        Which material strength bounds the flexure stress.
+    safety_factor : float
+        Allowable = strength / safety_factor.
+
+    Returns
+    -------
+    CheckResult
+
+    Raises
+    ------
+    ConfigError
+        Malformed poses, times or limits.
+    """
+    mdl = resolve_model(platform, model)
+    q = np.asarray(poses, dtype=float)
+    if q.ndim == 0 or q.shape[-1] != 6:
+        raise ConfigError(f"poses must have shape (..., 6) (mm, degrees), got shape {q.shape}")
+    if frames is not None:
+        q = frames.to_platform(q)
+    lead = q.shape[:-1]
+    flat = q.reshape(-1, 6)
+    n = flat.shape[0]
+
+    t = None
+    if times is not None:
+        t = np.asarray(times, dtype=float)
+        if q.ndim != 2 or t.shape != (n,):
+            raise ConfigError(f"times must have shape (n,) for poses of shape (n, 6); got {t.shape} for {q.shape}")
+        if n > 1 and not np.all(np.diff(t) > 0):
+            raise ConfigError("times must be strictly increasing (s)")
+    vmax = None
+    if actuator_velocity is not None:
+        vmax = np.broadcast_to(np.asarray(actuator_velocity, dtype=float), (6,)).copy()
+        if not np.all(vmax > 0):
+            raise ConfigError(f"actuator_velocity must be positive (mm/s), got {actuator_velocity!r}")
+        if t is None:
+            raise ConfigError("the actuator-velocity check needs times (s) for the poses")
+    allow, notes = flexure_allowables(platform, allowable, safety_factor)
+
+    res = mdl.solve_inverse(flat, check_limits=False)
+    s = np.asarray(res.actuators, dtype=float)
+    solved = ~np.isin(res.status, ("unreachable", "not-converged", "singular"))
+    s = np.where(solved[:, None], s, np.nan)
+
+    margins, values, limits, critical, scales = {}, {}, {}, {}, {}
+    checked = ["solvable", "stroke"]
+
+    # stroke
+    lo, hi = platform.strokes[:, 0], platform.strokes[:, 1]
+    to_lo, to_hi = s - lo, hi - s
+    m = np.minimum(to_lo, to_hi)
+    j = _argmin_nan(m)
+    rows = np.arange(n)
+    margins["stroke"] = m[rows, j]
+    values["stroke"] = s[rows, j]
+    limits["stroke"] = np.where(to_lo[rows, j] < to_hi[rows, j], lo[j], hi[j])
+    critical["stroke"] = np.where(np.isnan(margins["stroke"]), -1, j)
+    scales["stroke"] = 0.5 * (hi - lo)[j]
+
+    # actuator velocity
+    if vmax is None:
+        notes.append("actuator velocity limit not set (pass actuator_velocity in mm/s with times)")
+    elif n < 2:
+        notes.append("actuator velocity not checked: a trajectory needs at least two samples")
+    else:
+        checked.append("actuator_velocity")
+        sdot = np.abs(np.gradient(s, t, axis=0))
+        m = vmax - sdot
+        j = _argmin_nan(m)
+        margins["actuator_velocity"] = m[rows, j]
+        values["actuator_velocity"] = sdot[rows, j]
+        limits["actuator_velocity"] = vmax[j]
+        critical["actuator_velocity"] = np.where(np.isnan(margins["actuator_velocity"]), -1, j)
+        scales["actuator_velocity"] = vmax[j]
+
+    # stress
+    stress = None
+    if STRESS_KEY not in res.extras:
+        notes.append(f"stress not checked: model {mdl.name!r} does not report flexure stresses "
+                     f"(extras[{STRESS_KEY!r}])")
+    elif np.isnan(allow).all():
+        stress = np.asarray(res.extras[STRESS_KEY], dtype=float).reshape(n, 6, 2)
+    else:
+        stress = np.asarray(res.extras[STRESS_KEY], dtype=float).reshape(n, 6, 2)
+        checked.append("stress")
+        a = allow.reshape(12)
+        sig = np.where(solved[:, None], stress.reshape(n, 12), np.nan)
+        m = a - sig
+        j = _argmin_nan(m)
+        margins["stress"] = m[rows, j]
+        values["stress"] = sig[rows, j]
+        limits["stress"] = a[j]
+        critical["stress"] = np.where(np.isnan(margins["stress"]), -1, j)
+        scales["stress"] = a[j]
+
+    def shaped(d):
+        return {k: np.asarray(v).reshape(lead) if np.ndim(v) else v for k, v in d.items()}
+
+    return CheckResult(
+        poses=q,
+        actuators=s.reshape(lead + (6,)),
+        status=res.status.reshape(lead),
+        reason=res.reason.reshape(lead),
+        margins=shaped(margins),
+        values=shaped(values),
+        limits=shaped(limits),
+        critical=shaped(critical),
+        scales=shaped(scales),
+        checked=tuple(checked),
+        notes=tuple(notes),
+        model=mdl.name,
+        times=t,
+        stress=None if stress is None else stress.reshape(lead + (6, 2)),
+        allowable=allow,
+        safety_factor=float(safety_factor),
+    )
+
+
+def _argmin_nan(m) -> np.ndarray:
+    """Column of the smallest finite entry per row (0 where a row is all NaN), shape (n,)."""
+    return np.argmin(np.where(np.isnan(m), np.inf, m), axis=1)
