@@ -22,7 +22,7 @@ test: setup
 
 bench: setup
 	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 NUMBA_NUM_THREADS=1 \
-	  $(PY) -m pytest bench -q -p no:cacheprovider --benchmark-only --benchmark-columns=median,iqr,ops
+	  $(PY) bench/run.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info
