@@ -80,7 +80,7 @@ def closed_form_rows(platform, limits):
     cases = [
         ("linear", ek.LinearModel(platform), 96, 72, 96, 72),
         # rigid inverse: rotation matrix (≈ 40 flops) + 6 legs × (R p, dots, sqrt, divide ≈ 30)
-        ("rigid", ek.RigidModel(platform), 96, 220, None, None),
+        ("rigid", ek.RigidModel(platform), 96, 220, None, None),  # forward: iterative, no roofline
     ]
     for name, model, b_inv, f_inv, b_fwd, f_fwd in cases:
         poses = {n: poses_within(n) for n in (1000, 1_000_000)}
@@ -89,9 +89,7 @@ def closed_form_rows(platform, limits):
             ("inverse", model.inverse, poses, b_inv, f_inv),
             ("forward", model.forward, acts, b_fwd, f_fwd),
         ):
-            sizes = (1000, 1_000_000) if (name == "linear" or direction == "inverse") else (1000, 10_000)
-            if name == "rigid" and direction == "forward":
-                data = {**data, 10_000: model.inverse(poses_within(10_000))}
+            sizes = (1000, 1_000_000)
             med, p99 = latency(fn, data[1000][0])
             row = Row(name, direction, med, p99, {n: throughput(fn, data[n]) for n in sizes})
             if per_bytes:

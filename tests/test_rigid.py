@@ -90,3 +90,22 @@ def test_forward_reports_inputs_it_cannot_assemble(model):
     assert res.status in ("not-converged", "singular")
     with pytest.raises(ek.ConvergenceError):
         model.forward([40.0, -40.0, 40.0, -40.0, 40.0, -40.0], check_limits=False)
+
+
+def test_kernels_match_the_vectorised_equations(model, rng):
+    """The numba kernels against the NumPy statement of the same equations (reference)."""
+    from elastokin.models.rigid import _closure
+
+    poses, s = random_poses(rng, 20), rng.uniform(-3, 3, (20, 6))
+    J_ref = model.closure_jacobian(poses, s)
+    f_ref = model.leg_closure(poses, s)
+    f, J = np.empty(6), np.empty((6, 6))
+    for k in range(20):
+        _closure(poses[k], s[k], *model._geometry, f, J)
+        np.testing.assert_allclose(f, f_ref[k], atol=1e-12)  # mm
+        np.testing.assert_allclose(J, J_ref[k], atol=1e-12)
+
+
+def test_inverse_fast_path_equals_full_solve(model, rng):
+    poses = random_poses(rng, 30, trans=3.0, rot=1.5)
+    np.testing.assert_array_equal(model.inverse(poses), model.solve_inverse(poses).actuators)

@@ -1,22 +1,32 @@
 """Rigid legs of constant length: the exact kinematics of a 6-PSS with ideal spherical joints.
 
-Leg *i* keeps ``|P_i − B_i − s_i e_i| = L_i`` with ``P_i = h + t + R p_i`` the
-upper joint (base frame), ``B_i`` the lower joint at ``s = 0``, ``e_i`` the rail
-direction and ``L_i`` the leg length.  The inverse is a quadratic per leg; the
-forward is Newton's method on the six closure equations with the analytic
-Jacobian.
+Leg *i* keeps ``|P_i − B_i − s_i e_i| = L_i`` with ``P_i = h + t + R p_i`` the upper joint
+(base frame), ``B_i`` the lower joint at ``s = 0``, ``e_i`` the rail direction and ``L_i`` the
+leg length.  The inverse is a quadratic per leg; the forward is Newton's method on the six
+closure equations with the analytic Jacobian, started from the rigid linearisation at home.
+
+Both run in numba kernels (one per direction, over the whole batch); the NumPy methods
+:meth:`RigidModel.leg_closure` and :meth:`RigidModel.closure_jacobian` state the same equations
+vectorised and are the reference the kernels are tested against.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from ..platform import Platform
 from ..transforms import euler_rate_matrix, rotation_matrix
-from .base import KinematicModel, closed_form_result
+from ._linalg import lu_factor, lu_solve
+from .base import KinematicModel, _as_batch, closed_form_result
 
-#: The Jacobian is called singular above this condition number.
-SINGULAR_CONDITION = 1e10
+#: The Jacobian is called singular when its smallest LU pivot, relative to its largest entry,
+#: falls below this (a cheap reciprocal-condition estimate).
+SINGULAR_PIVOT = 1e-10
+
+_DEG = math.pi / 180.0
 
 
 class RigidModel(KinematicModel):
@@ -29,6 +39,11 @@ class RigidModel(KinematicModel):
         Forward solve: stop when every leg closes to this, mm.
     max_iterations : int
         Forward solve: Newton iterations before reporting ``"not-converged"``.
+
+    Notes
+    -----
+    Each pose of a batch is solved independently (the forward solve starts every pose from
+    the rigid linearisation at home), so a batch gives exactly the per-pose results.
     """
 
     name = "rigid"
@@ -37,29 +52,53 @@ class RigidModel(KinematicModel):
         super().__init__(platform)
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
-        self._branch = np.sign(np.einsum("ij,ij->i", platform.leg_axes, platform.directions))
+        p = platform
         #: Leg lengths, mm: the joint spans at home (equal to the flexure + rod lengths within
         #: the config's straightness tolerance), so that home is exactly s = 0.
-        self.leg_lengths = np.linalg.norm(platform.upper_joints_home - platform.base_joints, axis=1)
+        self.leg_lengths = np.linalg.norm(p.upper_joints_home - p.base_joints, axis=1)
+        # the root of the per-leg quadratic that is continuous with home
+        self._branch = np.sign(np.einsum("ij,ij->i", p.leg_axes, p.directions))
+        # cold start of the forward solve: q ≈ J0⁻¹ diag(n·e) s (mm, deg)
+        J0 = self.closure_jacobian(np.zeros((1, 6)), np.zeros((1, 6)))[0]
+        rail = np.einsum("ia,ia->i", p.leg_axes, p.directions)
+        deg = np.r_[np.ones(3), np.full(3, 1.0 / _DEG)]
+        self._start = deg[:, None] * np.linalg.solve(J0, np.diag(rail))
+        self._geometry = (
+            np.ascontiguousarray(p.home_position),
+            np.ascontiguousarray(p.base_joints),
+            np.ascontiguousarray(p.directions),
+            np.ascontiguousarray(p.platform_joints),
+            self.leg_lengths,
+        )
 
-    def upper_joints(self, poses) -> np.ndarray:
-        """Upper joints in the base frame for poses (mm, deg), shape (n, 6, 3), mm."""
-        poses = np.asarray(poses, dtype=float).reshape(-1, 6)
-        R = rotation_matrix(poses[:, 3:])
-        p = self.platform
-        return p.home_position + poses[:, None, :3] + np.einsum("nab,ib->nia", R, p.platform_joints)
+    # -- fast paths ----------------------------------------------------------------------------
+    def inverse(self, poses, *, check_limits: bool = True) -> np.ndarray:
+        """Actuator inputs (mm) for poses (mm, deg), closed form; shape like ``poses``.
 
+        Raises
+        ------
+        UnreachablePoseError, LimitError, ConfigError
+        """
+        a = np.asarray(poses, dtype=float)
+        if a.ndim == 0 or a.shape[-1] != 6:
+            _as_batch(a, "poses")
+        flat = np.ascontiguousarray(a.reshape(-1, 6))
+        s = np.empty_like(flat)
+        disc = np.empty_like(flat)
+        _inverse_kernel(flat, *self._geometry, self._branch, s, disc)
+        lo, hi = self.platform.strokes[:, 0], self.platform.strokes[:, 1]
+        fine = (s >= lo) & (s <= hi) if check_limits else np.isfinite(s)
+        if not fine.all():
+            return super().inverse(poses, check_limits=check_limits)  # raises, naming the pose
+        return s.reshape(a.shape)
+
+    # -- solves with diagnostics -------------------------------------------------------------
     def _solve_inverse(self, poses):
-        p = self.platform
-        w = self.upper_joints(poses) - p.base_joints  # (n, 6, 3)
-        we = np.einsum("nia,ia->ni", w, p.directions)
-        disc = we**2 - np.einsum("nia,nia->ni", w, w) + self.leg_lengths**2
+        poses = np.ascontiguousarray(poses)
+        s = np.empty_like(poses)
+        disc = np.empty_like(poses)
+        _inverse_kernel(poses, *self._geometry, self._branch, s, disc)
         reachable = disc >= 0.0
-        root = np.sqrt(np.where(reachable, disc, 0.0))
-        # the root continuous with home (s = 0), written without cancellation
-        denom = we + self._branch * root
-        s = (np.einsum("nia,nia->ni", w, w) - self.leg_lengths**2) / np.where(denom == 0.0, np.inf, denom)
-        s = np.where(reachable, s, np.nan)
         n = poses.shape[0]
         status = np.full(n, "ok", dtype=object)
         reason = np.full(n, "", dtype=object)
@@ -68,24 +107,56 @@ class RigidModel(KinematicModel):
             status[k] = "unreachable"
             reason[k] = (
                 f"leg {leg + 1} is too short to reach its platform joint from its rail "
-                f"(short by {np.sqrt(-disc[k, leg] + 0.0):.4g} mm in the rail's normal plane)"
+                f"(short by {math.sqrt(-disc[k, leg]):.4g} mm in the rail's normal plane)"
             )
         return closed_form_result(poses, s, status, reason)
+
+    def _solve_forward(self, actuators):
+        actuators = np.ascontiguousarray(actuators)
+        n = actuators.shape[0]
+        q = np.empty_like(actuators)
+        code = np.empty(n, dtype=np.int64)
+        iterations = np.empty(n, dtype=np.int64)
+        residual = np.empty(n)
+        _forward_kernel(actuators, *self._geometry, self._start, self.tolerance, self.max_iterations,
+                        SINGULAR_PIVOT, q, code, iterations, residual)
+        status = np.array(["ok", "not-converged", "singular"], dtype=object)[code]
+        reason = np.full(n, "", dtype=object)
+        for k in np.flatnonzero(code):
+            reason[k] = (
+                "the leg-closure Jacobian is near-singular (LU pivot ratio below "
+                f"{SINGULAR_PIVOT:.0e}); the platform is at or near a singular configuration"
+                if code[k] == 2
+                else f"Newton did not close the legs to {self.tolerance:g} mm in {self.max_iterations} "
+                f"iterations (residual {residual[k]:.3g} mm); the inputs may be outside the assembly range"
+            )
+        return dict(poses=q, actuators=actuators, status=status, reason=reason, converged=code == 0,
+                    iterations=iterations, residual=residual, extras={})
+
+    # -- the equations, vectorised (reference for the kernels) ---------------------------------
+    def upper_joints(self, poses) -> np.ndarray:
+        """Upper joints in the base frame for poses (mm, deg), shape (n, 6, 3), mm."""
+        poses = np.asarray(poses, dtype=float).reshape(-1, 6)
+        R = rotation_matrix(poses[:, 3:])
+        p = self.platform
+        return p.home_position + poses[:, None, :3] + np.einsum("nab,ib->nia", R, p.platform_joints)
 
     def leg_closure(self, poses, actuators) -> np.ndarray:
         """``|P_i − B_i − s_i e_i| − L_i`` (mm), shape (n, 6)."""
         p = self.platform
+        actuators = np.asarray(actuators, dtype=float).reshape(-1, 6)
         w = self.upper_joints(poses) - p.base_joints - actuators[:, :, None] * p.directions
         return np.linalg.norm(w, axis=2) - self.leg_lengths
 
     def closure_jacobian(self, poses, actuators) -> np.ndarray:
         """∂(leg closure)/∂(pose), shape (n, 6, 6): mm/mm and mm/rad (rotation columns per rad).
 
-        Row i is ``[n̂_iᵀ, ((R p_i) × n̂_i)ᵀ E]`` with ``n̂_i`` the unit leg vector and
-        E the fixed-axis angle-rate matrix.
+        Row i is ``[n̂_iᵀ, ((R p_i) × n̂_i)ᵀ E]`` with ``n̂_i`` the unit leg vector and E the
+        fixed-axis angle-rate matrix.
         """
         p = self.platform
         poses = np.asarray(poses, dtype=float).reshape(-1, 6)
+        actuators = np.asarray(actuators, dtype=float).reshape(-1, 6)
         R = rotation_matrix(poses[:, 3:])
         arm = np.einsum("nab,ib->nia", R, p.platform_joints)
         w = p.home_position + poses[:, None, :3] + arm - p.base_joints - actuators[:, :, None] * p.directions
@@ -94,51 +165,121 @@ class RigidModel(KinematicModel):
         rot = np.einsum("nia,nab->nib", np.cross(arm, nhat), E)
         return np.concatenate([nhat, rot], axis=2)
 
-    def _solve_forward(self, actuators):
-        n = actuators.shape[0]
-        deg = np.r_[np.ones(3), np.full(3, 180.0 / np.pi)]
-        # cold start: the rigid linearisation at home
-        J0 = self.closure_jacobian(np.zeros((1, 6)), np.zeros((1, 6)))[0]
-        rail = np.einsum("ia,ia->i", self.platform.leg_axes, self.platform.directions)
-        q = np.linalg.solve(J0, (actuators * rail).T).T * deg
-        iterations = np.zeros(n, dtype=int)
-        residual = np.full(n, np.inf)
-        active = np.ones(n, dtype=bool)
-        singular = np.zeros(n, dtype=bool)
-        for it in range(self.max_iterations + 1):
-            idx = np.flatnonzero(active)
-            f = self.leg_closure(q[idx], actuators[idx])
-            residual[idx] = np.abs(f).max(axis=1)
-            done = residual[idx] <= self.tolerance
-            active[idx[done]] = False
-            idx, f = idx[~done], f[~done]
-            if idx.size == 0 or it == self.max_iterations:
+
+# -------------------------------------------------------------------------------------------
+# numba kernels
+# -------------------------------------------------------------------------------------------
+@njit(cache=True)
+def _rotation(rx, ry, rz, R):
+    """``R = Rz Ry Rx`` from fixed-axis angles in degrees, into R (3, 3)."""
+    ca, sa = math.cos(rx * _DEG), math.sin(rx * _DEG)
+    cb, sb = math.cos(ry * _DEG), math.sin(ry * _DEG)
+    cc, sc = math.cos(rz * _DEG), math.sin(rz * _DEG)
+    R[0, 0] = cc * cb
+    R[0, 1] = cc * sb * sa - sc * ca
+    R[0, 2] = cc * sb * ca + sc * sa
+    R[1, 0] = sc * cb
+    R[1, 1] = sc * sb * sa + cc * ca
+    R[1, 2] = sc * sb * ca - cc * sa
+    R[2, 0] = -sb
+    R[2, 1] = cb * sa
+    R[2, 2] = cb * ca
+
+
+@njit(cache=True)
+def _inverse_kernel(poses, home, base, dirs, upper, lengths, branch, s, disc):
+    """Closed-form inverse of a batch: s (n, 6) and each leg's discriminant (< 0: unreachable)."""
+    R = np.empty((3, 3))
+    w = np.empty(3)
+    for k in range(poses.shape[0]):
+        _rotation(poses[k, 3], poses[k, 4], poses[k, 5], R)
+        for i in range(6):
+            ww = 0.0
+            we = 0.0
+            for a in range(3):
+                w[a] = (home[a] + poses[k, a] + R[a, 0] * upper[i, 0] + R[a, 1] * upper[i, 1]
+                        + R[a, 2] * upper[i, 2] - base[i, a])
+                ww += w[a] * w[a]
+                we += w[a] * dirs[i, a]
+            d = we * we - ww + lengths[i] * lengths[i]
+            disc[k, i] = d
+            if d < 0.0:
+                s[k, i] = np.nan
+            else:
+                # the root continuous with home, written without cancellation
+                denom = we + branch[i] * math.sqrt(d)
+                s[k, i] = (ww - lengths[i] * lengths[i]) / denom if denom != 0.0 else np.nan
+
+
+@njit(cache=True)
+def _closure(q, act, home, base, dirs, upper, lengths, f, J):
+    """Leg closure f (6,) and its Jacobian J (6, 6) per (mm, rad) at pose q (mm, deg)."""
+    R = np.empty((3, 3))
+    _rotation(q[3], q[4], q[5], R)
+    b, c = q[4] * _DEG, q[5] * _DEG
+    # columns of the angle-rate matrix E = [Rz Ry x̂, Rz ŷ, ẑ]
+    E = np.empty((3, 3))
+    E[0, 0], E[1, 0], E[2, 0] = math.cos(c) * math.cos(b), math.sin(c) * math.cos(b), -math.sin(b)
+    E[0, 1], E[1, 1], E[2, 1] = -math.sin(c), math.cos(c), 0.0
+    E[0, 2], E[1, 2], E[2, 2] = 0.0, 0.0, 1.0
+    arm = np.empty(3)
+    w = np.empty(3)
+    for i in range(6):
+        norm2 = 0.0
+        for a in range(3):
+            arm[a] = R[a, 0] * upper[i, 0] + R[a, 1] * upper[i, 1] + R[a, 2] * upper[i, 2]
+            w[a] = home[a] + q[a] + arm[a] - base[i, a] - act[i] * dirs[i, a]
+            norm2 += w[a] * w[a]
+        norm = math.sqrt(norm2)
+        f[i] = norm - lengths[i]
+        n0, n1, n2 = w[0] / norm, w[1] / norm, w[2] / norm
+        J[i, 0], J[i, 1], J[i, 2] = n0, n1, n2
+        c0 = arm[1] * n2 - arm[2] * n1
+        c1 = arm[2] * n0 - arm[0] * n2
+        c2 = arm[0] * n1 - arm[1] * n0
+        for j in range(3):
+            J[i, 3 + j] = c0 * E[0, j] + c1 * E[1, j] + c2 * E[2, j]
+
+
+@njit(cache=True)
+def _forward_kernel(actuators, home, base, dirs, upper, lengths, start, tol, max_it, singular_pivot,
+                    poses, code, iterations, residual):
+    """Newton on the leg closures for each row of ``actuators``; code 0 ok, 1 not converged, 2 singular."""
+    f = np.empty(6)
+    J = np.empty((6, 6))
+    piv = np.empty(6, dtype=np.int64)
+    q = np.empty(6)
+    for k in range(actuators.shape[0]):
+        act = actuators[k]
+        for a in range(6):
+            acc = 0.0
+            for b in range(6):
+                acc += start[a, b] * act[b]
+            q[a] = acc
+        code[k] = 1
+        it = 0
+        while True:
+            _closure(q, act, home, base, dirs, upper, lengths, f, J)
+            worst = 0.0
+            for i in range(6):
+                if not abs(f[i]) <= worst:  # NaN-safe max
+                    worst = abs(f[i])
+            residual[k] = worst
+            if worst <= tol:
+                code[k] = 0
                 break
-            J = self.closure_jacobian(q[idx], actuators[idx])
-            bad = ~(np.linalg.cond(J) < SINGULAR_CONDITION)
-            singular[idx[bad]] = True
-            active[idx[bad]] = False
-            idx, f, J = idx[~bad], f[~bad], J[~bad]
-            q[idx] += np.linalg.solve(J, -f[..., None])[..., 0] * deg
-            iterations[idx] += 1
-        converged = (residual <= self.tolerance) & ~singular
-        status = np.where(converged, "ok", np.where(singular, "singular", "not-converged")).astype(object)
-        reason = np.full(n, "", dtype=object)
-        for k in np.flatnonzero(~converged):
-            reason[k] = (
-                "the leg-closure Jacobian is near-singular (condition number above "
-                f"{SINGULAR_CONDITION:.0e}); the platform is at or near a singular configuration"
-                if singular[k]
-                else f"Newton did not close the legs to {self.tolerance:g} mm in {self.max_iterations} "
-                f"iterations (residual {residual[k]:.3g} mm); the inputs may be outside the assembly range"
-            )
-        return dict(
-            poses=q,
-            actuators=actuators,
-            status=status,
-            reason=reason,
-            converged=converged,
-            iterations=iterations,
-            residual=residual,
-            extras={},
-        )
+            if it == max_it:
+                break
+            if lu_factor(J, piv, 6) < singular_pivot:
+                code[k] = 2
+                break
+            for i in range(6):
+                f[i] = -f[i]
+            lu_solve(J, piv, f, 6)
+            for a in range(3):
+                q[a] += f[a]
+                q[3 + a] += f[3 + a] / _DEG
+            it += 1
+        iterations[k] = it
+        for a in range(6):
+            poses[k, a] = q[a]

@@ -1,0 +1,70 @@
+"""Small dense linear algebra for numba kernels: LU with partial pivoting on 6×6-sized systems.
+
+LAPACK through ``np.linalg`` costs microseconds of call overhead per 6×6 solve and gives no
+cheap singularity measure; these loops cost ≈ 0.2 µs and return the pivot ratio, which the
+kernels use as their singularity test.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def lu_factor(A, piv, n):
+    """In-place LU with partial pivoting of ``A[:n, :n]``; returns the smallest |pivot| / max|A|."""
+    amax = 0.0
+    for i in range(n):
+        for j in range(n):
+            if abs(A[i, j]) > amax:
+                amax = abs(A[i, j])
+    if not amax > 0.0:
+        return 0.0
+    pmin = np.inf
+    for k in range(n):
+        p = k
+        big = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > big:
+                big = abs(A[i, k])
+                p = i
+        piv[k] = p
+        if p != k:
+            for j in range(n):
+                tmp = A[k, j]
+                A[k, j] = A[p, j]
+                A[p, j] = tmp
+        if big / amax < pmin:
+            pmin = big / amax
+        if big == 0.0:
+            return 0.0
+        inv = 1.0 / A[k, k]
+        for i in range(k + 1, n):
+            A[i, k] *= inv
+            f = A[i, k]
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    A[i, j] -= f * A[k, j]
+    return pmin
+
+
+@njit(cache=True)
+def lu_solve(LU, piv, b, n):
+    """Solve in place ``A x = b`` from :func:`lu_factor`'s output; ``b`` becomes ``x``."""
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+    for i in range(1, n):
+        acc = b[i]
+        for j in range(i):
+            acc -= LU[i, j] * b[j]
+        b[i] = acc
+    for i in range(n - 1, -1, -1):
+        acc = b[i]
+        for j in range(i + 1, n):
+            acc -= LU[i, j] * b[j]
+        b[i] = acc / LU[i, i]
