@@ -179,10 +179,10 @@ def test_non_finite_input_is_refused(model):
 
 
 def test_rail_force_is_the_slider_spring_force(platform, rng):
-    """Eq. (6), d_s = c_s F_s: the drive force along the rail is −s / c_s (N)."""
+    """Eq. (6), d_s = c_s F_s: the chain pushes its slider along the rail with s / c_s (N)."""
     c_s = 150.25
     res = ek.LinearModel(platform, actuator_compliance=c_s).solve_inverse(random_poses(rng, 5, 3.0, 1.0))
-    np.testing.assert_allclose(res.extras["rail_force"], -res.actuators / c_s, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(res.extras["rail_force"], res.actuators / c_s, rtol=1e-9, atol=1e-12)
     free = ek.LinearModel(platform, actuator_compliance=math.inf).solve_inverse(random_poses(rng, 5, 3.0, 1.0))
     np.testing.assert_allclose(free.extras["rail_force"], 0.0, atol=1e-9)  # N: sliders free
 

@@ -190,7 +190,8 @@ class LinearModel(KinematicModel):
         """Linear chain wrenches → rail forces and flexure stresses, see :meth:`chain_wrenches`."""
         F = self.chain_wrenches(poses, actuators)
         return {
-            "rail_force": -np.einsum("nia,ia->ni", F[:, :, :3], self.platform.directions),
+            # the chain carries F_i down to its slider: the force it exerts on the slider
+            "rail_force": np.einsum("nia,ia->ni", F[:, :, :3], self.platform.directions),
             "flexure_stress": self._flexure_stress(F),
         }
 
