@@ -35,7 +35,7 @@ def _optional_commands():
     import importlib
     import importlib.util
 
-    names = ("fea", "trajectory", "check", "workspace")
+    names = ("fea", "trajectory", "check", "workspace", "reproduce")
     return [
         importlib.import_module(f"elastokin.cli.{n}")
         for n in names

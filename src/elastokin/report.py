@@ -1,0 +1,367 @@
+"""Figures and the self-contained HTML report of ``elastokin reproduce``.
+
+:func:`write_report` takes the data of :func:`elastokin.reproduce.reproduce` and writes into a
+directory: ``report.html`` (figures embedded, opens offline), each figure as PNG and SVG, every
+number as ``results.json`` and the tables as CSV.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .reproduce import HIGHLIGHT_UM
+
+COLUMN_LABELS = {
+    "paper_elastokinematic": "paper, elastokinematic",
+    "paper_fea": "paper, FEA (ANSYS, small deflection)",
+    "linear": "LinearModel (c_s = 150.25 mm/N)",
+    "linear_free_sliders": "LinearModel (c_s = ∞)",
+    "rigid": "RigidModel",
+    "nonlinear_equilibrium": "NonlinearModel, equilibrium IK",
+    "nonlinear_free_sliders": "NonlinearModel, free-sliders IK",
+    "calculix_linear": "CalculiX, linear",
+    "calculix_nlgeom": "CalculiX, NLGEOM",
+}
+LEG_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+# -------------------------------------------------------------------------------------------
+# figures (each returns (name, figure, caption))
+# -------------------------------------------------------------------------------------------
+def figure_table2(results):
+    plt = _plt()
+    rows = results["table2"]
+    ref_name = "calculix_nlgeom" if "calculix_nlgeom" in rows[0] else "nonlinear_free_sliders"
+    cols = [c for c in COLUMN_LABELS if c in rows[0] and c != ref_name]
+    fig, ax = plt.subplots(figsize=(9, 4.2))
+    width = 0.8 / len(cols)
+    for j, c in enumerate(cols):
+        dev = [1e3 * np.abs(np.subtract(r[c], r[ref_name])).max() for r in rows]
+        ax.bar(np.arange(5) + (j - len(cols) / 2) * width, np.maximum(dev, 1e-4), width, label=COLUMN_LABELS[c])
+    ax.set_yscale("log")
+    ax.axhline(HIGHLIGHT_UM, color="k", lw=0.8, ls="--")
+    ax.set_xticks(range(5), ["x=6", "y=6", "z=6", "(3,3,3) mm", "(3°,3°,3°)"])
+    ax.set_ylabel(f"max |Δs| vs {COLUMN_LABELS[ref_name]} [µm]")
+    ax.set_xlabel("Table II pose")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    caption = (f"Table II: largest deviation of each model's six actuator inputs from the large-deflection "
+               f"reference ({COLUMN_LABELS[ref_name]}), µm, log scale; dashed line {HIGHLIGHT_UM:g} µm.")
+    return "table2_deviation", fig, caption
+
+
+def figure_forward_check(results):
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, entry in zip(axes, results["forward_check"]):
+        throughs = list(entry["error_um"])
+        names = list(entry["inputs"])
+        width = 0.8 / len(throughs)
+        for j, t in enumerate(throughs):
+            vals = [max(entry["error_um"][t][n], 1e-4) for n in names]
+            ax.bar(np.arange(len(names)) + (j - len(throughs) / 2 + 0.5) * width, vals, width, label=t.replace("_", " "))
+        ax.set_yscale("log")
+        ax.set_xticks(range(len(names)), [COLUMN_LABELS[n].replace(", ", "\n", 1) for n in names], fontsize=6)
+        ax.set_title(f"commanded {entry['axis']} = 6 mm")
+        ax.set_ylabel("position error of P reached [µm]")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    caption = ("Forward check (paper Figs. 6–7): the inputs each model computes for x = 6 mm and y = 6 mm, "
+               "driven through a forward analysis (sliders held, platform free); bars: distance of the "
+               "reached P from the commanded one, µm, log scale.")
+    return "forward_check", fig, caption
+
+
+def figure_circle_track(results):
+    plt = _plt()
+    c = results["circle"]
+    cmd = np.array(c["commanded"])
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    ax.plot(cmd[:, 0], cmd[:, 1], "k-", lw=1, label="commanded (r = 6 mm)")
+    scale = 100.0
+    for name, colour in (("linear", "C3"), ("nonlinear", "C0")):
+        err = np.array(c["reached"][name]) - cmd
+        mag = cmd + scale * err
+        ax.plot(*np.vstack([mag, mag[:1]]).T, color=colour, lw=1.2,
+                label=f"{name} inputs, error ×{scale:g}")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    caption = (f"Circular track (paper Fig. 8): {len(cmd)} points on a 6 mm circle; the track the nonlinear "
+               f"platform model reaches with each model's inputs, errors magnified ×{scale:g}.")
+    return "circle_track", fig, caption
+
+
+def figure_circle_errors(results):
+    plt = _plt()
+    c = results["circle"]
+    angle = np.array(c["angle_deg"])
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for ax, axis in zip(axes, "xy"):
+        for name, colour in (("linear", "C3"), ("nonlinear", "C0")):
+            e = np.array(c["error_um"][name][axis])
+            ax.plot(angle, e, color=colour, label=f"{name} inputs (max {np.abs(e).max():.3g} µm)")
+            fea = (c.get("calculix_nlgeom") or {}).get(name)
+            if fea:
+                ax.plot(fea["angle_deg"], fea[f"{axis}_um"], "o", color=colour, mfc="none",
+                        label=f"{name} inputs, CalculiX NLGEOM (max {fea['max_error_um'][axis]:.3g} µm)")
+        paper_max = c["paper_max_error_um"]["elastokinematic"][axis]
+        ax.axhspan(-paper_max, paper_max, color="0.9", zorder=0, label=f"paper's max ±{paper_max} µm")
+        ax.set_ylabel(f"{axis} track error [µm]")
+        ax.legend(fontsize=7)
+    axes[1].set_xlabel("angle on the circle [deg]")
+    fig.tight_layout()
+    caption = ("Track errors in x and y (paper Fig. 9) against the angle on the circle, µm: the linear and the "
+               "nonlinear model's inputs driven through the nonlinear forward model (lines) and CalculiX NLGEOM "
+               "(circles, where run); shaded, the paper's reported maxima for its model.")
+    return "circle_errors", fig, caption
+
+
+def figure_experiment(results):
+    plt = _plt()
+    rows = results["experiment"]
+    names = list(rows[0]["error_um"])
+    fig, ax = plt.subplots(figsize=(9, 4))
+    width = 0.8 / (len(names) + 1)
+    x = np.arange(len(rows))
+    ax.bar(x - 0.4 + width / 2, [r["paper_error_um"] for r in rows], width, color="k", label="paper, measured")
+    for j, n in enumerate(names):
+        ax.bar(x - 0.4 + (j + 1.5) * width, [r["error_um"][n] for r in rows], width, label=COLUMN_LABELS[n])
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xticks(x, [f"{r['axis']} = {r['commanded']:g} mm" for r in rows])
+    ax.set_ylabel("interferometer reading − commanded [µm]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    caption = ("Experiment (paper Figs. 13–16): commanded moves along x and y; the displacement along the "
+               "commanded axis that each model's inputs produce on the nonlinear platform, minus the command "
+               "(µm), beside the paper's laser-interferometer measurements.")
+    return "experiment", fig, caption
+
+
+def figure_stresses(results):
+    plt = _plt()
+    st = results["stresses"]
+    angle = np.array(st["angle_deg"])
+    vm = np.array(st["max_von_mises_MPa"])
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for i in range(6):
+        ax.plot(angle, vm[:, i, 0], color=LEG_COLOURS[i], label=f"leg {i + 1} lower")
+        ax.plot(angle, vm[:, i, 1], color=LEG_COLOURS[i], ls="--", label=f"leg {i + 1} upper")
+    ax.set_xlabel("angle on the circle [deg]")
+    ax.set_ylabel("max von Mises stress [MPa]")
+    ax.legend(fontsize=6, ncol=3)
+    fig.tight_layout()
+    caption = ("Flexure stresses along the 6 mm circle with the nonlinear model's inputs: the largest von Mises "
+               "stress on each flexure's surface (axial + bending normal stress with torsion shear), MPa.")
+    return "stresses", fig, caption
+
+
+def figure_platform(results, platform):
+    plt = _plt()
+    from .models import RigidModel
+
+    fig = plt.figure(figsize=(6.5, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    rigid = RigidModel(platform)
+    pose = np.array([6.0, 0, 0, 0, 0, 0])
+    s = np.array(results["table2"][0]["nonlinear_equilibrium"])
+    for label, q, act, style in (("home", np.zeros(6), np.zeros(6), "-"), ("x = 6 mm", pose, s, ":")):
+        upper = rigid.upper_joints(q)[0]
+        lower = platform.base_joints + act[:, None] * platform.directions
+        for i in range(6):
+            ax.plot(*np.c_[lower[i], upper[i]], style, color=LEG_COLOURS[i], lw=2 if style == "-" else 1.2)
+            if style == "-":
+                ax.text(*lower[i], f" {i + 1}", color=LEG_COLOURS[i])
+                ax.plot(*np.c_[lower[i] - 12 * platform.directions[i], lower[i] + 12 * platform.directions[i]],
+                        color="0.6", lw=4, alpha=0.5)
+        ring = np.vstack([upper, upper[:1]])
+        ax.plot(*ring.T, style, color="k")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_zlabel("z [mm]")
+    ax.set_box_aspect((1, 1, 0.5))
+    fig.tight_layout()
+    caption = ("The platform (base frame, mm): legs at home (solid, numbered at their sliders; grey bars the "
+               "±12 mm rails) and at x = 6 mm with the nonlinear model's inputs (dotted), legs drawn as "
+               "straight lines between their joints.")
+    return "platform", fig, caption
+
+
+# -------------------------------------------------------------------------------------------
+# writing
+# -------------------------------------------------------------------------------------------
+def write_report(results: dict, out_dir, platform) -> Path:
+    """Write report.html, figures (PNG, SVG), results.json and CSV tables into ``out_dir``."""
+    plt = _plt()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(results, indent=1, default=_json))
+    _write_csvs(results, out)
+    figures = []
+    for make in (figure_table2, figure_forward_check, figure_circle_track, figure_circle_errors,
+                 figure_experiment, figure_stresses):
+        figures.append(make(results))
+    figures.append(figure_platform(results, platform))
+    embedded = {}
+    for name, fig, caption in figures:
+        fig.savefig(out / f"{name}.png", dpi=130)
+        fig.savefig(out / f"{name}.svg")
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
+        plt.close(fig)
+        embedded[name] = (base64.b64encode(buf.getvalue()).decode(), caption)
+    path = out / "report.html"
+    path.write_text(_html(results, embedded), encoding="utf-8")
+    return path
+
+
+def _json(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(type(x))
+
+
+def _write_csvs(results, out):
+    with open(out / "table2.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        cols = [c for c in COLUMN_LABELS if c in results["table2"][0]]
+        w.writerow(["x_mm", "y_mm", "z_mm", "rx_deg", "ry_deg", "rz_deg", "column"] + [f"s{i}_mm" for i in range(1, 7)])
+        for r in results["table2"]:
+            for c in cols:
+                w.writerow(r["pose"] + [c] + [f"{v:.9f}" for v in r[c]])
+    c = results["circle"]
+    with open(out / "circle.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["angle_deg", "x_cmd_mm", "y_cmd_mm"] + [f"{m}_{a}_error_um" for m in c["error_um"] for a in "xy"])
+        for k, a in enumerate(c["angle_deg"]):
+            w.writerow([a, *c["commanded"][k]] + [f"{c['error_um'][m][ax][k]:.6f}" for m in c["error_um"] for ax in "xy"])
+
+
+def _h(x) -> str:
+    return html.escape(str(x))
+
+
+def _table2_html(results) -> str:
+    rows = results["table2"]
+    cols = [c for c in COLUMN_LABELS if c in rows[0]]
+    refs = [("paper_fea", "vs the paper's FEA column")]
+    refs.append(("calculix_nlgeom", "vs CalculiX NLGEOM") if "calculix_nlgeom" in rows[0]
+                else ("nonlinear_free_sliders", "vs NonlinearModel free-sliders (no FEA in --quick)"))
+    parts = []
+    for k, r in enumerate(rows):
+        pose = ", ".join(f"{v:g}" for v in r["pose"])
+        parts.append(f"<h3>pose ({pose}) mm, deg</h3><table><tr><th>column</th>"
+                     + "".join(f"<th>s{i} [mm]</th>" for i in range(1, 7))
+                     + "".join(f"<th>max |Δ| {_h(t)} [µm]</th>" for _, t in refs) + "</tr>")
+        for c in cols:
+            cells = "".join(f"<td>{v:.5f}</td>" for v in r[c])
+            for ref, _ in refs:
+                dev = 1e3 * float(np.abs(np.subtract(r[c], r[ref])).max())
+                cls = ' class="hi"' if dev > HIGHLIGHT_UM else ""
+                cells += f"<td{cls}>{dev:.3f}</td>"
+            parts.append(f"<tr><td>{_h(COLUMN_LABELS[c])}</td>{cells}</tr>")
+        parts.append("</table>")
+    return "\n".join(parts)
+
+
+def _forward_html(results) -> str:
+    parts = []
+    for e in results["forward_check"]:
+        throughs = list(e["reached"])
+        parts.append(f"<h3>commanded {e['axis']} = 6 mm — paper: FEA inputs reach {e['paper']['fea_inputs']} mm, "
+                     f"elastokinematic inputs {e['paper']['elastokinematic_inputs']} mm</h3>")
+        parts.append("<table><tr><th>inputs from</th>" + "".join(
+            f"<th>{_h(t)}: {e['axis']} reached [mm]</th><th>error [µm]</th>" for t in throughs) + "</tr>")
+        k = "xy".index(e["axis"])
+        for n in e["inputs"]:
+            cells = ""
+            for t in throughs:
+                err = e["error_um"][t][n]
+                cls = ' class="hi"' if err > HIGHLIGHT_UM else ""
+                cells += f"<td>{e['reached'][t][n][k]:.6f}</td><td{cls}>{err:.3f}</td>"
+            parts.append(f"<tr><td>{_h(COLUMN_LABELS[n])}</td>{cells}</tr>")
+        parts.append("</table>")
+    return "\n".join(parts)
+
+
+def _experiment_html(results) -> str:
+    rows = results["experiment"]
+    names = list(rows[0]["readings_mm"])
+    head = "<tr><th>move</th><th>paper measured [mm]</th>" + "".join(f"<th>{_h(COLUMN_LABELS[n])} [mm]</th>" for n in names) + "</tr>"
+    body = "".join(
+        f"<tr><td>{r['axis']} = {r['commanded']:g} mm</td><td>{r['paper_measured']:.6f}</td>"
+        + "".join(f"<td>{r['readings_mm'][n]:.6f}</td>" for n in names) + "</tr>" for r in rows)
+    return f"<table>{head}{body}</table>"
+
+
+def _stiffness_html(results) -> str:
+    K = np.array(results["stiffness"]["platform"])
+    labels = ["x", "y", "z", "rx", "ry", "rz"]
+    head = "<tr><th></th>" + "".join(f"<th>{l}</th>" for l in labels) + "</tr>"
+    body = "".join(f"<tr><th>{labels[i]}</th>" + "".join(f"<td>{v:.4e}</td>" for v in K[i]) + "</tr>" for i in range(6))
+    legs = ", ".join(f"{a:.1f}" for a in results["stiffness"]["leg_axial_N_per_mm"])
+    return (f"<table>{head}{body}</table><p>Units: {_h(results['stiffness']['units'])}. Sliders locked, at home, "
+            f"linear model. Leg axial stiffness: {legs} N/mm.</p>")
+
+
+def _img(embedded, name) -> str:
+    data, caption = embedded[name]
+    return (f'<figure><img alt="{_h(name)}" src="data:image/png;base64,{data}">'
+            f"<figcaption>{_h(caption)}</figcaption></figure>")
+
+
+def _html(results, embedded) -> str:
+    c = results["circle"]
+    fea = results.get("fea")
+    if fea:
+        times = ", ".join(f"{k}: {v:.2f} s" for k, v in (fea.get("seconds_per_pose") or {}).items())
+        fea_note = (f"FEA: {_h(fea.get('solver_version', ''))}{' (cached results)' if fea.get('cached') else ''}"
+                    f"{'; seconds per pose — ' + _h(times) if times else ''}.")
+    else:
+        fea_note = "FEA: not run (--quick, no cached results); CalculiX columns are absent."
+    mx = c["max_error_um"]
+    paper_mx = c["paper_max_error_um"]["elastokinematic"]
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em;color:#222}"
+             "table{border-collapse:collapse;margin:0.5em 0;font-size:12px}td,th{border:1px solid #bbb;"
+             "padding:2px 6px;text-align:right}th{background:#eee}td.hi{background:#fdd;font-weight:bold}"
+             "figure{margin:1em 0}img{max-width:100%}figcaption{font-size:13px;color:#444}")
+    sections = [
+        f"<h1>elastokin — reproduction of Hou, Luo &amp; Zhang on platform {_h(results['platform'])}</h1>",
+        f"<p>{fea_note} Units: mm, degrees, µm for deviations, MPa. Deviations above {HIGHLIGHT_UM:g} µm are "
+        "highlighted. The paper's linear model is exact for its small-deflection FEA; the large-deflection "
+        "references show where it stops holding.</p>",
+        "<h2>1. Table II — inverse kinematics</h2>", _table2_html(results), _img(embedded, "table2_deviation"),
+        "<h2>2. Forward check (Figs. 6–7)</h2>", _forward_html(results), _img(embedded, "forward_check"),
+        "<h2>3. Circular track (Figs. 8–9)</h2>",
+        f"<p>Max track error through the nonlinear forward model: linear inputs x {mx['linear']['x']:.3f} µm, "
+        f"y {mx['linear']['y']:.3f} µm; nonlinear inputs x {mx['nonlinear']['x']:.2e} µm, y {mx['nonlinear']['y']:.2e} µm. "
+        f"The paper reports {paper_mx['x']} µm (x) and {paper_mx['y']} µm (y) for its model.</p>",
+        _img(embedded, "circle_track"), _img(embedded, "circle_errors"),
+        "<h2>4. Experiment (Figs. 13–16)</h2>", _experiment_html(results), _img(embedded, "experiment"),
+        "<h2>5. Flexure stresses and stiffness</h2>",
+        f"<p>Peak von Mises stress along the circle: {results['stresses']['peak_MPa']:.1f} MPa.</p>",
+        _img(embedded, "stresses"), _stiffness_html(results),
+        "<h2>6. The platform</h2>", _img(embedded, "platform"),
+    ]
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>elastokin reproduction</title>"
+            f"<style>{style}</style></head><body>{''.join(sections)}</body></html>")
