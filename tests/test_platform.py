@@ -58,11 +58,12 @@ def test_arrays_are_read_only(platform):
         platform.base_joints[0, 0] = 1.0
 
 
-def test_optional_strengths_load(tmp_path):
-    text = GOOD.replace("density = 8100.0  # kg/m^3", "density = 8100.0\nyield_strength = 1000.0")
-    p = ek.load_platform(_write(tmp_path, text))
-    assert p.material("beryllium_bronze").yield_strength == 1000.0
-    assert p.material("duralumin").yield_strength is None
+def test_strengths_are_optional(platform):
+    assert platform.material("beryllium_bronze").yield_strength == 1000.0
+    assert platform.material("duralumin").yield_strength is None
+    data = tomllib.loads(GOOD)
+    del data["materials"]["beryllium_bronze"]["yield_strength"]
+    assert ek.platform_from_dict(data).material("beryllium_bronze").yield_strength is None
 
 
 BAD = {

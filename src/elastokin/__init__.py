@@ -19,7 +19,31 @@ from .errors import (
     SolverError,
     UnreachablePoseError,
 )
-from .models import FKResult, IKResult, KinematicModel, LinearModel, PlatformStiffness, RigidModel
+from .models import (
+    FKResult, IKResult, KinematicModel, LinearModel, NonlinearModel, PlatformStiffness, RigidModel,
+)
+from .motion import (
+    CheckResult,
+    Frames,
+    MotionLimits,
+    Path,
+    Trajectory,
+    Transform,
+    Travel,
+    Workspace,
+    arc,
+    check,
+    circle,
+    line,
+    max_travel,
+    plan,
+    raster,
+    read_trajectory_csv,
+    spiral,
+    time_parametrize,
+    waypoints,
+)
+from .motion.workspace import workspace
 from .platform import (
     DEFAULT_PLATFORM,
     Leg,
@@ -33,11 +57,23 @@ from .platform import (
 
 __version__ = "0.1.0"
 
-MODELS = {cls.name: cls for cls in (RigidModel, LinearModel)}
+MODELS = {cls.name: cls for cls in (RigidModel, LinearModel, NonlinearModel)}
 
 __all__ = [
     "ConfigError", "ConvergenceError", "ElastokinError", "LimitError", "SolverError",
-    "UnreachablePoseError", "FKResult", "IKResult", "KinematicModel", "LinearModel",
+    "UnreachablePoseError", "FKResult", "IKResult", "KinematicModel", "LinearModel", "NonlinearModel",
     "PlatformStiffness", "RigidModel", "DEFAULT_PLATFORM", "Leg", "Material", "Platform",
     "Segment", "builtin_platforms", "load_platform", "platform_from_dict", "MODELS",
+    "CheckResult", "Frames", "MotionLimits", "Path", "Trajectory", "Transform", "Travel", "Workspace",
+    "arc", "check", "circle", "line", "max_travel", "plan", "raster", "read_trajectory_csv", "spiral",
+    "time_parametrize", "waypoints", "workspace",
 ]
+
+
+def __getattr__(name):
+    # ``ek.fea`` is imported on first use (it is heavier and optional).
+    if name == "fea":
+        import importlib
+
+        return importlib.import_module("elastokin.fea")
+    raise AttributeError(f"module 'elastokin' has no attribute {name!r}")

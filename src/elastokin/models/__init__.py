@@ -2,6 +2,7 @@
 
 from .base import FKResult, IKResult, KinematicModel
 from .linear import LinearModel, PlatformStiffness
+from .nonlinear import ChainSolution, NonlinearModel
 from .rigid import RigidModel
 
-__all__ = ["KinematicModel", "IKResult", "FKResult", "LinearModel", "PlatformStiffness", "RigidModel"]
+__all__ = ["KinematicModel", "IKResult", "FKResult", "LinearModel", "PlatformStiffness", "RigidModel", "NonlinearModel", "ChainSolution"]

@@ -26,9 +26,10 @@ variations ``(δr, δθ)`` (``δR = [δθ]× R``) with respect to the six base u
     δr' = (δn·d3 + n·(δθ × d3)) / EA · d3 + (1 + ε) δθ × d3
     δθ' = R C⁻¹ Rᵀ (δm + m × δθ)
 
-Discretisation: classical 4th-order Runge–Kutta on ``(r, R, δr, δθ)`` with a fixed number
+Discretisation: an explicit Runge–Kutta method (default Butcher's 6th order, or the classical
+4th order) on ``(r, R, δr, δθ)`` with a fixed number
 of equal steps per segment (the solution is smooth inside a segment and only its derivatives
-jump at the segment ends, where a step always ends), so the error falls as ``h⁴``.
+jump at the segment ends, where a step always ends), so the error falls as ``h⁶`` (``h⁴``).
 This module is the single source of truth for the chain mechanics; the platform solvers in
 :mod:`elastokin.models.nonlinear` call it.
 
@@ -43,6 +44,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from ._linalg import lu_factor, lu_solve  # noqa: F401  (re-exported for the solvers)
 
 #: Columns of the per-segment property table ``seg[j]``.
 SEG_LENGTH, SEG_EA, SEG_EI, SEG_GJ, SEG_RADIUS = 0, 1, 2, 3, 4
@@ -159,8 +162,33 @@ def _von_mises(y, n, m0, r0, area, section_modulus):
     return math.sqrt(sigma * sigma + 3.0 * tau * tau)
 
 
+#: Explicit Runge–Kutta tableaux ``(A, b)`` (the ODE is autonomous, so ``c`` is not needed).
+#: "rk4": the classical 4th-order method.  "rk6": Butcher's 7-stage 6th-order method
+#: (J. C. Butcher, J. Austral. Math. Soc. 4 (1964) 179–194), the default.
+TABLEAUX = {
+    "rk4": (
+        np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0]]),
+        np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),
+    ),
+    "rk6": (
+        np.array([
+            [0, 0, 0, 0, 0, 0, 0],
+            [1 / 3, 0, 0, 0, 0, 0, 0],
+            [0, 2 / 3, 0, 0, 0, 0, 0],
+            [1 / 12, 1 / 3, -1 / 12, 0, 0, 0, 0],
+            [-1 / 16, 9 / 8, -3 / 16, -3 / 8, 0, 0, 0],
+            [0, 9 / 8, -3 / 8, -3 / 4, 1 / 2, 0, 0],
+            [9 / 44, -9 / 11, 63 / 44, 18 / 11, 0, -16 / 11, 0],
+        ]),
+        np.array([11 / 120, 0, 27 / 40, 27 / 40, -4 / 15, -4 / 15, 11 / 120]),
+    ),
+}
+#: Order of accuracy of each tableau.
+ORDERS = {"rk4": 4, "rk6": 6}
+
+
 @njit(cache=True)
-def integrate_chain(r0, R0, n, m0, seg, steps, ncol, y, work, stress):
+def integrate_chain(r0, R0, n, m0, seg, steps, ncol, y, work, stress, rkA, rkb, want_stress=False):
     """Integrate one chain from its lower clamp to its upper end.
 
     Parameters
@@ -174,17 +202,23 @@ def integrate_chain(r0, R0, n, m0, seg, steps, ncol, y, work, stress):
     seg : ndarray, shape (3, N_SEG_PROPS)
         Per segment: length (mm), EA (N), EI (N·mm²), GJ (N·mm²), radius (mm).
     steps : ndarray of int, shape (3,)
-        Runge–Kutta steps per segment.
+        Runge–Kutta steps per segment (equal steps; a step always ends at a segment end).
     ncol : int
         0 (state only) or 6 (state and the variations w.r.t. ``(n, m0)``).
     y : ndarray, shape (N_STATE,)
         Output: state at the upper end (see module docstring).
-    work : ndarray, shape (5, N_STATE)
+    work : ndarray, shape (8, N_STATE)
         Scratch.
     stress : ndarray, shape (2,)
-        Output: max von Mises stress (MPa) over the nodes of the lower and upper flexures.
+        Output: max von Mises stress (MPa) over the step nodes of the lower and upper flexures.
+    rkA, rkb : ndarray
+        Butcher tableau (see ``TABLEAUX``); the steps are coded with these coefficients as
+        literals (``_step_rk6``, ``_step_rk4``), selected by the number of stages.
+    want_stress : bool
+        Track the flexure stresses (off inside Newton iterations).
     """
     nst = 12 + 6 * ncol
+    ns = rkb.shape[0]
     for a in range(N_STATE):
         y[a] = 0.0
     y[0] = r0[0]
@@ -193,11 +227,6 @@ def integrate_chain(r0, R0, n, m0, seg, steps, ncol, y, work, stress):
     for a in range(3):
         for b in range(3):
             y[3 + 3 * a + b] = R0[a, b]
-    k1 = work[0]
-    k2 = work[1]
-    k3 = work[2]
-    k4 = work[3]
-    yt = work[4]
     stress[0] = 0.0
     stress[1] = 0.0
     for j in range(3):
@@ -213,29 +242,68 @@ def integrate_chain(r0, R0, n, m0, seg, steps, ncol, y, work, stress):
             sidx = 0
         elif j == 2:
             sidx = 1
-        if sidx >= 0:
+        if sidx >= 0 and want_stress:
             vm = _von_mises(y, n, m0, r0, area, W)
             if vm > stress[sidx]:
                 stress[sidx] = vm
         nsteps = steps[j]
         h = L / nsteps
         for _ in range(nsteps):
-            _rhs(y, k1, n, m0, r0, EA, cb, ct, ncol)
-            for a in range(nst):
-                yt[a] = y[a] + 0.5 * h * k1[a]
-            _rhs(yt, k2, n, m0, r0, EA, cb, ct, ncol)
-            for a in range(nst):
-                yt[a] = y[a] + 0.5 * h * k2[a]
-            _rhs(yt, k3, n, m0, r0, EA, cb, ct, ncol)
-            for a in range(nst):
-                yt[a] = y[a] + h * k3[a]
-            _rhs(yt, k4, n, m0, r0, EA, cb, ct, ncol)
-            for a in range(nst):
-                y[a] += h / 6.0 * (k1[a] + 2.0 * (k2[a] + k3[a]) + k4[a])
-            if sidx >= 0:
+            if ns == 7:
+                _step_rk6(y, h, work, nst, n, m0, r0, EA, cb, ct, ncol)
+            else:
+                _step_rk4(y, h, work, nst, n, m0, r0, EA, cb, ct, ncol)
+            if sidx >= 0 and want_stress:
                 vm = _von_mises(y, n, m0, r0, area, W)
                 if vm > stress[sidx]:
                     stress[sidx] = vm
+
+
+@njit(cache=True)
+def _step_rk4(y, h, K, nst, n, m0, r0, EA, cb, ct, ncol):
+    """One classical RK4 step (coefficients as literals, the ``"rk4"`` tableau)."""
+    yt = K[7]
+    _rhs(y, K[0], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        yt[a] = y[a] + 0.5 * h * K[0, a]
+    _rhs(yt, K[1], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        yt[a] = y[a] + 0.5 * h * K[1, a]
+    _rhs(yt, K[2], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        yt[a] = y[a] + h * K[2, a]
+    _rhs(yt, K[3], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        y[a] += h / 6.0 * (K[0, a] + 2.0 * (K[1, a] + K[2, a]) + K[3, a])
+
+
+@njit(cache=True)
+def _step_rk6(y, h, K, nst, n, m0, r0, EA, cb, ct, ncol):
+    """One step of Butcher's 7-stage 6th-order method (the ``"rk6"`` tableau, as literals)."""
+    yt = K[7]
+    _rhs(y, K[0], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        yt[a] = y[a] + h * (K[0, a] / 3.0)
+    _rhs(yt, K[1], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        yt[a] = y[a] + h * (2.0 / 3.0 * K[1, a])
+    _rhs(yt, K[2], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        yt[a] = y[a] + h * (K[0, a] / 12.0 + K[1, a] / 3.0 - K[2, a] / 12.0)
+    _rhs(yt, K[3], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        yt[a] = y[a] + h * (-K[0, a] / 16.0 + 9.0 / 8.0 * K[1, a] - 3.0 / 16.0 * K[2, a] - 3.0 / 8.0 * K[3, a])
+    _rhs(yt, K[4], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        yt[a] = y[a] + h * (9.0 / 8.0 * K[1, a] - 3.0 / 8.0 * K[2, a] - 0.75 * K[3, a] + 0.5 * K[4, a])
+    _rhs(yt, K[5], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        yt[a] = y[a] + h * (9.0 / 44.0 * K[0, a] - 9.0 / 11.0 * K[1, a] + 63.0 / 44.0 * K[2, a]
+                            + 18.0 / 11.0 * K[3, a] - 16.0 / 11.0 * K[5, a])
+    _rhs(yt, K[6], n, m0, r0, EA, cb, ct, ncol)
+    for a in range(nst):
+        y[a] += h * (11.0 / 120.0 * (K[0, a] + K[6, a]) + 27.0 / 40.0 * (K[2, a] + K[3, a])
+                     - 4.0 / 15.0 * (K[4, a] + K[5, a]))
 
 
 @njit(cache=True)
@@ -267,7 +335,7 @@ def closure(y, P_target, R_target, ncol, g, J, MAt):
     g[5] = 0.5 * (A[1, 0] - A[0, 1])
     gmax = 0.0
     for a in range(6):
-        if abs(g[a]) > gmax:
+        if not (abs(g[a]) <= gmax):  # NaN-safe: a NaN residual makes gmax NaN
             gmax = abs(g[a])
     if ncol == 0:
         return gmax
@@ -288,62 +356,3 @@ def closure(y, P_target, R_target, ncol, g, J, MAt):
                 A[a, 0] * t0 + A[a, 1] * t1 + A[a, 2] * t2
             )
     return gmax
-
-
-@njit(cache=True)
-def lu_factor(A, piv, n):
-    """In-place LU with partial pivoting of ``A[:n, :n]``; returns the smallest |pivot| / max|A|."""
-    amax = 0.0
-    for i in range(n):
-        for j in range(n):
-            if abs(A[i, j]) > amax:
-                amax = abs(A[i, j])
-    if not amax > 0.0:
-        return 0.0
-    pmin = np.inf
-    for k in range(n):
-        p = k
-        big = abs(A[k, k])
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > big:
-                big = abs(A[i, k])
-                p = i
-        piv[k] = p
-        if p != k:
-            for j in range(n):
-                tmp = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = tmp
-        if big / amax < pmin:
-            pmin = big / amax
-        if big == 0.0:
-            return 0.0
-        inv = 1.0 / A[k, k]
-        for i in range(k + 1, n):
-            A[i, k] *= inv
-            f = A[i, k]
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    A[i, j] -= f * A[k, j]
-    return pmin
-
-
-@njit(cache=True)
-def lu_solve(LU, piv, b, n):
-    """Solve in place ``A x = b`` (``b[:n]``) with the factors of :func:`lu_factor`."""
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            tmp = b[k]
-            b[k] = b[p]
-            b[p] = tmp
-    for i in range(n):
-        s = b[i]
-        for j in range(i):
-            s -= LU[i, j] * b[j]
-        b[i] = s
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, n):
-            s -= LU[i, j] * b[j]
-        b[i] = s / LU[i, i]

@@ -25,7 +25,7 @@ without it, or a model without stresses, makes the stress check *not set*, said 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -91,7 +91,7 @@ class Violation:
         )
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class CheckResult:
     """Every limit evaluated on a batch of poses (design data never changes; this is a result).
 
@@ -142,6 +142,10 @@ class CheckResult:
     stress: np.ndarray | None = None
     allowable: np.ndarray | None = None
     safety_factor: float = DEFAULT_SAFETY_FACTOR
+
+    def __repr__(self) -> str:
+        return (f"CheckResult(model={self.model!r}, poses={self.status.size}, "
+                f"violating={int((~self.ok).sum())}, checked={self.checked})")
 
     # -- masks ------------------------------------------------------------------------------
     @cached_property
@@ -206,21 +210,18 @@ class CheckResult:
     @cached_property
     def violations(self) -> tuple:
         """Every violation, by sample then by :data:`CONSTRAINTS` order."""
-        flat = {k: v.reshape(-1) for k, v in self.violated.items()}
-        any_bad = np.zeros(self.status.size, dtype=bool)
-        for v in flat.values():
-            any_bad |= v
-        out = []
-        for k in np.flatnonzero(any_bad):
-            for name in CONSTRAINTS:
-                if name in flat and flat[name][k]:
-                    out.append(self._violation(int(k), name))
-        return tuple(out)
+        return tuple(v for k in np.flatnonzero(~self.ok.reshape(-1)) for v in self.violations_at(int(k)))
 
     @property
     def first_violation(self) -> Violation | None:
-        v = self.violations
-        return v[0] if v else None
+        """The first violation of the first violating sample (without building the others)."""
+        bad = np.flatnonzero(~self.ok.reshape(-1))
+        return self.violations_at(int(bad[0]))[0] if bad.size else None
+
+    def violations_at(self, k: int) -> tuple:
+        """Every violation at sample ``k`` (flat index), in :data:`CONSTRAINTS` order."""
+        return tuple(self._violation(k, name) for name in CONSTRAINTS
+                     if name in self.violated and self.violated[name].reshape(-1)[k])
 
     def _violation(self, k, name) -> Violation:
         t = None if self.times is None else float(self.times[k])
@@ -304,8 +305,8 @@ def flexure_allowables(platform: Platform, allowable: str = "yield", safety_fact
             else:
                 allow[i, e] = strength / safety_factor
     notes = [
-        f"stress limit not set for flexures {', '.join(where)}: material {name!r} has no {key}; "
-        f"add '{key} = ... # MPa' to [materials.{name}] in the platform file"
+        f"stress limit not set for {'every flexure' if len(where) == 12 else 'flexures ' + ', '.join(where)}: "
+        f"material {name!r} has no {key}; add '{key} = ... # MPa' to [materials.{name}] in the platform file"
         for name, where in missing.items()
     ]
     return allow, notes
@@ -402,7 +403,8 @@ def check(
 
     # actuator velocity
     if vmax is None:
-        notes.append("actuator velocity limit not set (pass actuator_velocity in mm/s with times)")
+        if t is not None:
+            notes.append("actuator velocity limit not set (pass actuator_velocity, mm/s)")
     elif n < 2:
         notes.append("actuator velocity not checked: a trajectory needs at least two samples")
     else:

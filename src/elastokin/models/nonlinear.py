@@ -1,0 +1,1020 @@
+"""The geometrically nonlinear elastokinematic model: exact Kirchhoff rods, rigid platform.
+
+Each chain (lower flexure, rod, upper flexure) is a geometrically exact, extensible
+Euler–Bernoulli/Kirchhoff rod — axial stretch, bending and torsion, finite rotations, **no
+shear** (as in the FEA references: OpenSees corotational ``elasticBeamColumn``, CalculiX B32R).
+Its lower end is clamped to the slider at ``B_i + s_i e_i`` with the section normal along the
+home leg axis; its upper end is clamped to the rigid platform at the upper joint, with the
+same clamp orientation carried by the platform rotation.  Kernel: :mod:`._rod`.
+
+Unknowns and equations
+----------------------
+Per chain: ``λ_i = (n_i, m0_i)`` the force and moment at the lower clamp (6), with the six
+closure equations ``g_i = 0`` (the integrated upper end meets the platform clamp).  Platform:
+six equilibrium equations ``Σ_i W_i(λ_i, s_i, q) + W_load(q) = 0``, exactly linear in λ.
+Newton's method solves all 42 together; the six chain blocks are eliminated first
+(``δλ_i = −J_i⁻¹(g_i + ∂g_i/∂(s_i, q)·δ)``), which is the per-chain tangent composed with
+the platform equilibrium, leaving a 6×6 system in the primary unknowns:
+
+* ``ik_mode="equilibrium"`` (default): primary unknowns ``s``; pose fixed.  The sliders are
+  position-controlled and the platform free: ``s`` puts the platform's static equilibrium
+  under the chains and the load exactly at the requested pose.
+* ``ik_mode="free-sliders"`` (the paper's FEA definition): platform held at the pose, each
+  slider free along its rail: per chain, 7 unknowns ``(λ_i, s_i)`` with ``g_i = 0`` and a
+  zero rail force ``n_i · e_i = 0``.  The held platform carries a residual wrench
+  (``extras["platform_wrench"]``); loads on the platform do not enter.
+* forward: primary unknowns the pose ``q`` (platform position and a spatial rotation
+  increment), ``s`` fixed.
+
+Robustness: a pose is first tried by Newton from the start point; if Newton fails it is
+approached by continuation — the pose (or inputs) and the load stepped from the start point
+in 2, 4, 8, … sub-steps up to ``max_substeps``.  Along a batch, each pose starts from the
+previous solution when that one converged and is nearer than home (a batch is treated as a
+trajectory: consecutive poses close together make this fast, with chord steps reusing the last
+Jacobian); the first pose, one after a failure, or one nearer home than its predecessor starts
+from home (unloaded, where λ = 0 is exact), as does a pose whose warm start fails.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..errors import ConfigError
+from ..platform import Platform
+from ..transforms import frame_along
+from . import _rod
+from ._linalg import lu_factor, lu_solve
+from ._rod import N_SEG_PROPS, N_STATE, closure, integrate_chain
+from .base import KinematicModel
+
+IK_MODES = ("equilibrium", "free-sliders")
+
+#: Kernel status codes → model status strings.
+OK, NOT_CONVERGED, SINGULAR, UNREACHABLE = 0, 1, 2, 3
+_STATUS = {OK: "ok", NOT_CONVERGED: "not-converged", SINGULAR: "singular", UNREACHABLE: "unreachable"}
+_MODE_EQ, _MODE_FREE, _MODE_FK = 0, 1, 2
+
+#: A Jacobian whose smallest LU pivot, relative to its largest entry, is below this is singular.
+SINGULAR_PIVOT = 1e-15
+#: A chord step (frozen Jacobian) must shrink the correction at least this much, else refresh.
+CHORD_RATE = 0.1
+#: A warm start begins with chord steps only when the new target is within this of the
+#: previous one (mm, deg).
+CHORD_REACH = 0.2
+#: Inside a solve, chord steps only once the Newton correction is below this (mm).
+CHORD_NEAR = 1e-3
+#: A Newton correction larger than this (mm, or mm at the joints for rotations) is divergence.
+MAX_STEP = 50.0
+#: Default Runge–Kutta steps per segment: lower flexure, rod, upper flexure (docs/nonlinear.md).
+DEFAULT_STEPS = (6, 1, 6)
+
+
+# -------------------------------------------------------------------------------------------
+# small numba helpers
+# -------------------------------------------------------------------------------------------
+@njit(cache=True)
+def _rot_from_angles(a, R):
+    """``R = Rz Ry Rx`` from fixed-axis angles in degrees (as transforms.rotation_matrix)."""
+    d = math.pi / 180.0
+    cx, sx = math.cos(a[0] * d), math.sin(a[0] * d)
+    cy, sy = math.cos(a[1] * d), math.sin(a[1] * d)
+    cz, sz = math.cos(a[2] * d), math.sin(a[2] * d)
+    R[0, 0] = cz * cy
+    R[0, 1] = cz * sy * sx - sz * cx
+    R[0, 2] = cz * sy * cx + sz * sx
+    R[1, 0] = sz * cy
+    R[1, 1] = sz * sy * sx + cz * cx
+    R[1, 2] = sz * sy * cx - cz * sx
+    R[2, 0] = -sy
+    R[2, 1] = cy * sx
+    R[2, 2] = cy * cx
+
+
+@njit(cache=True)
+def _angles_from_rot(R, out):
+    """Fixed-axis (rx, ry, rz) in degrees from ``R = Rz Ry Rx`` (|ry| < 90°)."""
+    d = 180.0 / math.pi
+    sy = -R[2, 0]
+    sy = min(1.0, max(-1.0, sy))
+    out[0] = math.atan2(R[2, 1], R[2, 2]) * d
+    out[1] = math.asin(sy) * d
+    out[2] = math.atan2(R[1, 0], R[0, 0]) * d
+
+
+@njit(cache=True)
+def _rotate_left(phi, R, tmp):
+    """``R ← exp([φ]×) R`` (Rodrigues)."""
+    th = math.sqrt(phi[0] ** 2 + phi[1] ** 2 + phi[2] ** 2)
+    if th < 1e-300:
+        return
+    kx, ky, kz = phi[0] / th, phi[1] / th, phi[2] / th
+    c, s = math.cos(th), math.sin(th)
+    v = 1.0 - c
+    E = np.empty((3, 3))
+    E[0, 0] = c + kx * kx * v
+    E[0, 1] = kx * ky * v - kz * s
+    E[0, 2] = kx * kz * v + ky * s
+    E[1, 0] = ky * kx * v + kz * s
+    E[1, 1] = c + ky * ky * v
+    E[1, 2] = ky * kz * v - kx * s
+    E[2, 0] = kz * kx * v - ky * s
+    E[2, 1] = kz * ky * v + kx * s
+    E[2, 2] = c + kz * kz * v
+    for a in range(3):
+        for b in range(3):
+            tmp[a, b] = E[a, 0] * R[0, b] + E[a, 1] * R[1, b] + E[a, 2] * R[2, b]
+    for a in range(3):
+        for b in range(3):
+            R[a, b] = tmp[a, b]
+
+
+@njit(cache=True)
+def _targets(i, t, Rp, p, home, R0, P, Rt, arm):
+    """Upper clamp of chain i: position ``P = home + t + Rp p_i``, frame ``Rt = Rp R0_i``."""
+    for a in range(3):
+        arm[a] = Rp[a, 0] * p[i, 0] + Rp[a, 1] * p[i, 1] + Rp[a, 2] * p[i, 2]
+        P[a] = home[a] + t[a] + arm[a]
+        for b in range(3):
+            Rt[a, b] = Rp[a, 0] * R0[i, 0, b] + Rp[a, 1] * R0[i, 1, b] + Rp[a, 2] * R0[i, 2, b]
+
+
+@njit(cache=True)
+def _equilibrium(lam, s, t, Rp, B, Edir, home, load, ls, Eres):
+    """Net wrench on the platform at P, base frame (N, N·mm): chains plus ``ls`` × load.
+
+    Chain i exerts ``[−n_i ; −(m0_i + (r0_i − P) × n_i)]`` (its base wrench carried to P:
+    with no load along the chain the wrench is the same at every section).  ``load`` rows:
+    0 the constant wrench at P (external + payload weight), 1 (force part) the payload
+    weight, 2 (first 3) the payload centre of mass in the platform frame.
+    """
+    wconst = load[0]
+    Fg = load[1]
+    com = load[2]
+    c0 = Rp[0, 0] * com[0] + Rp[0, 1] * com[1] + Rp[0, 2] * com[2]
+    c1 = Rp[1, 0] * com[0] + Rp[1, 1] * com[1] + Rp[1, 2] * com[2]
+    c2 = Rp[2, 0] * com[0] + Rp[2, 1] * com[1] + Rp[2, 2] * com[2]
+    for a in range(6):
+        Eres[a] = ls * wconst[a]
+    Eres[3] += ls * (c1 * Fg[2] - c2 * Fg[1])
+    Eres[4] += ls * (c2 * Fg[0] - c0 * Fg[2])
+    Eres[5] += ls * (c0 * Fg[1] - c1 * Fg[0])
+    for i in range(6):
+        d0 = B[i, 0] + s[i] * Edir[i, 0] - home[0] - t[0]
+        d1 = B[i, 1] + s[i] * Edir[i, 1] - home[1] - t[1]
+        d2 = B[i, 2] + s[i] * Edir[i, 2] - home[2] - t[2]
+        n0, n1, n2 = lam[i, 0], lam[i, 1], lam[i, 2]
+        Eres[0] -= n0
+        Eres[1] -= n1
+        Eres[2] -= n2
+        Eres[3] -= lam[i, 3] + d1 * n2 - d2 * n1
+        Eres[4] -= lam[i, 4] + d2 * n0 - d0 * n2
+        Eres[5] -= lam[i, 5] + d0 * n1 - d1 * n0
+    emax = 0.0
+    for a in range(6):
+        emax = max(emax, abs(Eres[a]))
+    return emax
+
+
+@njit(cache=True)
+def _nanmax(a, b):
+    """max(a, b) that propagates NaN (Python's max drops a NaN second argument)."""
+    return b if not (b <= a) else a
+
+
+@njit(cache=True)
+def _cross_into(a, b, out, sign):
+    out[0] += sign * (a[1] * b[2] - a[2] * b[1])
+    out[1] += sign * (a[2] * b[0] - a[0] * b[2])
+    out[2] += sign * (a[0] * b[1] - a[1] * b[0])
+
+
+@njit(cache=True)
+def _make_ws():
+    return (
+        np.zeros(N_STATE),  # 0 y
+        np.zeros((8, N_STATE)),  # 1 work (stages + 1)
+        np.zeros(2),  # 2 stress
+        np.zeros(6),  # 3 g
+        np.zeros((6, 6)),  # 4 J
+        np.zeros((3, 3)),  # 5 MAt
+        np.zeros(7, dtype=np.int64),  # 6 piv
+        np.zeros((6, 6)),  # 7 U (per chain J^-1 g)
+        np.zeros((6, 6, 6)),  # 8 V (per chain J^-1 G, or J^-1 c in column 0)
+        np.zeros((7, 7)),  # 9 H
+        np.zeros(7),  # 10 rhs
+        np.zeros(3),  # 11 P
+        np.zeros((3, 3)),  # 12 Rt
+        np.zeros(3),  # 13 r0
+        np.zeros(6),  # 14 Eres
+        np.zeros(3),  # 15 arm
+        np.zeros((3, 3)),  # 16 tmp
+        np.zeros((6, 6, 6)),  # 17 JLU: per-chain LU factors of ∂g_i/∂λ_i (kept for chord steps)
+        np.zeros((6, 6), dtype=np.int64),  # 18 JPIV
+        np.zeros((6, 7, 7)),  # 19 F7: per-chain 7×7 LU factors (free-sliders)
+        np.zeros((6, 7), dtype=np.int64),  # 20 F7PIV
+        np.zeros(1, dtype=np.int64),  # 21 jacobian valid (1) or not (0)
+    )
+
+
+# -------------------------------------------------------------------------------------------
+# Newton solvers (one point, fixed load scale)
+# -------------------------------------------------------------------------------------------
+@njit(cache=True)
+def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, ws):
+    """Sliders ``s`` and chain wrenches λ putting the free platform in equilibrium at (t, Rp).
+
+    Newton with the chain blocks eliminated; between Jacobian refreshes, chord steps reuse
+    the last factorisation (kept in ``ws`` across the poses of a batch) and cost a
+    state-only integration.  A chord step that contracts by less than ``CHORD_RATE``
+    triggers a refresh.
+    """
+    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    y, work, stress, g, J, MAt, piv, U, V, H, rhs, P, Rt, r0, Eres, arm, tmp, JLU, JPIV, F7, F7PIV, jac = ws
+    prev = np.inf
+    Pc = np.empty(3)
+    dvec = np.empty(3)
+    col = np.zeros(3)
+    for a in range(3):
+        Pc[a] = home[a] + t[a]
+    chord = jac[0] == 1
+    for it in range(1, maxit + 1):
+        _equilibrium(lam, s, t, Rp, B, Edir, home, load, ls, Eres)
+        for a in range(6):
+            rhs[a] = -Eres[a]
+            if not chord:
+                for b in range(6):
+                    H[a, b] = 0.0
+        gmax = 0.0
+        for i in range(6):
+            _targets(i, t, Rp, p, home, R0, P, Rt, arm)
+            for a in range(3):
+                r0[a] = B[i, a] + s[i] * Edir[i, a]
+                dvec[a] = r0[a] - Pc[a]
+            Ji = JLU[i]
+            if chord:
+                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 0, y, work, stress, rkA, rkb)
+                gmax = _nanmax(gmax, closure(y, P, Rt, 0, g, Ji, MAt))
+            else:
+                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 6, y, work, stress, rkA, rkb)
+                gmax = _nanmax(gmax, closure(y, P, Rt, 6, g, Ji, MAt))
+                if lu_factor(Ji, JPIV[i], 6) < SINGULAR_PIVOT:
+                    jac[0] = 0
+                    return SINGULAR, it, np.inf
+            for a in range(6):
+                U[i, a] = g[a]
+            lu_solve(Ji, JPIV[i], U[i], 6)
+            if not chord:
+                v = V[i, 0]
+                for a in range(3):
+                    v[a] = Edir[i, a]
+                    v[3 + a] = 0.0
+                lu_solve(Ji, JPIV[i], v, 6)
+                # column i of H: ∂E/∂s_i − D_i J⁻¹ c_i, with D_i x = −[x_n ; d × x_n + x_m]
+                col[:] = 0.0
+                _cross_into(dvec, v[0:3], col, 1.0)
+                _cross_into(Edir[i], lam[i, 0:3], col, -1.0)
+                for a in range(3):
+                    H[a, i] = v[a]
+                    H[3 + a, i] = col[a] + v[3 + a]
+            # rhs += D_i J⁻¹ g_i
+            col[:] = 0.0
+            _cross_into(dvec, U[i, 0:3], col, 1.0)
+            for a in range(3):
+                rhs[a] -= U[i, a]
+                rhs[3 + a] -= col[a] + U[i, 3 + a]
+        if not chord:
+            if lu_factor(H, piv, 6) < SINGULAR_PIVOT:
+                jac[0] = 0
+                return SINGULAR, it, np.inf
+            jac[0] = 1
+        lu_solve(H, piv, rhs, 6)
+        step = 0.0
+        for i in range(6):
+            ds = rhs[i]
+            s[i] += ds
+            if not (abs(ds) <= step):
+                step = abs(ds)
+            for a in range(6):
+                lam[i, a] -= U[i, a] + V[i, 0, a] * ds
+        if not (step < MAX_STEP):
+            jac[0] = 0
+            return NOT_CONVERGED, it, step
+        if step <= tol and gmax <= tol:
+            return OK, it, step
+        if not chord and it >= 6 and step > prev:
+            jac[0] = 0
+            return NOT_CONVERGED, it, step
+        # next: chord while it contracts well, else refresh the Jacobian
+        chord = step < CHORD_NEAR and ((not chord) or step < CHORD_RATE * prev)
+        prev = step
+    jac[0] = 0
+    return NOT_CONVERGED, maxit, prev
+
+
+@njit(cache=True)
+def _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, ws):
+    """Per chain: ``(λ_i, s_i)`` with the upper end at the held platform and zero rail force.
+
+    Newton on 7 unknowns per chain, with chord steps as in :func:`_newton_equilibrium_ik`.
+    """
+    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    y, work, stress, g, J, MAt, piv, U, V, H, rhs, P, Rt, r0, Eres, arm, tmp, JLU, JPIV, F7, F7PIV, jac = ws
+    total = 0
+    worst = 0.0
+    for i in range(6):
+        _targets(i, t, Rp, p, home, R0, P, Rt, arm)
+        prev = np.inf
+        done = False
+        chord = jac[0] == 1
+        M = F7[i]
+        for it in range(1, maxit + 1):
+            total += 1
+            for a in range(3):
+                r0[a] = B[i, a] + s[i] * Edir[i, a]
+            if chord:
+                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 0, y, work, stress, rkA, rkb)
+                gmax = closure(y, P, Rt, 0, g, J, MAt)
+            else:
+                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 6, y, work, stress, rkA, rkb)
+                gmax = closure(y, P, Rt, 6, g, J, MAt)
+                for a in range(6):
+                    for b in range(6):
+                        M[a, b] = J[a, b]
+                    M[a, 6] = 0.0
+                for a in range(3):
+                    M[a, 6] = Edir[i, a]  # ∂(r_tip)/∂s
+                    M[6, a] = Edir[i, a]  # ∂(n·e)/∂n
+                    M[6, 3 + a] = 0.0
+                M[6, 6] = 0.0
+                if lu_factor(M, F7PIV[i], 7) < SINGULAR_PIVOT:
+                    jac[0] = 0
+                    return SINGULAR, total, np.inf
+            for a in range(6):
+                rhs[a] = -g[a]
+            rhs[6] = -(lam[i, 0] * Edir[i, 0] + lam[i, 1] * Edir[i, 1] + lam[i, 2] * Edir[i, 2])
+            lu_solve(M, F7PIV[i], rhs, 7)
+            for a in range(6):
+                lam[i, a] += rhs[a]
+            s[i] += rhs[6]
+            step = abs(rhs[6])
+            if not (step < MAX_STEP):
+                jac[0] = 0
+                return NOT_CONVERGED, total, step
+            if step <= tol and gmax <= tol:
+                done = True
+                worst = max(worst, step)
+                break
+            if not chord and it >= 6 and step > prev:
+                jac[0] = 0
+                return NOT_CONVERGED, total, step
+            chord = step < CHORD_NEAR and ((not chord) or step < CHORD_RATE * prev)
+            prev = step
+        if not done:
+            jac[0] = 0
+            return NOT_CONVERGED, total, prev
+    jac[0] = 1
+    return OK, total, worst
+
+
+@njit(cache=True)
+def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, ws):
+    """Platform pose (t, Rp) and chain wrenches λ in equilibrium for fixed sliders ``s``.
+
+    Newton with the chain blocks eliminated, chord steps as in :func:`_newton_equilibrium_ik`.
+    """
+    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    y, work, stress, g, J, MAt, piv, U, V, H, rhs, P, Rt, r0, Eres, arm, tmp, JLU, JPIV, F7, F7PIV, jac = ws
+    prev = np.inf
+    Pc = np.empty(3)
+    dvec = np.empty(3)
+    G = np.zeros((6, 6))
+    col = np.zeros(3)
+    c = np.empty(3)
+    Fg = load[1]
+    com = load[2]
+    chord = jac[0] == 1
+    for it in range(1, maxit + 1):
+        for a in range(3):
+            Pc[a] = home[a] + t[a]
+        _equilibrium(lam, s, t, Rp, B, Edir, home, load, ls, Eres)
+        for a in range(6):
+            rhs[a] = -Eres[a]
+        if not chord:
+            # K = ∂E/∂q: −Σ[n_i]× on the translation, ls [Fg]×[Rp c]× on the rotation
+            for a in range(6):
+                for b in range(6):
+                    H[a, b] = 0.0
+            for a in range(3):
+                c[a] = Rp[a, 0] * com[0] + Rp[a, 1] * com[1] + Rp[a, 2] * com[2]
+            fc = Fg[0] * c[0] + Fg[1] * c[1] + Fg[2] * c[2]  # [F][c] = c Fᵀ − (F·c) I
+            for a in range(3):
+                for b in range(3):
+                    H[3 + a, 3 + b] = ls * (c[a] * Fg[b] - (fc if a == b else 0.0))
+        gmax = 0.0
+        for i in range(6):
+            _targets(i, t, Rp, p, home, R0, P, Rt, arm)
+            for a in range(3):
+                r0[a] = B[i, a] + s[i] * Edir[i, a]
+                dvec[a] = r0[a] - Pc[a]
+            Ji = JLU[i]
+            if chord:
+                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 0, y, work, stress, rkA, rkb)
+                gmax = _nanmax(gmax, closure(y, P, Rt, 0, g, Ji, MAt))
+            else:
+                n0, n1, n2 = lam[i, 0], lam[i, 1], lam[i, 2]
+                H[3, 1] += n2
+                H[3, 2] -= n1
+                H[4, 0] -= n2
+                H[4, 2] += n0
+                H[5, 0] += n1
+                H[5, 1] -= n0
+                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 6, y, work, stress, rkA, rkb)
+                gmax = _nanmax(gmax, closure(y, P, Rt, 6, g, Ji, MAt))
+                if lu_factor(Ji, JPIV[i], 6) < SINGULAR_PIVOT:
+                    jac[0] = 0
+                    return SINGULAR, it, np.inf
+                # G = ∂g/∂q = [[−I, [arm]×], [0, −MAt]]
+                for a in range(6):
+                    for b in range(6):
+                        G[a, b] = 0.0
+                for a in range(3):
+                    G[a, a] = -1.0
+                    for b in range(3):
+                        G[3 + a, 3 + b] = -MAt[a, b]
+                G[0, 4] = -arm[2]
+                G[0, 5] = arm[1]
+                G[1, 3] = arm[2]
+                G[1, 5] = -arm[0]
+                G[2, 3] = -arm[1]
+                G[2, 4] = arm[0]
+                for b in range(6):
+                    v = V[i, b]
+                    for a in range(6):
+                        v[a] = G[a, b]
+                    lu_solve(Ji, JPIV[i], v, 6)
+                    # K −= D V_b  →  K[:, b] += [v_n ; d × v_n + v_m]
+                    col[:] = 0.0
+                    _cross_into(dvec, v[0:3], col, 1.0)
+                    for a in range(3):
+                        H[a, b] += v[a]
+                        H[3 + a, b] += col[a] + v[3 + a]
+            for a in range(6):
+                U[i, a] = g[a]
+            lu_solve(Ji, JPIV[i], U[i], 6)
+            col[:] = 0.0
+            _cross_into(dvec, U[i, 0:3], col, 1.0)
+            for a in range(3):
+                rhs[a] -= U[i, a]
+                rhs[3 + a] -= col[a] + U[i, 3 + a]
+        if not chord:
+            if lu_factor(H, piv, 6) < SINGULAR_PIVOT:
+                jac[0] = 0
+                return SINGULAR, it, np.inf
+            jac[0] = 1
+        lu_solve(H, piv, rhs, 6)
+        step = 0.0
+        for a in range(3):
+            t[a] += rhs[a]
+            for v_ in (abs(rhs[a]), abs(rhs[3 + a]) * prad):
+                if not (v_ <= step):
+                    step = v_
+        _rotate_left(rhs[3:6], Rp, tmp)
+        for i in range(6):
+            for a in range(6):
+                acc = U[i, a]
+                for b in range(6):
+                    acc += V[i, b, a] * rhs[b]
+                lam[i, a] -= acc
+        if not (step < MAX_STEP):
+            jac[0] = 0
+            return NOT_CONVERGED, it, step
+        if step <= tol and gmax <= tol:
+            return OK, it, step
+        if not chord and it >= 6 and step > prev:
+            jac[0] = 0
+            return NOT_CONVERGED, it, step
+        chord = step < CHORD_NEAR and ((not chord) or step < CHORD_RATE * prev)
+        prev = step
+    jac[0] = 0
+    return NOT_CONVERGED, maxit, prev
+
+
+# -------------------------------------------------------------------------------------------
+# continuation and the batch driver
+# -------------------------------------------------------------------------------------------
+@njit(cache=True)
+def _solve_point(mode, target, start, load0, s, t, Rp, lam, geo, load, tol, maxit, maxsub, ws):
+    """Newton at ``target``; on failure, continuation from ``start`` in 2, 4, … sub-steps.
+
+    ``start`` is the point (pose for IK, inputs for FK) at which the state (s, t, Rp, λ) is a
+    solution under the load scale ``load0``; pose/inputs and load are stepped together.
+    """
+    s_b = s.copy()
+    t_b = t.copy()
+    R_b = Rp.copy()
+    l_b = lam.copy()
+    x = np.empty(6)
+    total = 0
+    nsub = 1
+    dist = 0.0
+    for a in range(6):
+        if not (abs(target[a] - start[a]) <= dist):
+            dist = abs(target[a] - start[a])
+    if not (dist <= CHORD_REACH):
+        ws[21][0] = 0
+    code = NOT_CONVERGED
+    step = np.inf
+    while nsub <= maxsub:
+        if nsub > 1:
+            ws[21][0] = 0
+            s[:] = s_b
+            t[:] = t_b
+            Rp[:, :] = R_b
+            lam[:, :] = l_b
+        ok = True
+        for k in range(1, nsub + 1):
+            frac = k / nsub
+            for a in range(6):
+                x[a] = start[a] + frac * (target[a] - start[a])
+            ls = load0 + frac * (1.0 - load0)
+            if mode == _MODE_FK:
+                s[:] = x
+                code, it, step = _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, ws)
+            else:
+                for a in range(3):
+                    t[a] = x[a]
+                _rot_from_angles(x[3:6], Rp)
+                if mode == _MODE_EQ:
+                    code, it, step = _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, ws)
+                else:
+                    code, it, step = _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, ws)
+            total += it
+            if code != OK:
+                ok = False
+                break
+        if ok:
+            return OK, total, nsub, step
+        nsub *= 2
+    return code, total, nsub // 2, step
+
+
+@njit(cache=True)
+def _postprocess(s, t, Rp, lam, ls, geo, load, ws, stress_out, rail_out, wrench_out):
+    """Closure residual (mm, rad), flexure stresses, rail forces and the net platform wrench."""
+    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    y, work, stress, g, J, MAt, piv, U, V, H, rhs, P, Rt, r0, Eres, arm, tmp, JLU, JPIV, F7, F7PIV, jac = ws
+    gmax = 0.0
+    for i in range(6):
+        _targets(i, t, Rp, p, home, R0, P, Rt, arm)
+        for a in range(3):
+            r0[a] = B[i, a] + s[i] * Edir[i, a]
+        integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 0, y, work, stress, rkA, rkb, True)
+        gmax = _nanmax(gmax, closure(y, P, Rt, 0, g, J, MAt))
+        stress_out[i, 0] = stress[0]
+        stress_out[i, 1] = stress[1]
+        rail_out[i] = lam[i, 0] * Edir[i, 0] + lam[i, 1] * Edir[i, 1] + lam[i, 2] * Edir[i, 2]
+    _equilibrium(lam, s, t, Rp, B, Edir, home, load, ls, Eres)
+    for a in range(6):
+        wrench_out[a] = Eres[a]
+    return gmax
+
+
+@njit(cache=True)
+def solve_batch(mode, targets, skip, warm, geo, load, tol, maxit, maxsub,
+                values, codes, iters, subs, resid, stress, rail, wrench, lams):
+    """Solve a flat batch; see :class:`NonlinearModel` for warm starts and continuation."""
+    n = targets.shape[0]
+    ws = _make_ws()
+    s = np.zeros(6)
+    t = np.zeros(3)
+    Rp = np.eye(3)
+    lam = np.zeros((6, 6))
+    zero = np.zeros(6)
+    prev = np.zeros(6)
+    have_prev = False
+    for k in range(n):
+        if skip[k]:
+            codes[k] = UNREACHABLE
+            have_prev = False
+            for a in range(6):
+                values[k, a] = np.nan
+            continue
+        target = targets[k]
+        code = NOT_CONVERGED
+        total = 0
+        nsub = 0
+        near = False
+        if warm and have_prev:
+            d_prev = 0.0
+            d_home = 0.0
+            for a in range(6):
+                d_prev = max(d_prev, abs(target[a] - prev[a]))
+                d_home = max(d_home, abs(target[a]))
+            near = d_prev < d_home
+        if near:
+            code, total, nsub, step = _solve_point(mode, target, prev, 1.0, s, t, Rp, lam,
+                                                   geo, load, tol, maxit, maxsub, ws)
+        if code != OK:
+            ws[21][0] = 0
+            s[:] = 0.0
+            t[:] = 0.0
+            Rp[:, :] = 0.0
+            for a in range(3):
+                Rp[a, a] = 1.0
+            lam[:, :] = 0.0
+            code, it, nsub, step = _solve_point(mode, target, zero, 0.0, s, t, Rp, lam,
+                                                geo, load, tol, maxit, maxsub, ws)
+            total += it
+        codes[k] = code
+        iters[k] = total
+        subs[k] = nsub
+        resid[k] = _postprocess(s, t, Rp, lam, 1.0, geo, load, ws, stress[k], rail[k], wrench[k])
+        lams[k] = lam
+        if mode == _MODE_FK:
+            for a in range(3):
+                values[k, a] = t[a]
+            _angles_from_rot(Rp, values[k, 3:6])
+        else:
+            for a in range(6):
+                values[k, a] = s[a]
+        if code == OK:
+            have_prev = True
+            prev[:] = target
+        else:
+            have_prev = False
+    return 0
+
+
+@njit(cache=True)
+def chain_solve(i, s_i, P, Rt, lam_i, geo, tol, maxit):
+    """Newton on the six closure equations of chain ``i`` alone (the per-chain solution).
+
+    Returns
+    -------
+    code, iterations, J (6×6, ∂g/∂λ at the solution), MAt (3×3), r0 (3,)
+    """
+    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    ws = _make_ws()
+    y, work, stress, g, J, MAt, piv = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
+    r0 = np.empty(3)
+    for a in range(3):
+        r0[a] = B[i, a] + s_i * Edir[i, a]
+    Jout = np.zeros((6, 6))
+    code = NOT_CONVERGED
+    it = 0
+    for it in range(1, maxit + 1):
+        integrate_chain(r0, R0[i], lam_i[0:3], lam_i[3:6], seg[i], steps, 6, y, work, stress, rkA, rkb)
+        gmax = closure(y, P, Rt, 6, g, J, MAt)
+        Jout[:, :] = J
+        if lu_factor(J, piv, 6) < SINGULAR_PIVOT:
+            code = SINGULAR
+            break
+        for a in range(6):
+            g[a] = -g[a]
+        lu_solve(J, piv, g, 6)
+        step = 0.0
+        for a in range(6):
+            lam_i[a] += g[a]
+            step = max(step, abs(g[a]))
+        if gmax <= tol and step <= 1e3 * tol:
+            code = OK
+            break
+    return code, it, Jout, MAt.copy(), r0
+
+
+# -------------------------------------------------------------------------------------------
+# the model
+# -------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ChainSolution:
+    """One chain solved for a slider position and an upper-joint pose.
+
+    Attributes
+    ----------
+    wrench : ndarray, shape (6,)
+        Wrench the chain exerts on the platform at its upper joint, base axes, N and N·mm.
+    tangent : ndarray, shape (6, 6)
+        ``∂wrench/∂(δP, δφ)``: the upper joint moved by ``δP`` (mm) and rotated by the small
+        spatial rotation ``δφ`` (rad), slider fixed.  N/mm, N/rad, N·mm/mm, N·mm/rad.
+    d_wrench_ds : ndarray, shape (6,)
+        ``∂wrench/∂s`` (N/mm, N·mm/mm), upper joint fixed.
+    base_wrench : ndarray, shape (6,)
+        ``(n, m0)``: force and moment the chain exerts on the slider at the lower clamp.
+    rail_force : float
+        ``n · e``, N.
+    iterations : int
+    """
+
+    wrench: np.ndarray
+    tangent: np.ndarray
+    d_wrench_ds: np.ndarray
+    base_wrench: np.ndarray
+    rail_force: float
+    iterations: int
+
+
+class NonlinearModel(KinematicModel):
+    """Geometrically exact elastic chains (Kirchhoff rods) and a rigid platform.
+
+    Parameters
+    ----------
+    platform : Platform
+    ik_mode : {"equilibrium", "free-sliders"}
+        ``"equilibrium"`` (default): sliders position-controlled, platform free — the inputs
+        that put the platform's static equilibrium (under the chains and the load) exactly at
+        the pose; the inverse of :meth:`forward`.  ``"free-sliders"``: the paper's FEA
+        definition — platform held at the pose, each slider free along its rail (zero rail
+        force); loads do not enter (the holder takes them).
+    payload_mass : float
+        kg (0: no payload).
+    payload_com : array_like, shape (3,)
+        Payload centre of mass, platform frame, mm from P.
+    gravity : array_like, shape (3,)
+        Gravitational acceleration acting on the payload, base frame, m/s² (default −z, 9.81).
+    wrench : array_like, shape (6,)
+        External wrench on the platform at P, base frame and fixed in it (a dead load):
+        ``(fx, fy, fz, mx, my, mz)``, N and N·mm.
+    steps : tuple of 3 int
+        Runge–Kutta steps in the lower flexure, the rod and the upper flexure (default
+        ``(6, 1, 6)`` with ``integrator="rk6"``: discretisation error below 10 nm
+        in s at ±6 mm / ±3°; docs/nonlinear.md).
+    tolerance : float
+        Newton stops when the correction of the primary unknowns (mm; rotations as mm at the
+        joints) and every chain's closure residual (mm, rad) are below this.
+    max_iterations : int
+        Newton iterations per solve (per chain in free-sliders mode) before a continuation
+        is tried.
+    max_substeps : int
+        Largest number of continuation sub-steps (2, 4, … up to this) before a pose is
+        reported ``"not-converged"``.
+    warm_start : bool
+        Start each pose of a batch from the previous converged solution (a trajectory).
+        Off: every pose starts from home.
+
+    Notes
+    -----
+    ``extras`` of the results: ``flexure_stress`` (…, 6, 2) max von Mises stress in the lower
+    and upper flexure of each leg, MPa; ``rail_force`` (…, 6) force the chain exerts on its
+    slider along the rail (what the actuator holds), N, positive along ``direction``;
+    ``platform_wrench`` (…, 6) net wrench of chains and load on the platform at P, base frame
+    (≈ 0 for equilibrium IK and forward; for free-sliders IK the wrench the holder supplies);
+    ``substeps`` (…) continuation sub-steps used (1 = plain Newton).
+    ``residual`` is the largest chain-closure residual of the returned state (mm, and rad for
+    the clamp orientation).
+    """
+
+    name = "nonlinear"
+
+    def __init__(
+        self,
+        platform: Platform,
+        ik_mode: str = "equilibrium",
+        *,
+        payload_mass: float = 0.0,
+        payload_com=(0.0, 0.0, 0.0),
+        gravity=(0.0, 0.0, -9.81),
+        wrench=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        steps=DEFAULT_STEPS,
+        integrator: str = "rk6",
+        tolerance: float = 1e-10,
+        max_iterations: int = 20,
+        max_substeps: int = 64,
+        warm_start: bool = True,
+    ):
+        super().__init__(platform)
+        if ik_mode not in IK_MODES:
+            raise ConfigError(f"ik_mode must be one of {', '.join(map(repr, IK_MODES))}, got {ik_mode!r}")
+        self.ik_mode = ik_mode
+        self.payload_mass = float(payload_mass)
+        if not self.payload_mass >= 0.0:
+            raise ConfigError(f"payload_mass must be >= 0 kg, got {payload_mass!r}")
+        self.payload_com = _vec(payload_com, 3, "payload_com (mm)")
+        self.gravity = _vec(gravity, 3, "gravity (m/s^2)")
+        self.wrench = _vec(wrench, 6, "wrench (N, N·mm)")
+        steps = tuple(int(k) for k in steps)
+        if len(steps) != 3 or min(steps) < 1:
+            raise ConfigError(f"steps must be 3 positive integers (lower flexure, rod, upper flexure), got {steps!r}")
+        self.steps = steps
+        if integrator not in _rod.TABLEAUX:
+            raise ConfigError(f"integrator must be one of {', '.join(map(repr, _rod.TABLEAUX))}, got {integrator!r}")
+        self.integrator = integrator
+        self.tolerance = float(tolerance)
+        if not self.tolerance > 0.0:
+            raise ConfigError(f"tolerance must be positive, got {tolerance!r}")
+        self.max_iterations = int(max_iterations)
+        self.max_substeps = int(max_substeps)
+        if self.max_iterations < 1 or self.max_substeps < 1:
+            raise ConfigError("max_iterations and max_substeps must be >= 1")
+        self.warm_start = bool(warm_start)
+        self._geo = _geometry(platform, steps, integrator)
+        self._load = self._load_table()
+
+    def __repr__(self) -> str:
+        return f"NonlinearModel({self.platform.name!r}, ik_mode={self.ik_mode!r})"
+
+    @property
+    def has_load(self) -> bool:
+        """True when a payload weight or an external wrench acts on the platform."""
+        return bool(np.any(self._load[:2] != 0.0))
+
+    def _load_table(self) -> np.ndarray:
+        weight = self.payload_mass * self.gravity  # kg · m/s² = N
+        table = np.zeros((3, 6))
+        table[0] = self.wrench
+        table[0, :3] += weight
+        table[1, :3] = weight
+        table[2, :3] = self.payload_com
+        return table
+
+    # -- solves --------------------------------------------------------------------------------
+    def _run(self, mode, flat, skip):
+        n = flat.shape[0]
+        values = np.zeros((n, 6))
+        codes = np.zeros(n, dtype=np.int64)
+        iters = np.zeros(n, dtype=np.int64)
+        subs = np.zeros(n, dtype=np.int64)
+        resid = np.zeros(n)
+        stress = np.zeros((n, 6, 2))
+        rail = np.zeros((n, 6))
+        wrench = np.zeros((n, 6))
+        lams = np.zeros((n, 6, 6))
+        solve_batch(mode, np.ascontiguousarray(flat), skip, self.warm_start, self._geo, self._load,
+                    self.tolerance, self.max_iterations, self.max_substeps,
+                    values, codes, iters, subs, resid, stress, rail, wrench, lams)
+        return values, codes, iters, subs, resid, stress, rail, wrench, lams
+
+    def _pack(self, poses, actuators, codes, iters, subs, resid, stress, rail, wrench, what):
+        status = np.array([_STATUS[int(c)] for c in codes], dtype=object)
+        reason = np.full(codes.shape[0], "", dtype=object)
+        for k in np.flatnonzero(codes != OK):
+            reason[k] = self._reason(int(codes[k]), int(iters[k]), float(resid[k]), what)
+        bad = codes != OK
+        poses = poses.copy()
+        actuators = actuators.copy()
+        if what == "pose":
+            actuators[bad] = np.nan
+        else:
+            poses[bad] = np.nan
+        return dict(
+            poses=poses,
+            actuators=actuators,
+            status=status,
+            reason=reason,
+            converged=~bad,
+            iterations=iters,
+            residual=resid,
+            extras={"flexure_stress": stress, "rail_force": rail, "platform_wrench": wrench, "substeps": subs},
+        )
+
+    def _reason(self, code, iters, resid, what):
+        if code == UNREACHABLE:
+            return "a leg cannot reach its platform joint from its rail even straight (beyond the workspace)"
+        if code == SINGULAR:
+            return ("a chain or platform Jacobian is singular (smallest relative LU pivot below "
+                    f"{SINGULAR_PIVOT:g}); the platform is at or near a singular configuration")
+        return (f"Newton did not reach {self.tolerance:g} in {self.max_iterations} iterations, even with "
+                f"continuation in up to {self.max_substeps} sub-steps from home ({iters} iterations in all, "
+                f"closure residual {resid:.3g}); the {what} may be outside the elastic workspace or need "
+                "more sub-steps")
+
+    def _solve_inverse(self, poses):
+        skip = ~self._reachable(poses)
+        mode = _MODE_EQ if self.ik_mode == "equilibrium" else _MODE_FREE
+        values, codes, iters, subs, resid, stress, rail, wrench, _ = self._run(mode, poses, skip)
+        return self._pack(poses, values, codes, iters, subs, resid, stress, rail, wrench, "pose")
+
+    def _solve_forward(self, actuators):
+        skip = np.zeros(actuators.shape[0], dtype=bool)
+        values, codes, iters, subs, resid, stress, rail, wrench, _ = self._run(_MODE_FK, actuators, skip)
+        return self._pack(values, actuators, codes, iters, subs, resid, stress, rail, wrench, "actuators")
+
+    def _reachable(self, poses):
+        """A straight leg of full length can reach its platform joint from its rail line."""
+        from ..transforms import rotation_matrix
+
+        p = self.platform
+        R = rotation_matrix(poses[:, 3:])
+        upper = p.home_position + poses[:, None, :3] + np.einsum("nab,ib->nia", R, p.platform_joints)
+        w = upper - p.base_joints
+        we = np.einsum("nia,ia->ni", w, p.directions)
+        perp2 = np.einsum("nia,nia->ni", w, w) - we**2
+        return (perp2 < p.leg_lengths**2).all(axis=1)
+
+    # -- the per-chain solution -------------------------------------------------------------
+    def solve_chain(self, leg: int, s: float, joint_position, platform_rotation, *,
+                    initial=None) -> ChainSolution:
+        """Solve one chain for a slider position and an upper-joint pose (the chain's own problem).
+
+        Newton on the six closure equations in ``λ = (n, m0)``; if it fails from ``initial``
+        (default: unstressed), the upper joint is stepped from the chain's straight, unstressed
+        configuration in 2, 4, … sub-steps (up to ``max_substeps``).
+
+        Parameters
+        ----------
+        leg : int
+            0-based leg index.
+        s : float
+            Slider position, mm from home.
+        joint_position : array_like, shape (3,)
+            Upper joint, base frame, mm.
+        platform_rotation : array_like, shape (3, 3)
+            Platform orientation (the upper clamp frame is ``R @ R0_i``).
+        initial : array_like, shape (6,), optional
+            Starting ``(n, m0)``, N and N·mm.
+
+        Returns
+        -------
+        ChainSolution
+
+        Raises
+        ------
+        ConvergenceError
+        """
+        from scipy.spatial.transform import Rotation
+
+        from ..errors import ConvergenceError
+
+        geo = self._geo
+        leg = int(leg)
+        P = np.array(joint_position, dtype=float)
+        Rp = np.array(platform_rotation, dtype=float)
+        maxit = 10 * self.max_iterations
+        lam = np.zeros(6) if initial is None else np.array(initial, dtype=float)
+        code, it, J, MAt, r0 = chain_solve(leg, float(s), P, Rp @ geo[4][leg], lam, geo, self.tolerance, maxit)
+        total = it
+        nsub = 2
+        P0 = geo[0][leg] + float(s) * geo[1][leg] + geo[5][leg, :, _rod.SEG_LENGTH].sum() * self.platform.leg_axes[leg]
+        rotvec = Rotation.from_matrix(Rp).as_rotvec()
+        while code != OK and nsub <= self.max_substeps:
+            lam = np.zeros(6)
+            for k in range(1, nsub + 1):
+                frac = k / nsub
+                Rk = Rotation.from_rotvec(frac * rotvec).as_matrix()
+                code, it, J, MAt, r0 = chain_solve(leg, float(s), P0 + frac * (P - P0), Rk @ geo[4][leg], lam, geo,
+                                                   self.tolerance, maxit)
+                total += it
+                if code != OK:
+                    break
+            nsub *= 2
+        if code != OK:
+            raise ConvergenceError(f"chain {leg + 1} did not close ({_STATUS[code]}) in {total} iterations, "
+                                   f"even with continuation in up to {self.max_substeps} sub-steps")
+        it = total
+        n, m0 = lam[:3], lam[3:]
+        d = r0 - P
+        wrench = -np.r_[n, m0 + np.cross(d, n)]
+        # δλ = −J⁻¹ (G δq + c δs), G = [[−I, 0], [0, −MAt]] for the joint's own (δP, δφ)
+        G = np.zeros((6, 6))
+        G[:3, :3] = -np.eye(3)
+        G[3:, 3:] = -MAt
+        c = np.r_[geo[1][leg], 0.0, 0.0, 0.0]
+        dlam_dq = -np.linalg.solve(J, G)
+        dlam_ds = -np.linalg.solve(J, c)
+        # wrench = −[n ; m0 + (r0 − P) × n]
+        D = -np.block([[np.eye(3), np.zeros((3, 3))], [_skew(d), np.eye(3)]])
+        tangent = D @ dlam_dq
+        tangent[3:, :3] -= _skew(n)  # λ fixed: δ(−(r0 − P) × n) = δP × n = −[n]× δP
+        dwds = D @ dlam_ds
+        dwds[3:] += -np.cross(geo[1][leg], n)
+        return ChainSolution(wrench=wrench, tangent=tangent, d_wrench_ds=dwds, base_wrench=lam.copy(),
+                             rail_force=float(n @ geo[1][leg]), iterations=int(it))
+
+
+def _skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _vec(x, n, what):
+    a = np.asarray(x, dtype=float).reshape(-1)
+    if a.shape != (n,) or not np.all(np.isfinite(a)):
+        raise ConfigError(f"{what} must be {n} finite numbers, got {x!r}")
+    return a
+
+
+def _geometry(platform: Platform, steps, integrator) -> tuple:
+    """The constant arrays the kernels read (a tuple: numba takes it as one argument)."""
+    B = np.ascontiguousarray(platform.base_joints, dtype=float)
+    Edir = np.ascontiguousarray(platform.directions, dtype=float)
+    p = np.ascontiguousarray(platform.platform_joints, dtype=float)
+    home = np.ascontiguousarray(platform.home_position, dtype=float)
+    R0 = np.ascontiguousarray(frame_along(platform.leg_axes))
+    seg = np.zeros((6, 3, N_SEG_PROPS))
+    # Home is unstressed by definition: the segments are scaled to the joint span at home
+    # (the platform file closes the legs only to STRAIGHTNESS_TOLERANCE; the built-in to ~1e-7 mm).
+    span = np.linalg.norm(platform.upper_joints_home - platform.base_joints, axis=1)
+    for i, leg in enumerate(platform.legs):
+        for j, sgm in enumerate(leg.segments):
+            sec, mat = sgm.section, sgm.material
+            seg[i, j, _rod.SEG_LENGTH] = sgm.length * span[i] / leg.length
+            seg[i, j, _rod.SEG_EA] = mat.youngs_modulus * sec.area
+            seg[i, j, _rod.SEG_EI] = mat.youngs_modulus * sec.second_moment
+            seg[i, j, _rod.SEG_GJ] = mat.shear_modulus * sec.polar_moment
+            seg[i, j, _rod.SEG_RADIUS] = sec.radius
+    prad = float(np.linalg.norm(p, axis=1).max())
+    rkA, rkb = _rod.TABLEAUX[integrator]
+    return (B, Edir, p, home, R0, seg, np.asarray(steps, dtype=np.int64), prad,
+            np.ascontiguousarray(rkA, dtype=float), np.ascontiguousarray(rkb, dtype=float))
