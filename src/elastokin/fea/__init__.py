@@ -1,0 +1,196 @@
+"""FEA verification backend: the whole platform in CalculiX or OpenSeesPy.
+
+::
+
+    import elastokin as ek
+    platform = ek.load_platform("hou-6pss")
+    ik = ek.fea.inverse(platform, [6, 0, 0, 0, 0, 0])                # CalculiX, large deflection
+    ik.actuators                                                        # s1..s6, mm
+    fk = ek.fea.forward(platform, ik.actuators, solver="opensees")     # back to the pose
+    fk.poses, fk.max_von_mises
+
+* **inverse** — the pose of P prescribed (mm, deg; fixed axes x→y→z about P),
+  every slider free along its rail (zero rail force): slider travel and rail
+  reactions.  This is how the paper's Table II "FEA model" column is defined.
+* **forward** — the slider travel prescribed, the platform free and unloaded:
+  the pose of P fitted to the deformed upper joints, flexure section forces and
+  stresses.
+
+Each analysis is linear (``nlgeom=False``) or large-deflection (``nlgeom=True``,
+the default: CalculiX ``NLGEOM``, OpenSees ``Corotational``).  Model, mesh and
+conventions: ``docs/fea.md``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..platform import Platform
+from . import calculix, opensees
+from .cantilever import cantilever_compliance_fea
+from .mesh import MeshInfo, MeshSpec, PlatformMesh, build_mesh, graded_points
+from .results import (
+    SECTION_FORCE_COMPONENTS,
+    FEAForwardResult,
+    FEAInverseResult,
+    fit_pose,
+    rigid_joint_positions,
+)
+
+SOLVERS = {"calculix": calculix, "opensees": opensees}
+
+__all__ = [
+    "inverse", "forward", "time_per_pose", "cantilever_compliance_fea", "FEAInverseResult", "FEAForwardResult", "MeshSpec", "MeshInfo",
+    "PlatformMesh", "build_mesh", "graded_points", "rigid_joint_positions", "SECTION_FORCE_COMPONENTS", "SOLVERS",
+]
+
+
+def _batch(x, name) -> tuple[np.ndarray, tuple]:
+    a = np.asarray(x, dtype=float)
+    if a.ndim == 0 or a.shape[-1] != 6 or a.size == 0:
+        raise ConfigError(f"{name} must have shape (..., 6) with at least one row, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ConfigError(f"{name} contain NaN or infinite values")
+    return a.reshape(-1, 6), a.shape[:-1]
+
+
+def _check(platform, solver, mesh):
+    if not isinstance(platform, Platform):
+        raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")
+    if solver not in SOLVERS:
+        raise ConfigError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
+    if mesh is None:
+        mesh = MeshSpec()
+    if not isinstance(mesh, MeshSpec):
+        raise ConfigError(f"mesh must be a MeshSpec, got {type(mesh).__name__}")
+    return build_mesh(platform, mesh)
+
+
+def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool = True,
+            mesh: MeshSpec | None = None, gravity: bool = False, keep=None, timeout: float = 600.0,
+            **solver_options) -> FEAInverseResult:
+    """Slider travel that puts P at each pose, sliders free along their rails.
+
+    Parameters
+    ----------
+    platform : Platform
+    poses : array_like, shape (..., 6)
+        ``(x, y, z, rx, ry, rz)`` of P from home: mm and degrees, fixed axes x
+        then y then z (``R = Rz·Ry·Rx``), about P.  In a linear analysis the
+        angles are prescribed as a small rotation vector (as in the paper and
+        :class:`~elastokin.LinearModel`); with ``nlgeom`` the exact rotation.
+    solver : {"calculix", "opensees"}
+    nlgeom : bool
+        Large deflection (default) or linear.
+    mesh : MeshSpec, optional
+        Refinement; default the converged mesh.
+    gravity : bool
+        Include the legs' weight (−z, 9.81 m/s²).  Off by default.
+    keep : path, optional
+        Keep the work directory (deck, solver output) here.
+    timeout : float
+        s per solver run.
+    **solver_options
+        Passed to the backend (e.g. ``executable="ccx"``, ``field_controls=``,
+        ``increments=`` for CalculiX; ``steps=``, ``tolerance=`` for OpenSees).
+
+    Returns
+    -------
+    FEAInverseResult
+        ``actuators`` shape ``(..., 6)`` mm, ``rail_forces`` ``(..., 6, 3)`` N, ...
+
+    Raises
+    ------
+    SolverError
+        Solver missing, failed, or not converged (with its output quoted).
+    ConfigError
+        Malformed input.
+    """
+    m = _check(platform, solver, mesh)
+    flat, lead = _batch(poses, "poses")
+    t0 = time.perf_counter()
+    raw = SOLVERS[solver].solve(platform, m, "inverse", flat, nlgeom, gravity=gravity, keep=keep,
+                                timeout=timeout, **solver_options)
+    U = raw["nodes_u"]
+    actuators = np.einsum("nia,ia->ni", U[:, m.sliders], platform.directions)
+    uppers = m.nodes[m.upper_joints] + U[:, m.upper_joints]
+    return _finish(FEAInverseResult, lead, t0, raw, solver, nlgeom, m, poses=flat, actuators=actuators,
+                   upper_joints=uppers, platform=platform)
+
+
+def forward(platform: Platform, actuators, *, solver: str = "calculix", nlgeom: bool = True,
+            mesh: MeshSpec | None = None, gravity: bool = False, payload=None, stresses: bool = True,
+            keep=None, timeout: float = 600.0, **solver_options) -> FEAForwardResult:
+    """Pose of P for prescribed slider travel, platform free.
+
+    Parameters
+    ----------
+    platform : Platform
+    actuators : array_like, shape (..., 6)
+        Slider travel s1..s6 along the rails from home, mm.
+    solver, nlgeom, mesh, gravity, keep, timeout, **solver_options
+        As for :func:`inverse`.
+    payload : array_like, shape (6,), optional
+        Wrench at P, base frame, ``[fx, fy, fz, mx, my, mz]`` N and N·mm.  Off by default.
+    stresses : bool
+        Compute flexure section forces and von Mises stresses (default True).
+
+    Returns
+    -------
+    FEAForwardResult
+        ``poses`` shape ``(..., 6)`` (mm, deg; fitted to the deformed upper
+        joints), ``flexure_forces`` ``(..., 6, 2, 2, 4)``, ``max_von_mises``
+        ``(..., 6, 2)`` MPa, ...
+    """
+    m = _check(platform, solver, mesh)
+    flat, lead = _batch(actuators, "actuators")
+    t0 = time.perf_counter()
+    raw = SOLVERS[solver].solve(platform, m, "forward", flat, nlgeom, gravity=gravity, payload=payload,
+                                stresses=stresses, keep=keep, timeout=timeout, **solver_options)
+    U = raw["nodes_u"]
+    uppers = m.nodes[m.upper_joints] + U[:, m.upper_joints]
+    poses, residual = fit_pose(platform, uppers, nlgeom)
+    n = len(flat)
+    extra = dict(fit_residual=residual,
+                 flexure_forces=raw.get("flexure_forces", np.full((n, 6, 2, 2, 4), np.nan)),
+                 max_von_mises=raw.get("max_von_mises", np.full((n, 6, 2), np.nan)))
+    actual = np.einsum("nia,ia->ni", U[:, m.sliders], platform.directions)
+    return _finish(FEAForwardResult, lead, t0, raw, solver, nlgeom, m, poses=poses, actuators=actual,
+                   upper_joints=uppers, platform=platform, **extra)
+
+
+def _finish(cls, lead, t0, raw, solver, nlgeom, mesh, platform, **arrays):
+    rf = raw["rail_forces"]
+    arrays["rail_forces"] = rf
+    arrays["actuator_forces"] = np.einsum("nia,ia->ni", rf, platform.directions)
+    n = rf.shape[0]
+    shaped = {k: np.asarray(v).reshape(lead + np.asarray(v).shape[1:]) for k, v in arrays.items()}
+    for v in shaped.values():
+        v.setflags(write=False)
+    wall = time.perf_counter() - t0
+    return cls(solver=solver, solver_version=raw["solver_version"], nlgeom=bool(nlgeom), mesh=mesh.info(),
+               wall_time=wall, wall_time_per_pose=wall / n, workdir=raw.get("workdir"), **shaped)
+
+
+def time_per_pose(platform: Platform, analysis: str = "inverse", *, solver: str = "calculix",
+                  nlgeom: bool = True, values=None, **options) -> float:
+    """Wall time per pose of one FEA batch, s (for ``make bench``).
+
+    Parameters
+    ----------
+    analysis : {"inverse", "forward"}
+    values : array_like, shape (n, 6), optional
+        Poses or actuator sets; default the paper's Table II poses (inverse)
+        or their linear-model actuators (forward).
+    """
+    from ..paper import TABLE2_FEA, TABLE2_POSES
+
+    if analysis not in ("inverse", "forward"):
+        raise ConfigError(f"analysis must be 'inverse' or 'forward', got {analysis!r}")
+    if values is None:
+        values = TABLE2_POSES if analysis == "inverse" else TABLE2_FEA
+    fn = inverse if analysis == "inverse" else forward
+    return fn(platform, values, solver=solver, nlgeom=nlgeom, **options).wall_time_per_pose

@@ -1,0 +1,396 @@
+"""CalculiX (``ccx``) backend: deck writer, result reader, and the solve that joins them.
+
+Model (see docs/fea.md): every mesh element is a 3-node ``B32R`` beam with a
+``*BEAM SECTION, SECTION=PIPE`` whose wall thickness equals its radius — an
+exact solid circle (ccx expands it into ``C3D20R`` bricks).  Junctions of
+elements with different sections or directions become ccx *knots* (rigid
+cross-sections with a finite-rotation node): P (six spokes), each upper joint
+(spoke + flexure), each flexure/rod junction, and each slider (flexure + stub).
+
+* inverse: P's six DOFs prescribed (DOFs 4–6 a rotation vector), each slider
+  held perpendicular to its rail and in rotation, free along the rail;
+* forward: each slider's travel prescribed, P free.
+
+One ``*STEP`` per pose; in a large-deflection run each step starts from the
+previous pose (elastic and path-independent).  Every number in the deck is
+written with at most 20 characters, the most ccx reads.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SolverError
+from . import runner
+from .mesh import PlatformMesh
+from .results import prescribed_rotation, section_forces_local, von_mises
+
+#: Longest number field ccx reads; longer ones are silently truncated.
+MAX_FIELD = 20
+
+#: Default ``*CONTROLS, PARAMETERS=FIELD`` (R_n, C_n; the rest keep ccx's defaults): residual and
+#: correction criteria tightened from ccx's 0.005 / 0.01 for sub-µm answers.  1e-5 no longer
+#: converges (round-off); 1e-4 and the defaults agree to the .dat's 7 digits at x = 6 mm.
+DEFAULT_FIELD_CONTROLS = (1e-4, 1e-4)
+
+#: Large-deflection step increments: initial, minimum, maximum (fractions of a step).
+DEFAULT_INCREMENTS = (0.25, 1e-5, 0.5)
+
+JOBNAME = "elastokin"
+INSTALL_HINT = "install CalculiX (Debian/Ubuntu: apt-get install calculix-ccx) or pass executable="
+
+
+def fmt(x: float) -> str:
+    """A number in at most :data:`MAX_FIELD` characters (13 significant digits)."""
+    s = f"{float(x):.13g}"
+    if len(s) > MAX_FIELD:  # pragma: no cover - cannot happen for finite floats
+        raise ValueError(f"{x!r} formats to {s!r}, longer than {MAX_FIELD} characters")
+    return s
+
+
+def _line(*values) -> str:
+    return ", ".join(v if isinstance(v, str) else (str(v) if isinstance(v, (int, np.integer)) else fmt(v))
+                     for v in values)
+
+
+def _rail_axis(direction: np.ndarray) -> int | None:
+    """Global axis (0..2) a rail is aligned with, or None."""
+    k = int(np.argmax(np.abs(direction)))
+    others = np.delete(direction, k)
+    return k if np.all(np.abs(others) < 1e-12) else None
+
+
+# -------------------------------------------------------------------------------------------
+# Writer
+# -------------------------------------------------------------------------------------------
+def write_deck(platform, mesh: PlatformMesh, analysis: str, values, nlgeom: bool, *, gravity: bool = False,
+               payload=None, stresses: bool = False, field_controls=DEFAULT_FIELD_CONTROLS,
+               increments=DEFAULT_INCREMENTS, max_increments: int = 1000) -> str:
+    """The ccx input deck for a batch of poses (inverse) or actuator sets (forward).
+
+    Parameters
+    ----------
+    platform : Platform
+    mesh : PlatformMesh
+    analysis : {"inverse", "forward"}
+    values : ndarray, shape (n, 6)
+        Poses (mm, deg) for ``"inverse"``, slider travel s1..s6 (mm) for ``"forward"``.
+    nlgeom : bool
+        Large deflection (``*STEP, NLGEOM``).
+    gravity : bool
+        Weight of the legs (lumped at the nodes, −z base), from the materials' densities.
+    payload : array_like, shape (6,), optional
+        Wrench at P, base frame: N and N·mm (forward only; in the inverse P is held).
+    stresses : bool
+        Also write flexure section forces to the ``.frd`` file.
+
+    Returns
+    -------
+    str
+    """
+    values = np.asarray(values, dtype=float).reshape(-1, 6)
+    nn = mesh.n_nodes
+    out = [f"** elastokin FEA deck: platform {platform.name}, {analysis} analysis, "
+           f"{'large deflection (NLGEOM)' if nlgeom else 'linear'}, {len(values)} step(s)",
+           "** units: mm, N, MPa, s; base frame; node 1 is P", "*NODE, NSET=NALL"]
+    out += [_line(i + 1, *x) for i, x in enumerate(mesh.nodes)]
+    mids = 0.5 * (mesh.nodes[mesh.elements[:, 0]] + mesh.nodes[mesh.elements[:, 1]])
+    out += [_line(nn + 1 + e, *x) for e, x in enumerate(mids)]
+    for grp in mesh.groups:
+        out.append(f"*ELEMENT, TYPE=B32R, ELSET={grp.name}")
+        out += [_line(e + 1, mesh.elements[e, 0] + 1, nn + 1 + e, mesh.elements[e, 1] + 1) for e in grp.elements]
+    out += ["*ELSET, ELSET=EFLEX"] + [g.name for g in mesh.groups if g.kind.endswith("flexure")]
+    out += ["*NSET, NSET=NP", str(mesh.centre + 1)]
+    out += ["*NSET, NSET=NUPPER"] + [str(i + 1) for i in mesh.upper_joints]
+    out += ["*NSET, NSET=NSLIDERS"] + [str(i + 1) for i in mesh.sliders]
+    materials = {}
+    for grp in mesh.groups:
+        materials.setdefault(grp.material.name, grp.material)
+    for name, m in materials.items():
+        out += [f"*MATERIAL, NAME={name.upper()}", "*ELASTIC", _line(m.youngs_modulus, m.poisson_ratio)]
+    for grp in mesh.groups:
+        r = 0.5 * grp.diameter
+        out += [f"*BEAM SECTION, ELSET={grp.name}, MATERIAL={grp.material.name.upper()}, SECTION=PIPE",
+                _line(r, r), _line(*grp.orientation)]
+    # sliders: rotations clamped, held perpendicular to the rail
+    equations, boundary = [], []
+    rail_dof = []
+    for i, s in enumerate(mesh.sliders):
+        node = s + 1
+        e = platform.directions[i]
+        boundary.append(_line(node, 4, 6, 0.0))
+        k = _rail_axis(e)
+        if k is None:
+            k = int(np.argmax(np.abs(e)))
+            for j in range(3):
+                if j != k:  # u_j - (e_j / e_k) u_k = 0
+                    coef = -e[j] / e[k]
+                    if abs(coef) < 1e-15:
+                        boundary.append(_line(node, j + 1, j + 1, 0.0))
+                    else:
+                        equations += ["2", _line(node, j + 1, 1.0, node, k + 1, coef)]
+        else:
+            boundary += [_line(node, j + 1, j + 1, 0.0) for j in range(3) if j != k]
+        rail_dof.append(k)
+    if equations:
+        out += ["*EQUATION"] + equations
+    out += ["*BOUNDARY"] + boundary
+
+    loads = []
+    if gravity:
+        w = mesh.lumped_weights()
+        loads += [_line(i + 1, 3, -w[i]) for i in np.flatnonzero(w)]
+    if payload is not None and analysis == "forward":
+        pl = np.asarray(payload, dtype=float).reshape(6)
+        loads += [_line(mesh.centre + 1, j + 1, pl[j]) for j in range(6) if pl[j] != 0.0]
+
+    rot = prescribed_rotation(values, nlgeom) if analysis == "inverse" else None
+    for k, v in enumerate(values):
+        out.append(f"** step {k + 1}: {analysis} {' '.join(fmt(x) for x in v)}")
+        if nlgeom:
+            out += [f"*STEP, NLGEOM, INC={int(max_increments)}", "*STATIC", _line(increments[0], 1.0, *increments[1:])]
+            if field_controls is not None:
+                out += ["*CONTROLS, PARAMETERS=FIELD, FIELD=DISPLACEMENT", _line(*field_controls)]
+        else:
+            out += ["*STEP", "*STATIC"]
+        out.append("*BOUNDARY")
+        if analysis == "inverse":
+            dofs = np.r_[v[:3], rot[k]]
+            out += [_line(mesh.centre + 1, j + 1, j + 1, dofs[j]) for j in range(6)]
+        else:
+            for i, s in enumerate(mesh.sliders):
+                kd = rail_dof[i]
+                out.append(_line(s + 1, kd + 1, kd + 1, v[i] * platform.directions[i][kd]))
+        if loads and k == 0:
+            out += ["*CLOAD"] + loads
+        out += ["*NODE PRINT, NSET=NALL, FREQUENCY=100000", "U",
+                "*NODE PRINT, NSET=NSLIDERS, FREQUENCY=100000", "RF"]
+        if stresses:
+            out += ["*NODE FILE, OUTPUT=2D, FREQUENCY=100000", "U",
+                    "*EL FILE, ELSET=EFLEX, SECTION FORCES, FREQUENCY=100000", "S"]
+        out.append("*END STEP")
+    return "\n".join(out) + "\n"
+
+
+# -------------------------------------------------------------------------------------------
+# Reader
+# -------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class DatBlock:
+    """One table of a ccx ``.dat`` file.
+
+    Attributes
+    ----------
+    quantity : str
+        E.g. ``"displacements"``, ``"forces"``.
+    nset : str
+        Node set name, upper case.
+    time : float
+        Total time at output (step k of a multi-step run ends at time k).
+    nodes : ndarray of int, shape (k,)
+        ccx node numbers (1-based).
+    values : ndarray, shape (k, c)
+    """
+
+    quantity: str
+    nset: str
+    time: float
+    nodes: np.ndarray
+    values: np.ndarray
+
+
+_HEADER = re.compile(r"^\s*(\w[\w ]*?)\s*\(([^)]*)\)\s+for set\s+(\S+)\s+and time\s+(\S+)")
+
+
+def read_dat(text: str) -> list[DatBlock]:
+    """All node tables of a ``.dat`` file, in file order (7 significant digits, ≈ 1 nm here)."""
+    blocks, cur = [], None
+    for line in text.splitlines():
+        m = _HEADER.match(line)
+        if m:
+            if cur is not None:
+                blocks.append(cur)
+            cur = (m.group(1).strip().lower(), m.group(3).upper(), float(m.group(4)), [], [])
+            continue
+        if cur is None:
+            continue
+        parts = line.split()
+        if not parts:
+            continue
+        try:
+            node = int(parts[0])
+            vals = [float(x) for x in parts[1:]]
+        except ValueError:
+            blocks.append(cur)
+            cur = None
+            continue
+        cur[3].append(node)
+        cur[4].append(vals)
+    if cur is not None:
+        blocks.append(cur)
+    return [DatBlock(q, s, t, np.array(n, dtype=int), np.array(v, dtype=float).reshape(len(n), -1))
+            for q, s, t, n, v in blocks]
+
+
+def read_frd_section_forces(text: str) -> list[dict]:
+    """Nodal ``STRESS`` blocks of a ``.frd`` file written with ``SECTION FORCES``.
+
+    Returns
+    -------
+    list of dict node -> ndarray shape (6,)
+        One dict per output, in file order.  For beams the six components are the
+        section forces in the beam's local axes (1, 2 from the section
+        orientation, 3 along the beam): ``(V1, V2, N, T, M1, M2)``, N and N·mm.
+    """
+    out, cur = [], None
+    for line in text.splitlines():
+        if line.startswith(" -4"):
+            cur = {} if line.split()[1] == "STRESS" else None
+            if cur is not None:
+                out.append(cur)
+            continue
+        if cur is None:
+            continue
+        if line.startswith(" -3"):
+            cur = None
+        elif line.startswith(" -1"):
+            node = int(line[3:13])
+            body = line[13:]
+            cur[node] = np.array([float(body[12 * j:12 * j + 12]) for j in range(len(body) // 12)])
+    # frd order: SXX SYY SZZ SXY SYZ SZX = V1 V2 N T M1 M2
+    return out
+
+
+def solver_errors(stdout: str) -> list[str]:
+    """Error messages in ccx's output (each with the lines that follow it)."""
+    lines = stdout.splitlines()
+    msgs = []
+    for k, line in enumerate(lines):
+        if "*ERROR" in line:
+            msgs.append("\n".join(x.rstrip() for x in lines[k:k + 4] if x.strip()))
+    return msgs
+
+
+def version_of(stdout: str) -> str:
+    m = re.search(r"CalculiX Version\s+([0-9][0-9.]*[0-9])", stdout)
+    return f"CalculiX {m.group(1)}" if m else "CalculiX (unknown version)"
+
+
+# -------------------------------------------------------------------------------------------
+# Solve
+# -------------------------------------------------------------------------------------------
+def solve(platform, mesh: PlatformMesh, analysis: str, values: np.ndarray, nlgeom: bool, *, gravity=False,
+          payload=None, stresses=False, keep=None, timeout=600.0, executable="ccx", **deck_options) -> dict:
+    """Write, run and read one ccx job for a batch; raw arrays for :mod:`elastokin.fea`.
+
+    Returns
+    -------
+    dict
+        ``nodes_u`` (n, N, 3) displacements of the mesh nodes, mm; ``rail_forces``
+        (n, 6, 3) N; ``flexure_forces`` (n, 6, 2, 2, 4); ``max_von_mises`` (n, 6, 2);
+        ``solver_version``; ``wall_time`` s; ``workdir`` (kept) or None.
+
+    Raises
+    ------
+    SolverError
+        ccx missing, an ``*ERROR`` in its output (quoted), or missing results.
+    """
+    exe = runner.find_executable(executable, INSTALL_HINT)
+    t0 = time.perf_counter()
+    deck = write_deck(platform, mesh, analysis, values, nlgeom, gravity=gravity, payload=payload,
+                      stresses=stresses, **deck_options)
+    n = len(values)
+    with runner.workdir(keep) as wd:
+        res = runner.run([exe, "-i", JOBNAME], cwd=wd, timeout=timeout, files={f"{JOBNAME}.inp": deck})
+        (wd / f"{JOBNAME}.log").write_text(res.stdout + res.stderr)
+        errors = solver_errors(res.stdout)
+        if errors or res.returncode != 0:
+            quoted = "\n".join(errors) if errors else runner.tail(res.stdout + res.stderr)
+            where = f" (deck kept in {wd})" if keep is not None else " (pass keep=DIR to keep the deck)"
+            raise SolverError(f"CalculiX failed on the {analysis} analysis{where}, exit code {res.returncode}:\n{quoted}")
+        dat_path = wd / f"{JOBNAME}.dat"
+        if not dat_path.is_file():
+            raise SolverError(f"CalculiX wrote no {dat_path.name}; its output ends:\n{runner.tail(res.stdout)}")
+        blocks = read_dat(dat_path.read_text())
+        frd = read_frd_section_forces((wd / f"{JOBNAME}.frd").read_text()) if stresses else None
+        version = version_of(res.stdout)
+    nodes_u = _per_step(blocks, "displacements", "NALL", n, res.stdout)
+    forces = _per_step(blocks, "forces", "NSLIDERS", n, res.stdout)
+    N = mesh.n_nodes
+    U = np.stack([_gather(b, np.arange(1, N + 1)) for b in nodes_u])
+    RF = np.stack([_gather(b, mesh.sliders + 1) for b in forces])
+    out = dict(nodes_u=U, rail_forces=RF, solver_version=version, wall_time=time.perf_counter() - t0,
+               workdir=None if keep is None else wd)
+    if stresses:
+        if len(frd) < n:
+            raise SolverError(f"CalculiX wrote {len(frd)} section-force tables for {n} steps; output ends:\n"
+                              f"{runner.tail(res.stdout)}")
+        out["flexure_forces"], out["max_von_mises"] = _flexure_stresses(mesh, frd[-n:])
+    return out
+
+
+def _per_step(blocks, quantity, nset, n, stdout) -> list[DatBlock]:
+    """The last table of each step (the step ends at total time k + 1)."""
+    chosen = []
+    for k in range(n):
+        cands = [b for b in blocks if b.quantity == quantity and b.nset == nset and abs(b.time - (k + 1)) < 1e-6]
+        if not cands:
+            raise SolverError(f"CalculiX output has no {quantity} for set {nset} at the end of step {k + 1} "
+                              f"(the step did not finish); output ends:\n{runner.tail(stdout)}")
+        chosen.append(cands[-1])
+    return chosen
+
+
+def _gather(block: DatBlock, ids: np.ndarray) -> np.ndarray:
+    index = {int(nd): j for j, nd in enumerate(block.nodes)}
+    try:
+        return block.values[[index[int(i)] for i in ids]][:, :3]
+    except KeyError as exc:
+        raise SolverError(f"CalculiX output lacks node {exc.args[0]} in set {block.nset}") from None
+
+
+def _flexure_stresses(mesh: PlatformMesh, frd_steps: list) -> tuple[np.ndarray, np.ndarray]:
+    """Beam section forces at the flexure ends and max von Mises, from ccx's nodal section forces.
+
+    Within about one diameter of a knot the expanded bricks show a 3-D end
+    effect (the integrated moment departs from the straight line of beam
+    theory by up to ≈ 4 %), and ccx averages nodal values with the rod, spoke
+    or stub at the end nodes.  So the force ``F`` and torque are taken as the
+    mean over the flexure's interior, and the bending moment as the beam-theory
+    line ``M(z) = C − z t × F`` fitted (offset ``C``) to the nodes more than one
+    diameter from either end; it is evaluated at both ends.  The local frame is
+    ccx's beam frame (section 1-axis, 2-axis, 3 = axis).
+    """
+    n = len(frd_steps)
+    diam = {(g.leg, g.kind): g.diameter for g in mesh.groups}
+    forces = np.zeros((n, 6, 2, 2, 4))
+    vm = np.zeros((n, 6, 2))
+    t = np.array([0.0, 0.0, 1.0])
+    for k, table in enumerate(frd_steps):
+        for i in range(6):
+            for f, kind in enumerate(("lower_flexure", "upper_flexure")):
+                ids = mesh.flexure_nodes[i, f]
+                d = diam[(i, kind)]
+                z = np.linalg.norm(mesh.nodes[ids] - mesh.nodes[ids[0]], axis=1)
+                L = z[-1]
+                core = np.flatnonzero((z >= d) & (z <= L - d))
+                if core.size == 0:
+                    core = np.arange(1, len(ids) - 1)
+                try:
+                    loc = np.array([table[int(ids[j]) + 1] for j in core])  # (m, 6) V1 V2 N T M1 M2
+                except KeyError as exc:
+                    raise SolverError(f"CalculiX .frd lacks section forces at node {exc.args[0]}") from None
+                F = loc[:, [0, 1, 2]].mean(axis=0)
+                T = loc[:, 3].mean()
+                tF = np.cross(t, F)
+                C = np.mean(loc[:, [4, 5, 3]] + z[core, None] * tF, axis=0)
+                C[2] = T
+                M_ends = np.stack([C, C - L * tF])
+                ends = section_forces_local(np.stack([F, F]), M_ends, t)
+                forces[k, i, f] = ends
+                vm[k, i, f] = np.max(von_mises(ends, d))
+    return forces, vm

@@ -1,0 +1,253 @@
+"""OpenSeesPy backend: the same beam mesh as 2-node Euler–Bernoulli beams.
+
+Each mesh element is an ``elasticBeamColumn`` with the real solid circular
+section (A, I, J) and material; ``Linear`` geometric transformation for a
+linear analysis, ``Corotational`` for large deflection.  The sliders are
+``fix``-ed except along their rails (rails must lie along a base axis here);
+the prescribed pose of P or slider travel is an ``sp`` constraint in a load
+pattern, applied in ``steps`` equal load-control steps from home.  Prescribed
+rotations at P are the rotation vector; proportional loading keeps its axis
+fixed, so the accumulated corotational rotation equals it exactly.
+
+OpenSees keeps its model in process-global state, so every batch runs in a
+fresh worker process (``python -m elastokin.fea.opensees JOB.json``) that
+builds and wipes one model per pose: no state leaks between calls, and the
+runner gives it a timeout and captures its output.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, SolverError
+from . import runner
+from .mesh import MeshSpec, PlatformMesh, build_mesh
+from .results import prescribed_rotation, von_mises
+
+#: Load-control steps of a large-deflection analysis (retried once with 4× as many on failure).
+DEFAULT_STEPS = 10
+#: Newton convergence: norm of the displacement increment, mm / rad.
+DEFAULT_TOLERANCE = 1e-10
+DEFAULT_MAX_ITERATIONS = 50
+#: A prescribed DOF must be reached to within this (mm or rad): the ``Plain``
+#: handler silently ignores an ``sp`` on a fixed DOF, so we check.
+PRESCRIBED_TOLERANCE = 1e-9
+
+INSTALL_HINT = "install it with `pip install openseespy` (the [fea] extra)"
+
+
+def available() -> bool:
+    return importlib.util.find_spec("openseespy") is not None
+
+
+def version() -> str:
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as _v
+
+    try:
+        return f"OpenSeesPy {_v('openseespy')}"
+    except PackageNotFoundError:  # pragma: no cover
+        return "OpenSeesPy (unknown version)"
+
+
+def rail_dofs(platform) -> list[int]:
+    """0-based global DOF of each rail; ConfigError for a rail not along a base axis."""
+    dofs = []
+    for i, e in enumerate(platform.directions):
+        k = int(np.argmax(np.abs(e)))
+        if np.any(np.abs(np.delete(e, k)) > 1e-12):
+            raise ConfigError(f"leg {i + 1}: the OpenSees backend needs rails along a base axis, got direction "
+                              f"{list(e)}; use solver='calculix'")
+        dofs.append(k)
+    return dofs
+
+
+# -------------------------------------------------------------------------------------------
+# Parent side
+# -------------------------------------------------------------------------------------------
+def solve(platform, mesh: PlatformMesh, analysis: str, values: np.ndarray, nlgeom: bool, *, gravity=False,
+          payload=None, stresses=False, keep=None, timeout=600.0, steps: int = DEFAULT_STEPS,
+          tolerance: float = DEFAULT_TOLERANCE, max_iterations: int = DEFAULT_MAX_ITERATIONS) -> dict:
+    """Run a batch in a worker process; raw arrays as :func:`elastokin.fea.calculix.solve` returns."""
+    if not available():
+        raise SolverError(f"openseespy is not importable in {sys.executable}; {INSTALL_HINT}")
+    rail_dofs(platform)
+    t0 = time.perf_counter()
+    job = dict(platform=platform.to_toml(), source=platform.source,
+               mesh={k: getattr(mesh.spec, k) for k in MeshSpec.__dataclass_fields__},
+               analysis=analysis, values=np.asarray(values, dtype=float).tolist(), nlgeom=bool(nlgeom),
+               gravity=bool(gravity), payload=None if payload is None else np.asarray(payload, float).tolist(),
+               stresses=bool(stresses), steps=int(steps), tolerance=float(tolerance),
+               max_iterations=int(max_iterations))
+    with runner.workdir(keep) as wd:
+        res = runner.run(runner.python_command("elastokin.fea.opensees", "job.json", "result.npz"), cwd=wd,
+                         timeout=timeout, files={"job.json": json.dumps(job, indent=1)})
+        (wd / "opensees.log").write_text(res.stdout + res.stderr)
+        err = wd / "error.txt"
+        if res.returncode != 0 or not (wd / "result.npz").is_file():
+            why = err.read_text() if err.is_file() else runner.tail(res.stderr + res.stdout)
+            raise SolverError(f"OpenSees failed on the {analysis} analysis (exit code {res.returncode}):\n{why}\n"
+                              f"OpenSees output ends:\n{runner.tail(res.stdout + res.stderr, 10)}")
+        with np.load(wd / "result.npz") as data:
+            out = {k: data[k] for k in data.files}
+    out["solver_version"] = version()
+    out["wall_time"] = time.perf_counter() - t0
+    out["workdir"] = None if keep is None else Path(keep)
+    if not stresses:
+        out.pop("flexure_forces", None)
+        out.pop("max_von_mises", None)
+    return out
+
+
+# -------------------------------------------------------------------------------------------
+# Worker side
+# -------------------------------------------------------------------------------------------
+def build_model(ops, platform, mesh: PlatformMesh, nlgeom: bool) -> None:
+    """Nodes, elements and slider supports of one OpenSees model (after ``ops.wipe()``)."""
+    ops.model("basic", "-ndm", 3, "-ndf", 6)
+    for i, x in enumerate(mesh.nodes):
+        ops.node(i + 1, *map(float, x))
+    transf = "Corotational" if nlgeom else "Linear"
+    for g, grp in enumerate(mesh.groups):
+        ops.geomTransf(transf, g + 1, *map(float, grp.orientation))
+        m = grp.material
+        r = 0.5 * grp.diameter
+        A, I, J = np.pi * r**2, np.pi * r**4 / 4.0, np.pi * r**4 / 2.0
+        for e in grp.elements:
+            a, b = mesh.elements[e]
+            ops.element("elasticBeamColumn", int(e) + 1, int(a) + 1, int(b) + 1, A, m.youngs_modulus,
+                        m.shear_modulus, J, I, I, g + 1)
+    for s, k in zip(mesh.sliders, rail_dofs(platform)):
+        mask = [1] * 6
+        mask[k] = 0
+        ops.fix(int(s) + 1, *mask)
+
+
+#: Length of the forward analysis' actuator beams (see ``_solve_one``), × lower flexure diameter.
+ACTUATOR_LENGTH_FACTOR = 10.0
+
+
+def _solve_one(ops, platform, mesh, analysis, value, rot, nlgeom, gravity, payload, steps, tol, max_iter):
+    ops.wipe()
+    build_model(ops, platform, mesh, nlgeom)
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    prescribed = []
+    if analysis == "inverse":
+        dofs = np.r_[value[:3], rot]
+        for j in range(6):
+            ops.sp(mesh.centre + 1, j + 1, float(dofs[j]))
+            prescribed.append((mesh.centre + 1, j + 1, float(dofs[j])))
+    else:
+        # The travel is imposed on an actuator node behind each slider, joined to it by a stiff
+        # beam along the rail: imposed directly on the slider node, the jump over the short end
+        # element of the flexure turns it by tens of degrees in the first corotational iteration
+        # and Newton diverges.
+        for i, (s, k) in enumerate(zip(mesh.sliders, rail_dofs(platform))):
+            v = float(value[i] * platform.directions[i][k])
+            a = mesh.n_nodes + 1 + i
+            e = platform.directions[i]
+            length = ACTUATOR_LENGTH_FACTOR * platform.legs[i].lower_flexure.diameter
+            ops.node(a, *map(float, mesh.nodes[s] - length * e))
+            mask = [1] * 6
+            mask[k] = 0
+            ops.fix(a, *mask)
+            perp = np.roll(e, 1)
+            ops.geomTransf("Linear", 1000 + i, *map(float, perp))
+            r = 0.5 * max(seg.diameter for seg in platform.legs[i].segments)
+            Em = mesh.rigid_material.youngs_modulus
+            ops.element("elasticBeamColumn", mesh.n_elements + 1 + i, a, int(s) + 1, np.pi * r**2, Em,
+                        Em / 2.6, np.pi * r**4 / 2, np.pi * r**4 / 4, np.pi * r**4 / 4, 1000 + i)
+            ops.sp(a, k + 1, v)
+            prescribed.append((a, k + 1, v))
+    if gravity:
+        w = mesh.lumped_weights()
+        for i in np.flatnonzero(w):
+            ops.load(int(i) + 1, 0.0, 0.0, -float(w[i]), 0.0, 0.0, 0.0)
+    if payload is not None and analysis == "forward":
+        ops.load(mesh.centre + 1, *map(float, payload))
+    ops.constraints("Transformation")
+    ops.numberer("RCM")
+    ops.system("UmfPack")
+    ops.test("NormDispIncr", tol, max_iter, 0)
+    ops.algorithm("Newton")
+    n_steps = steps if nlgeom else 1
+    ops.integrator("LoadControl", 1.0 / n_steps)
+    ops.analysis("Static")
+    ok = ops.analyze(n_steps)
+    if ok != 0:
+        raise SolverError(f"OpenSees analyze() returned {ok}: Newton did not converge "
+                          f"({max_iter} iterations, tolerance {tol:g}, {n_steps} load steps)")
+    for node, dof, v in prescribed:
+        got = ops.nodeDisp(node, dof)
+        if abs(got - v) > PRESCRIBED_TOLERANCE * max(1.0, abs(v)):
+            raise SolverError(f"OpenSees did not reach the prescribed value at node {node} DOF {dof}: "
+                              f"{got!r} instead of {v!r} (constraint handler ignored the sp?)")
+    U = np.array([ops.nodeDisp(i + 1)[:3] for i in range(mesh.n_nodes)])
+    ops.reactions()
+    RF = np.array([ops.nodeReaction(int(s) + 1)[:3] for s in mesh.sliders])
+    if analysis == "forward":
+        RF += np.array([ops.nodeReaction(mesh.n_nodes + 1 + i)[:3] for i in range(6)])
+    forces = np.zeros((6, 2, 2, 4))
+    vm = np.zeros((6, 2))
+    for grp in mesh.groups:
+        if not grp.kind.endswith("flexure"):
+            continue
+        f = 0 if grp.kind == "lower_flexure" else 1
+        loc = np.array([ops.eleResponse(int(e) + 1, "localForce") for e in grp.elements])  # (k, 12)
+        at_i = -loc[:, :6]  # section wrench (part above on part below) at each element's first node
+        at_j = loc[:, 6:]
+        both = np.vstack([at_i, at_j])
+        sec = np.stack([both[:, 0], np.hypot(both[:, 1], both[:, 2]), both[:, 3], np.hypot(both[:, 4], both[:, 5])],
+                       axis=-1)
+        forces[grp.leg, f, 0] = sec[0]
+        forces[grp.leg, f, 1] = sec[-1]
+        vm[grp.leg, f] = np.max(von_mises(sec, grp.diameter))
+    ops.wipe()
+    return U, RF, forces, vm
+
+
+def main(argv=None) -> int:
+    """Worker entry point: ``python -m elastokin.fea.opensees JOB.json RESULT.npz``."""
+    import tomllib
+
+    from ..platform import platform_from_dict
+
+    argv = sys.argv[1:] if argv is None else argv
+    job_path, out_path = Path(argv[0]), Path(argv[1])
+    try:
+        import openseespy.opensees as ops
+
+        job = json.loads(job_path.read_text())
+        platform = platform_from_dict(tomllib.loads(job["platform"]), source=job["source"])
+        mesh = build_mesh(platform, MeshSpec(**job["mesh"]))
+        values = np.array(job["values"], dtype=float).reshape(-1, 6)
+        nlgeom = job["nlgeom"]
+        rot = prescribed_rotation(values, nlgeom) if job["analysis"] == "inverse" else np.zeros((len(values), 3))
+        outs = []
+        for k, v in enumerate(values):
+            args = (ops, platform, mesh, job["analysis"], v, rot[k], nlgeom, job["gravity"], job["payload"])
+            try:
+                outs.append(_solve_one(*args, job["steps"], job["tolerance"], job["max_iterations"]))
+            except SolverError:
+                if not nlgeom:
+                    raise
+                # once more from home with 4× smaller load steps
+                outs.append(_solve_one(*args, 4 * job["steps"], job["tolerance"], job["max_iterations"]))
+        U, RF, forces, vm = (np.stack(x) for x in zip(*outs))
+        np.savez(out_path, nodes_u=U, rail_forces=RF, flexure_forces=forces, max_von_mises=vm)
+        return 0
+    except Exception as exc:  # reported to the parent through error.txt
+        (job_path.parent / "error.txt").write_text(f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")
+        return 3
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,131 @@
+"""NonlinearModel against the large-deflection FEA references (OpenSees corotational, CalculiX NLGEOM).
+
+Issue 4's accuracy targets:
+* free-sliders IK vs OpenSees ``fea.inverse``: max |Δs| ≤ 0.2 µm;
+* equilibrium IK fed to OpenSees ``fea.forward`` returns the pose within 0.2 µm and 2 µrad;
+* both within 1 µm of CalculiX NLGEOM (bricks ≈ 0.5 % softer in the flexure-elastic part).
+
+The default suite runs two representative poses against OpenSees; the full set (Table II,
+their negatives and 20 seeded random poses within ±6 mm / ±3°) is marked ``slow`` and prints
+per-pose differences with the linear and rigid models beside them.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import elastokin as ek
+from elastokin.paper import TABLE2_POSES
+
+from .conftest import random_poses
+
+fea = pytest.importorskip("elastokin.fea")
+
+pytestmark = pytest.mark.fea
+
+UM = 1e3  # mm → µm
+URAD = math.pi / 180 * 1e6  # deg → µrad
+
+#: The OpenSees forward runs on the default mesh refined once: the default mesh's own
+#: discretisation error in the platform rotation is the size of the 2 µrad tolerance. Measured at
+#: x = 6 mm with the equilibrium IK inputs: 2.06 / 0.51 / 0.14 µrad at 32 / 64 / 128 elements per
+#: flexure (second order, towards our model), position 0.038 / 0.0095 / 0.0027 µm.
+FORWARD_MESH = fea.MeshSpec().refined()
+
+#: Tolerances of issue 4, mm and rad.
+OPENSEES_S = 0.2e-3
+OPENSEES_POSE = 0.2e-3
+OPENSEES_ROT = 2e-6
+CALCULIX_S = 1e-3
+
+
+def _full_set():
+    rng = np.random.default_rng(20261213)
+    return np.r_[TABLE2_POSES, -TABLE2_POSES, random_poses(rng, 20)]
+
+
+def _need(solver):
+    if solver == "opensees" and not fea.opensees.available():
+        pytest.skip("OpenSeesPy is not installed")
+    if solver == "calculix":
+        import shutil
+
+        if shutil.which("ccx") is None:
+            pytest.skip("CalculiX (ccx) is not on PATH")
+
+
+@pytest.fixture(scope="module")
+def models(platform):
+    return {
+        "free": ek.NonlinearModel(platform, ik_mode="free-sliders"),
+        "eq": ek.NonlinearModel(platform),
+        "linear": ek.LinearModel(platform, actuator_compliance=math.inf),
+        "rigid": ek.RigidModel(platform),
+    }
+
+
+def _report(title, poses, errors):
+    print(f"\n{title}")
+    for pose, row in zip(poses, errors):
+        print("  pose " + " ".join(f"{v:6.2f}" for v in pose) + " | " + " ".join(f"{k} {v:9.4f}" for k, v in row.items()))
+
+
+def _check_inverse(platform, models, poses, solver, tol):
+    _need(solver)
+    ref = fea.inverse(platform, poses, solver=solver, nlgeom=True).actuators
+    rows = []
+    for name in ("free", "linear", "rigid"):
+        s = models[name].inverse(poses, check_limits=False)
+        rows.append(np.abs(s - ref).max(axis=1) * UM)
+    _report(f"free-sliders IK vs {solver} NLGEOM, max |Δs| µm (nonlinear, linear, rigid)", poses,
+            [dict(zip(("nonlinear", "linear", "rigid"), r)) for r in zip(*rows)])
+    assert rows[0].max() <= tol * UM, f"max |Δs| = {rows[0].max():.3g} µm vs {solver}"
+
+
+def _check_forward(platform, models, poses, solver, tol_pos, tol_rot, mesh=None):
+    _need(solver)
+    s = models["eq"].inverse(poses, check_limits=False)
+    got = fea.forward(platform, s, solver=solver, nlgeom=True, mesh=mesh).poses
+    dpos = np.abs(got[:, :3] - poses[:, :3]).max(axis=1)
+    drot = np.abs(got[:, 3:] - poses[:, 3:]).max(axis=1) * math.pi / 180
+    s_lin = models["linear"].inverse(poses, check_limits=False)
+    got_lin = fea.forward(platform, s_lin, solver=solver, nlgeom=True, mesh=mesh).poses
+    _report(f"equilibrium IK → {solver} forward: pose error (µm, µrad), linear inputs beside", poses,
+            [{"pos": a * UM, "rot": b * 1e6, "lin pos": c * UM} for a, b, c in
+             zip(dpos, drot, np.abs(got_lin[:, :3] - poses[:, :3]).max(axis=1))])
+    assert dpos.max() <= tol_pos, f"position error {dpos.max() * UM:.3g} µm"
+    assert drot.max() <= tol_rot, f"rotation error {drot.max() * 1e6:.3g} µrad"
+
+
+# -- default suite: two representative poses ------------------------------------------------------
+REPRESENTATIVE = np.array([[6.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 3.0, 3.0, 3.0]])
+
+
+def test_free_sliders_vs_opensees(platform, models):
+    _check_inverse(platform, models, REPRESENTATIVE, "opensees", OPENSEES_S)
+
+
+def test_equilibrium_ik_through_opensees_forward(platform, models):
+    _check_forward(platform, models, REPRESENTATIVE, "opensees", OPENSEES_POSE, OPENSEES_ROT, FORWARD_MESH)
+
+
+# -- the full sets ----------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_free_sliders_vs_opensees_full(platform, models):
+    _check_inverse(platform, models, _full_set(), "opensees", OPENSEES_S)
+
+
+@pytest.mark.slow
+def test_equilibrium_ik_through_opensees_forward_full(platform, models):
+    _check_forward(platform, models, _full_set(), "opensees", OPENSEES_POSE, OPENSEES_ROT, FORWARD_MESH)
+
+
+@pytest.mark.slow
+def test_free_sliders_vs_calculix(platform, models):
+    _check_inverse(platform, models, _full_set(), "calculix", CALCULIX_S)
+
+
+@pytest.mark.slow
+def test_equilibrium_ik_through_calculix_forward(platform, models):
+    _check_forward(platform, models, _full_set(), "calculix", CALCULIX_S, 10 * OPENSEES_ROT)
