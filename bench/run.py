@@ -9,10 +9,23 @@ Columns: single-pose latency (median and p99 over ≥ 1000 warm calls) and batch
 (poses/s) at batch sizes 1e3 and 1e6 (1e4 for iterative models). For the closed-form models the
 batch rate is also given as a fraction of this machine's limits measured in the same run: memory
 bandwidth (a large ``np.copyto``) and the flop rate of a NumPy matmul.
+
+Nonlinear model (iterative; what "warm" and "batch" mean there):
+
+* single, warm: one call per pose along a trajectory (``model.tracker()``, each call
+  warm-started from the previous one, as in a servo loop); the note line adds the cold
+  single-pose latency (``model.inverse(pose)``: from home) over random poses;
+* batch: ``model.inverse(batch)`` (a batch is solved in order, each pose warm-started from the
+  previous solution when that is nearer than home).  The columns are a *random* batch
+  (independent poses within ±6 mm/±3°: in effect cold from home); the note line gives a
+  *trajectory* batch (consecutive poses ≤ 6 µm apart).
+* ``nonlinear_rows`` also returns what :func:`calculix_ratio_lines` needs to print the speed-up
+  over CalculiX NLGEOM once its seconds per pose are measured (``--calculix-nlgeom SECONDS``).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform as _host
@@ -38,6 +51,9 @@ class Row:
     batch: dict = field(default_factory=dict)  # batch size -> poses/s
     limit_fraction: dict = field(default_factory=dict)  # "bandwidth"/"flops" -> fraction at the largest batch
     note: str = ""
+    cold_median_us: float | None = None  # iterative models: a single pose from home
+    cold_p99_us: float | None = None
+    batch_trajectory: dict = field(default_factory=dict)  # batch size -> poses/s, consecutive poses close
 
 
 def latency(fn, arg, calls=2000):
@@ -45,6 +61,15 @@ def latency(fn, arg, calls=2000):
     for _ in range(50):
         fn(arg)
     t = np.array(timeit.Timer(lambda: fn(arg)).repeat(repeat=calls, number=1)) * 1e6
+    return float(np.median(t)), float(np.percentile(t, 99))
+
+
+def latency_along(fn, args, warmup=50):
+    """Median and p99 (µs) of single calls ``fn(args[k])``, k in order (a trajectory)."""
+    it = iter(args)
+    for _ in range(warmup):
+        fn(next(it))
+    t = np.array(timeit.Timer(lambda: fn(next(it))).repeat(repeat=len(args) - warmup, number=1)) * 1e6
     return float(np.median(t)), float(np.percentile(t, 99))
 
 
@@ -71,6 +96,67 @@ def machine_limits():
 
 def poses_within(n, trans=3.0, rot=1.5):
     return np.hstack([rng.uniform(-trans, trans, (n, 3)), rng.uniform(-rot, rot, (n, 3))])
+
+
+def trajectory(n, max_step=5e-3):
+    """A smooth closed path through ±5 mm/±2.5° (all six axes), n samples ≤ ``max_step`` apart
+    (mm, deg; 5 µm at 10 kHz is 50 mm/s).  The path is sampled from its start, so a batch of n
+    poses covers a length n·max_step of it."""
+    amp = np.array([5.0, 4.0, 3.0, 2.5, 2.0, 1.5])
+    freq = np.array([1.0, 2.0, 3.0, 1.0, 2.0, 3.0])
+    speed = np.abs(amp * freq).max()  # max |dq/du|
+    u = np.arange(n) * (max_step / speed)
+    return amp * np.sin(freq * u[:, None] + np.arange(6))
+
+
+NONLINEAR_CASES = (
+    ("nonlinear equilibrium", "equilibrium", "inverse"),
+    ("nonlinear free-sliders", "free-sliders", "inverse"),
+    ("nonlinear", "equilibrium", "forward"),
+)
+
+
+def nonlinear_rows(platform, sizes=(1000, 10_000), calls=1000, cold_calls=200):
+    """Rows for the nonlinear model: warm (trajectory) and cold single poses, random and
+    trajectory batches (see the module docstring)."""
+    rows = []
+    for name, ik_mode, direction in NONLINEAR_CASES:
+        model = ek.NonlinearModel(platform, ik_mode=ik_mode)
+        path = trajectory(max(sizes[-1], calls + 51))
+        rand = np.hstack([rng.uniform(-6.0, 6.0, (sizes[-1], 3)), rng.uniform(-3.0, 3.0, (sizes[-1], 3))])
+        if direction == "forward":
+            path = model.inverse(path, check_limits=False)
+            rand = model.inverse(rand, check_limits=False)
+            fn = model.forward
+            tracked = model.tracker().forward
+        else:
+            fn = model.inverse
+            tracked = model.tracker().inverse
+        med, p99 = latency_along(lambda x: tracked(x, check_limits=False), path[: calls + 51])
+        cold_med, cold_p99 = latency_along(lambda x: fn(x, check_limits=False), rand[: cold_calls + 10], warmup=10)
+        batch = {n: throughput(lambda x: fn(x, check_limits=False), rand[:n]) for n in sizes}
+        traj = {n: throughput(lambda x: fn(x, check_limits=False), path[:n]) for n in sizes}
+        note = (f"cold (from home) median {cold_med:.0f} µs, p99 {cold_p99:.0f} µs · trajectory batch "
+                + ", ".join(f"{n:.0e}: {v:.3g}" for n, v in traj.items()) + " poses/s")
+        rows.append(Row(name, direction, med, p99, batch, note=note, cold_median_us=cold_med, cold_p99_us=cold_p99,
+                        batch_trajectory=traj))
+    return rows
+
+
+def calculix_ratio_lines(rows, calculix_seconds_per_pose, label="CalculiX NLGEOM"):
+    """How many times faster per pose each nonlinear row is than ``label`` (seconds per pose).
+
+    Per-pose time of the model: its cold single-pose median (the fair comparison: one FEA run
+    solves one pose from the unstressed state) and its warm trajectory median.
+    """
+    lines = [f"\n{label}: {calculix_seconds_per_pose:.3g} s per pose"]
+    for r in rows:
+        if r.cold_median_us is None:
+            continue
+        cold = calculix_seconds_per_pose / (r.cold_median_us * 1e-6)
+        warm = calculix_seconds_per_pose / (r.single_median_us * 1e-6)
+        lines.append(f"  {r.model} {r.direction}: {cold:.2g}× faster cold, {warm:.2g}× warm (trajectory)")
+    return lines
 
 
 def closed_form_rows(platform, limits):
@@ -117,16 +203,28 @@ def print_table(rows, limits, extra_lines=()):
         print(line)
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--calculix-nlgeom", type=float, metavar="SECONDS",
+                        help="CalculiX large-deflection seconds per pose: print the nonlinear model's speed-up")
+    parser.add_argument("--skip-nonlinear", action="store_true", help="closed-form models only")
+    args = parser.parse_args(argv)
     platform = ek.load_platform()
     limits = machine_limits()
     rows = closed_form_rows(platform, limits)
-    print_table(rows, limits)
+    if not args.skip_nonlinear:
+        rows += nonlinear_rows(platform)
+    extra = []
+    if args.calculix_nlgeom:
+        extra = calculix_ratio_lines(rows, args.calculix_nlgeom)
+    print_table(rows, limits, extra)
     out = {
         "machine": {"processor": _host.processor(), "machine": _host.machine(), "python": sys.version.split()[0],
                     "numpy": np.__version__, "bandwidth_GBps": limits[0] / 1e9, "matmul_GFLOPs": limits[1] / 1e9},
         "rows": [asdict(r) for r in rows],
     }
+    if args.calculix_nlgeom:
+        out["calculix_nlgeom_s_per_pose"] = args.calculix_nlgeom
     (HERE / "results.json").write_text(json.dumps(out, indent=2))
     print(f"\nwrote {HERE / 'results.json'}")
     return 0

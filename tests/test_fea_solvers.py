@@ -165,3 +165,12 @@ def test_large_deflection_table2_solvers_agree():
     for res in (a, b):
         target = ek.fea.rigid_joint_positions(PLATFORM, TABLE2_POSES, nlgeom=True)
         assert np.abs(res.upper_joints - target).max() <= 1e-5
+
+
+def test_parallel_workers_give_the_same_answer():
+    """Splitting a batch over two solver processes changes nothing (elastic, path-independent)."""
+    poses = np.array([[1.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0], [0, 0, 0, 1.0, 0, 0]])
+    one = ek.fea.inverse(PLATFORM, poses, solver="calculix", nlgeom=False)
+    two = ek.fea.inverse(PLATFORM, poses, solver="calculix", nlgeom=False, workers=2)
+    np.testing.assert_allclose(two.actuators, one.actuators, atol=1e-9)  # mm: same decks, same digits
+    assert two.actuators.shape == (3, 6)

@@ -76,6 +76,86 @@ def test_warm_start_gives_the_cold_answer(platform, poses):
     np.testing.assert_allclose(warm, cold, atol=1e-9)  # mm: both converge to 1e-10
 
 
+# -- fast paths agree with the plain path ---------------------------------------------------------
+# The fast paths (fast inverse()/forward() without stresses, the first-order predictor, chord
+# steps, warm starts along a batch or a Tracker) change how Newton gets there, not the
+# equations: they must land on the plain cold solve to well within the 1e-10 tolerance.
+FAST_TOL = 1e-9  # mm (s, or pose translation; rotations compared in degrees × 1e-9 too)
+
+
+def _through(rng, n_random=6, steps=15):
+    """Seeded random poses within ±6 mm/±3°, and a trajectory visiting them in small steps."""
+    targets = random_poses(rng, n_random)
+    legs, at = [], []
+    start = np.zeros(6)
+    for q in targets:
+        legs.append(start + np.linspace(0.0, 1.0, steps + 1)[1:, None] * (q - start))
+        at.append(len(legs) * steps - 1)
+        start = q
+    return targets, np.concatenate(legs), np.array(at)
+
+
+@pytest.mark.parametrize("mode", ["equilibrium", "free-sliders", "forward"])
+def test_fast_paths_agree_with_the_cold_plain_solve(platform, mode):
+    rng = np.random.default_rng(11)
+    targets, path, at = _through(rng)
+    ik_mode = "equilibrium" if mode == "forward" else mode
+    model = ek.NonlinearModel(platform, ik_mode=ik_mode)
+    cold = ek.NonlinearModel(platform, ik_mode=ik_mode, warm_start=False)
+    if mode == "forward":  # the same trajectory, as slider inputs
+        path = model.inverse(path, check_limits=False)
+        targets = path[at]
+        solve, fast = cold.solve_forward, model.forward
+        tracker_call = model.tracker().forward
+    else:
+        solve, fast = cold.solve_inverse, model.inverse
+        tracker_call = model.tracker().inverse
+    # reference: each pose alone, from home, the plain path (with stresses, continuation)
+    ref = np.array([getattr(solve(q, check_limits=False), "poses" if mode == "forward" else "actuators")
+                    for q in targets])
+    batch = fast(path, check_limits=False)  # a trajectory batch: warm + predictor + chord
+    one_by_one = np.array([tracker_call(q, check_limits=False) for q in path])  # servo loop
+    shuffled = fast(targets[::-1], check_limits=False)[::-1]  # independent poses, warm from the nearer
+    for got in (batch[at], one_by_one[at], shuffled):
+        np.testing.assert_allclose(got, ref, atol=FAST_TOL)
+    np.testing.assert_allclose(one_by_one, batch, atol=FAST_TOL)
+
+
+def test_fast_inverse_equals_solve_inverse(eq, poses):
+    np.testing.assert_allclose(eq.inverse(poses, check_limits=False),
+                               eq.solve_inverse(poses, check_limits=False).actuators, atol=FAST_TOL)
+
+
+def test_trajectory_needs_few_iterations(platform):
+    """The predictor and chord steps are in use: a dense trajectory costs ≤ 5 iterations a pose
+    (cold: ≈ 6 from home), of which the first is the predictor and costs no integration."""
+    _, path, _ = _through(np.random.default_rng(12), n_random=3, steps=400)
+    res = ek.NonlinearModel(platform).solve_inverse(path, check_limits=False)
+    assert res.ok.all()
+    assert np.median(res.iterations[1:]) <= 4 and res.iterations[1:].max() <= 8
+
+
+def test_tracker_recovers_after_a_failure(eq):
+    tr = eq.tracker()
+    s1 = tr.inverse([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    with pytest.raises(ek.UnreachablePoseError):
+        tr.inverse([0.0, 0.0, 40.0, 0, 0, 0])
+    np.testing.assert_allclose(tr.inverse([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]), s1, atol=FAST_TOL)
+    chunk = tr.inverse(np.array([[1.0, 0, 0, 0, 0, 0], [1.001, 0, 0, 0, 0, 0]]))
+    assert chunk.shape == (2, 6)
+    tr.reset()
+    np.testing.assert_allclose(tr.inverse([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]), s1, atol=FAST_TOL)
+
+
+def test_single_pose_starts_from_home(platform):
+    """model.inverse keeps no state between calls: the same pose gives the same bits."""
+    m = ek.NonlinearModel(platform)
+    q = np.array([2.0, -1.0, 3.0, 1.0, 0.5, -1.0])
+    a = m.inverse(q)
+    m.inverse([5.0, 5.0, 0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(m.inverse(q), a)
+
+
 # -- invariants ---------------------------------------------------------------------------------
 def test_ik_fk_identity(eq, poses):
     res = eq.solve_inverse(poses, check_limits=False)
@@ -215,7 +295,7 @@ def test_discretisation_converges_at_the_design_order(platform, integrator, orde
     slope = -np.polyfit(np.log(ks), np.log(err), 1)[0]
     assert order - 0.6 < slope < order + 1.0
     if integrator == "rk6":
-        assert err[-1] < 2e-5  # mm: the default (6, 1, 6) is below 0.02 µm here
+        assert err[-1] < 1e-8  # mm: the default (6, 1, 6) stays below 10 nm (3.8 nm here)
 
 
 # -- loads --------------------------------------------------------------------------------------

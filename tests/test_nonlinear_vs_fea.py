@@ -27,11 +27,13 @@ pytestmark = pytest.mark.fea
 UM = 1e3  # mm → µm
 URAD = math.pi / 180 * 1e6  # deg → µrad
 
-#: The OpenSees forward runs on the default mesh refined once: the default mesh's own
-#: discretisation error in the platform rotation is the size of the 2 µrad tolerance. Measured at
-#: x = 6 mm with the equilibrium IK inputs: 2.06 / 0.51 / 0.14 µrad at 32 / 64 / 128 elements per
-#: flexure (second order, towards our model), position 0.038 / 0.0095 / 0.0027 µm.
-FORWARD_MESH = fea.MeshSpec().refined()
+#: OpenSees runs on the default mesh refined once: the default mesh's own discretisation error is
+#: the size of the tolerances. Measured (second order, converging onto our model):
+#: * forward, x = 6 mm, equilibrium IK inputs: rotation 2.06 / 0.51 / 0.14 µrad and position
+#:   0.038 / 0.0095 / 0.0027 µm at 32 / 64 / 128 elements per flexure;
+#: * inverse, free sliders, max |Δs|: 0.218 → 0.053 µm at (-2.69, -4.53, 4.92, -2.37, 1.16, -1.50),
+#:   0.132 → 0.032 µm at z = 6 mm, from 32 to 64 elements.
+REFERENCE_MESH = fea.MeshSpec().refined()
 
 #: Tolerances of issue 4, mm and rad.
 OPENSEES_S = 0.2e-3
@@ -71,9 +73,13 @@ def _report(title, poses, errors):
         print("  pose " + " ".join(f"{v:6.2f}" for v in pose) + " | " + " ".join(f"{k} {v:9.4f}" for k, v in row.items()))
 
 
-def _check_inverse(platform, models, poses, solver, tol):
+#: Batches of 30 poses: two solver processes side by side, and time for a loaded machine.
+BATCH = dict(workers=2, timeout=3600.0)
+
+
+def _check_inverse(platform, models, poses, solver, tol, mesh=None):
     _need(solver)
-    ref = fea.inverse(platform, poses, solver=solver, nlgeom=True).actuators
+    ref = fea.inverse(platform, poses, solver=solver, nlgeom=True, mesh=mesh, **BATCH).actuators
     rows = []
     for name in ("free", "linear", "rigid"):
         s = models[name].inverse(poses, check_limits=False)
@@ -86,11 +92,11 @@ def _check_inverse(platform, models, poses, solver, tol):
 def _check_forward(platform, models, poses, solver, tol_pos, tol_rot, mesh=None):
     _need(solver)
     s = models["eq"].inverse(poses, check_limits=False)
-    got = fea.forward(platform, s, solver=solver, nlgeom=True, mesh=mesh).poses
+    got = fea.forward(platform, s, solver=solver, nlgeom=True, mesh=mesh, **BATCH).poses
     dpos = np.abs(got[:, :3] - poses[:, :3]).max(axis=1)
     drot = np.abs(got[:, 3:] - poses[:, 3:]).max(axis=1) * math.pi / 180
     s_lin = models["linear"].inverse(poses, check_limits=False)
-    got_lin = fea.forward(platform, s_lin, solver=solver, nlgeom=True, mesh=mesh).poses
+    got_lin = fea.forward(platform, s_lin, solver=solver, nlgeom=True, mesh=mesh, **BATCH).poses
     _report(f"equilibrium IK → {solver} forward: pose error (µm, µrad), linear inputs beside", poses,
             [{"pos": a * UM, "rot": b * 1e6, "lin pos": c * UM} for a, b, c in
              zip(dpos, drot, np.abs(got_lin[:, :3] - poses[:, :3]).max(axis=1))])
@@ -103,22 +109,22 @@ REPRESENTATIVE = np.array([[6.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 3.0, 
 
 
 def test_free_sliders_vs_opensees(platform, models):
-    _check_inverse(platform, models, REPRESENTATIVE, "opensees", OPENSEES_S)
+    _check_inverse(platform, models, REPRESENTATIVE, "opensees", OPENSEES_S, REFERENCE_MESH)
 
 
 def test_equilibrium_ik_through_opensees_forward(platform, models):
-    _check_forward(platform, models, REPRESENTATIVE, "opensees", OPENSEES_POSE, OPENSEES_ROT, FORWARD_MESH)
+    _check_forward(platform, models, REPRESENTATIVE, "opensees", OPENSEES_POSE, OPENSEES_ROT, REFERENCE_MESH)
 
 
 # -- the full sets ----------------------------------------------------------------------------------
 @pytest.mark.slow
 def test_free_sliders_vs_opensees_full(platform, models):
-    _check_inverse(platform, models, _full_set(), "opensees", OPENSEES_S)
+    _check_inverse(platform, models, _full_set(), "opensees", OPENSEES_S, REFERENCE_MESH)
 
 
 @pytest.mark.slow
 def test_equilibrium_ik_through_opensees_forward_full(platform, models):
-    _check_forward(platform, models, _full_set(), "opensees", OPENSEES_POSE, OPENSEES_ROT, FORWARD_MESH)
+    _check_forward(platform, models, _full_set(), "opensees", OPENSEES_POSE, OPENSEES_ROT, REFERENCE_MESH)
 
 
 @pytest.mark.slow

@@ -20,13 +20,12 @@ from .errors import (
     UnreachablePoseError,
 )
 from .models import (
-    FKResult, IKResult, KinematicModel, LinearModel, NonlinearModel, PlatformStiffness, RigidModel,
+    FKResult, IKResult, KinematicModel, LinearModel, NonlinearModel, PlatformStiffness, RigidModel, Tracker,
 )
 from .motion import (
     CheckResult,
     Frames,
     MotionLimits,
-    Path,
     Trajectory,
     Transform,
     Travel,
@@ -62,9 +61,9 @@ MODELS = {cls.name: cls for cls in (RigidModel, LinearModel, NonlinearModel)}
 __all__ = [
     "ConfigError", "ConvergenceError", "ElastokinError", "LimitError", "SolverError",
     "UnreachablePoseError", "FKResult", "IKResult", "KinematicModel", "LinearModel", "NonlinearModel",
-    "PlatformStiffness", "RigidModel", "DEFAULT_PLATFORM", "Leg", "Material", "Platform",
+    "PlatformStiffness", "RigidModel", "Tracker", "DEFAULT_PLATFORM", "Leg", "Material", "Platform",
     "Segment", "builtin_platforms", "load_platform", "platform_from_dict", "MODELS",
-    "CheckResult", "Frames", "MotionLimits", "Path", "Trajectory", "Transform", "Travel", "Workspace",
+    "CheckResult", "Frames", "MotionLimits", "Trajectory", "Transform", "Travel", "Workspace",
     "arc", "check", "circle", "line", "max_travel", "plan", "raster", "read_trajectory_csv", "spiral",
     "time_parametrize", "waypoints", "workspace",
 ]

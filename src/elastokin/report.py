@@ -336,7 +336,7 @@ def _html(results, embedded) -> str:
     if fea:
         times = ", ".join(f"{k}: {v:.2f} s" for k, v in (fea.get("seconds_per_pose") or {}).items())
         fea_note = (f"FEA: {_h(fea.get('solver_version', ''))}{' (cached results)' if fea.get('cached') else ''}"
-                    f"{'; seconds per pose — ' + _h(times) if times else ''}.")
+                    f"{'; seconds per pose on one core — ' + _h(times) if times else ''}.")
     else:
         fea_note = "FEA: not run (--quick, no cached results); CalculiX columns are absent."
     mx = c["max_error_um"]

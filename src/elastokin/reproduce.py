@@ -34,6 +34,9 @@ CIRCLE_RADIUS = 6.0
 CIRCLE_POINTS = 72
 CIRCLE_FEA_POINTS = 12
 
+#: CalculiX jobs run side by side (one core each; the machine this was built for has two).
+FEA_WORKERS = 2
+
 #: Deviations above this are highlighted in the report, µm.
 HIGHLIGHT_UM = 1.0
 
@@ -75,15 +78,14 @@ class _FEA:
 
         self.progress(f"CalculiX {'NLGEOM' if nlgeom else 'linear'} {analysis}: {label}")
         fn = fea.inverse if analysis == "inverse" else fea.forward
-        res = fn(self.platform, values, solver="calculix", nlgeom=nlgeom)
+        res = fn(self.platform, values, solver="calculix", nlgeom=nlgeom, workers=FEA_WORKERS)
         out = {"actuators": res.actuators, "poses": res.poses}
         if analysis == "forward":
             out["max_von_mises"] = res.max_von_mises
-        self.meta = {"solver": res.solver, "solver_version": res.solver_version,
-                     "mesh": str(res.mesh)}
-        self.meta.setdefault("seconds_per_pose", {})
-        self.meta["seconds_per_pose"] = {**self.meta.get("seconds_per_pose", {}),
-                                         f"{analysis}-{'nlgeom' if nlgeom else 'linear'}": res.wall_time_per_pose}
+        times = {**self.meta.get("seconds_per_pose", {}),
+                 f"{analysis}-{'nlgeom' if nlgeom else 'linear'}": res.wall_time_per_pose * FEA_WORKERS}
+        self.meta = {"solver": res.solver, "solver_version": res.solver_version, "mesh": str(res.mesh),
+                     "workers": FEA_WORKERS, "seconds_per_pose": times}
         self.cache[key] = {k: np.asarray(v).tolist() for k, v in out.items()}
         self.used = True
         self._save()

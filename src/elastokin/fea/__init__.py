@@ -69,9 +69,38 @@ def _check(platform, solver, mesh):
     return build_mesh(platform, mesh)
 
 
+def _solve(solver, platform, mesh, analysis, flat, nlgeom, *, workers=1, keep=None, **options) -> dict:
+    """One solver job per chunk of the batch, ``workers`` of them at a time; raw arrays merged.
+
+    Each job is an external process (ccx, or the OpenSees worker), so threads suffice to run
+    them side by side.  With ``keep``, chunk k keeps its work directory in ``keep/part-k``.
+    """
+    workers = int(workers)
+    if workers < 1:
+        raise ConfigError(f"workers must be a positive integer, got {workers}")
+    chunks = [c for c in np.array_split(flat, min(workers, len(flat))) if len(c)]
+    if len(chunks) == 1:
+        return SOLVERS[solver].solve(platform, mesh, analysis, flat, nlgeom, keep=keep, **options)
+    from concurrent.futures import ThreadPoolExecutor
+    from pathlib import Path
+
+    def job(k):
+        part_keep = None if keep is None else Path(keep) / f"part-{k}"
+        return SOLVERS[solver].solve(platform, mesh, analysis, chunks[k], nlgeom, keep=part_keep, **options)
+
+    with ThreadPoolExecutor(max_workers=len(chunks)) as pool:
+        parts = list(pool.map(job, range(len(chunks))))
+    merged = dict(parts[0])
+    for key, value in parts[0].items():
+        if isinstance(value, np.ndarray):
+            merged[key] = np.concatenate([part[key] for part in parts])
+    merged["workdir"] = None if keep is None else Path(keep)
+    return merged
+
+
 def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool = True,
             mesh: MeshSpec | None = None, gravity: bool = False, keep=None, timeout: float = 600.0,
-            **solver_options) -> FEAInverseResult:
+            workers: int = 1, **solver_options) -> FEAInverseResult:
     """Slider travel that puts P at each pose, sliders free along their rails.
 
     Parameters
@@ -93,6 +122,10 @@ def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool
         Keep the work directory (deck, solver output) here.
     timeout : float
         s per solver run.
+    workers : int
+        Split the batch into this many solver jobs run side by side (one core each).  The
+        problem is elastic and path-independent, so the results equal one job's up to the
+        solver tolerance.
     **solver_options
         Passed to the backend (e.g. ``executable="ccx"``, ``field_controls=``,
         ``increments=`` for CalculiX; ``steps=``, ``tolerance=`` for OpenSees).
@@ -112,8 +145,8 @@ def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool
     m = _check(platform, solver, mesh)
     flat, lead = _batch(poses, "poses")
     t0 = time.perf_counter()
-    raw = SOLVERS[solver].solve(platform, m, "inverse", flat, nlgeom, gravity=gravity, keep=keep,
-                                timeout=timeout, **solver_options)
+    raw = _solve(solver, platform, m, "inverse", flat, nlgeom, workers=workers, gravity=gravity, keep=keep,
+                 timeout=timeout, **solver_options)
     U = raw["nodes_u"]
     actuators = np.einsum("nia,ia->ni", U[:, m.sliders], platform.directions)
     uppers = m.nodes[m.upper_joints] + U[:, m.upper_joints]
@@ -123,7 +156,7 @@ def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool
 
 def forward(platform: Platform, actuators, *, solver: str = "calculix", nlgeom: bool = True,
             mesh: MeshSpec | None = None, gravity: bool = False, payload=None, stresses: bool = True,
-            keep=None, timeout: float = 600.0, **solver_options) -> FEAForwardResult:
+            keep=None, timeout: float = 600.0, workers: int = 1, **solver_options) -> FEAForwardResult:
     """Pose of P for prescribed slider travel, platform free.
 
     Parameters
@@ -131,7 +164,7 @@ def forward(platform: Platform, actuators, *, solver: str = "calculix", nlgeom: 
     platform : Platform
     actuators : array_like, shape (..., 6)
         Slider travel s1..s6 along the rails from home, mm.
-    solver, nlgeom, mesh, gravity, keep, timeout, **solver_options
+    solver, nlgeom, mesh, gravity, keep, timeout, workers, **solver_options
         As for :func:`inverse`.
     payload : array_like, shape (6,), optional
         Wrench at P, base frame, ``[fx, fy, fz, mx, my, mz]`` N and N·mm.  Off by default.
@@ -148,8 +181,8 @@ def forward(platform: Platform, actuators, *, solver: str = "calculix", nlgeom: 
     m = _check(platform, solver, mesh)
     flat, lead = _batch(actuators, "actuators")
     t0 = time.perf_counter()
-    raw = SOLVERS[solver].solve(platform, m, "forward", flat, nlgeom, gravity=gravity, payload=payload,
-                                stresses=stresses, keep=keep, timeout=timeout, **solver_options)
+    raw = _solve(solver, platform, m, "forward", flat, nlgeom, workers=workers, gravity=gravity,
+                 payload=payload, stresses=stresses, keep=keep, timeout=timeout, **solver_options)
     U = raw["nodes_u"]
     uppers = m.nodes[m.upper_joints] + U[:, m.upper_joints]
     poses, residual = fit_pose(platform, uppers, nlgeom)

@@ -2,7 +2,10 @@
 
 from .base import FKResult, IKResult, KinematicModel
 from .linear import LinearModel, PlatformStiffness
-from .nonlinear import ChainSolution, NonlinearModel
+from .nonlinear import ChainSolution, NonlinearModel, Tracker
 from .rigid import RigidModel
 
-__all__ = ["KinematicModel", "IKResult", "FKResult", "LinearModel", "PlatformStiffness", "RigidModel", "NonlinearModel", "ChainSolution"]
+__all__ = [
+    "KinematicModel", "IKResult", "FKResult", "LinearModel", "PlatformStiffness", "RigidModel",
+    "NonlinearModel", "ChainSolution", "Tracker",
+]

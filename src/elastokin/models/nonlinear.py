@@ -28,11 +28,21 @@ the platform equilibrium, leaving a 6×6 system in the primary unknowns:
 
 Robustness: a pose is first tried by Newton from the start point; if Newton fails it is
 approached by continuation — the pose (or inputs) and the load stepped from the start point
-in 2, 4, 8, … sub-steps up to ``max_substeps``.  Along a batch, each pose starts from the
-previous solution when that one converged and is nearer than home (a batch is treated as a
-trajectory: consecutive poses close together make this fast, with chord steps reusing the last
-Jacobian); the first pose, one after a failure, or one nearer home than its predecessor starts
-from home (unloaded, where λ = 0 is exact), as does a pose whose warm start fails.
+in 2, 4, 8, … sub-steps up to ``max_substeps``.  A batch is solved in order: a batch whose
+consecutive poses are close (a trajectory) warm-starts each pose from the previous solution
+(when that one converged and is nearer than home); a single pose, the first of a batch, one
+after a failure, one nearer home than its predecessor, or one whose warm start fails starts
+from home (cold: unloaded, where λ = 0 is exact).  :class:`Tracker` carries the warm start
+across calls (a servo loop, one pose per call).
+
+Speed (docs/nonlinear.md, "Speed"): the six chains are integrated together (SIMD lanes,
+:mod:`._rod`); Newton's first iteration from a start point is a *predictor* that costs no
+integration — the start state's chains close on the start clamps, so the residual at the new
+target is algebraic and the step with the stored factorisation is ``x + (dx/dq)·Δq`` (from
+home: the linearised model); then chord steps (state-only integration, last factorisation,
+the 6×6 platform system re-assembled with the current moment arms) while they contract 1000×
+per step, full Newton steps otherwise.  The converged answer is the residual's, whatever the
+path (tests: fast paths vs the cold plain solve to 1e-9 mm).
 """
 
 from __future__ import annotations
@@ -48,7 +58,7 @@ from ..platform import Platform
 from ..transforms import frame_along
 from . import _rod
 from ._linalg import lu_factor, lu_solve
-from ._rod import N_SEG_PROPS, N_STATE, closure, integrate_chain
+from ._rod import N_CHAINS, N_SEG_PROPS, N_STATE, closure, integrate_chains
 from .base import KinematicModel
 
 IK_MODES = ("equilibrium", "free-sliders")
@@ -60,8 +70,10 @@ _MODE_EQ, _MODE_FREE, _MODE_FK = 0, 1, 2
 
 #: A Jacobian whose smallest LU pivot, relative to its largest entry, is below this is singular.
 SINGULAR_PIVOT = 1e-15
-#: A chord step (frozen Jacobian) must shrink the correction at least this much, else refresh.
-CHORD_RATE = 0.1
+#: A chord step (frozen Jacobian) must shrink the correction at least this much, else refresh
+#: (1e-3: fresh enough that two chord steps after the predictor usually converge along a
+#: trajectory; 0.1 needed 6–8 steps, 0.01 five — docs/nonlinear.md).
+CHORD_RATE = 0.001
 #: A warm start begins with chord steps only when the new target is within this of the
 #: previous one (mm, deg).
 CHORD_REACH = 0.2
@@ -195,102 +207,261 @@ def _cross_into(a, b, out, sign):
 @njit(cache=True)
 def _make_ws():
     return (
-        np.zeros(N_STATE),  # 0 y
-        np.zeros((8, N_STATE)),  # 1 work (stages + 1)
-        np.zeros(2),  # 2 stress
+        np.zeros((N_STATE, N_CHAINS)),  # 0 Y: chain states at the upper ends (lanes = chains)
+        _rod.make_work(),  # 1 integrator scratch
+        np.zeros((N_CHAINS, 2)),  # 2 stress
         np.zeros(6),  # 3 g
-        np.zeros((6, 6)),  # 4 J
+        np.zeros((6, 6)),  # 4 J (scratch)
         np.zeros((3, 3)),  # 5 MAt
-        np.zeros(7, dtype=np.int64),  # 6 piv
+        np.zeros(7, dtype=np.int64),  # 6 piv (platform H)
         np.zeros((6, 6)),  # 7 U (per chain J^-1 g)
         np.zeros((6, 6, 6)),  # 8 V (per chain J^-1 G, or J^-1 c in column 0)
         np.zeros((7, 7)),  # 9 H
         np.zeros(7),  # 10 rhs
-        np.zeros(3),  # 11 P
-        np.zeros((3, 3)),  # 12 Rt
-        np.zeros(3),  # 13 r0
+        np.zeros((6, 3)),  # 11 P: upper clamp positions
+        np.zeros((6, 3, 3)),  # 12 Rt: upper clamp frames
+        np.zeros((6, 3)),  # 13 r0: lower clamp positions
         np.zeros(6),  # 14 Eres
-        np.zeros(3),  # 15 arm
+        np.zeros((6, 3)),  # 15 arm: R_platform p_i
         np.zeros((3, 3)),  # 16 tmp
         np.zeros((6, 6, 6)),  # 17 JLU: per-chain LU factors of ∂g_i/∂λ_i (kept for chord steps)
         np.zeros((6, 6), dtype=np.int64),  # 18 JPIV
         np.zeros((6, 7, 7)),  # 19 F7: per-chain 7×7 LU factors (free-sliders)
         np.zeros((6, 7), dtype=np.int64),  # 20 F7PIV
-        np.zeros(1, dtype=np.int64),  # 21 jacobian valid (1) or not (0)
+        np.zeros(2, dtype=np.int64),  # 21 flags: [0] factorised Jacobian valid, [1] tips valid
+        np.zeros((12, N_CHAINS)),  # 22 tips: (r, R) of the upper ends of the current state
+        np.zeros((6, 3)),  # 23 tip_r0: the lower clamps those tips were integrated from
+        np.zeros((3, 3)),  # 24 scratch of closure
+        np.zeros((4, 3)),  # 25 scratch vectors
+        np.zeros((6, 6)),  # 26 G = ∂g_i/∂q (forward)
     )
+
+
+@njit(cache=True)
+def _evaluate(s, t, Rp, lam, geo, ws, how):
+    """Clamp targets of the state (s, t, Rp), and the chains' upper ends in ``ws[0]``.
+
+    ``how``: 2 integrate with the tangent, 1 state only, −1 targets only, 0 no integration —
+    the *predictor*:
+    the upper ends are those of the last converged state (``ws[22]``, where the chains closed
+    on their clamps), translated with their lower clamps (λ unchanged, a chain's shape does
+    not depend on where its lower clamp is), so the closure residual at a new target costs
+    no integration and a Newton step from it with the stored factorisation is the first-order
+    predictor ``x + (dx/dq) Δq``.
+    """
+    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    Y, P, Rt, r0, arm = ws[0], ws[11], ws[12], ws[13], ws[15]
+    for i in range(6):
+        _targets(i, t, Rp, p, home, R0, P[i], Rt[i], arm[i])
+        for a in range(3):
+            r0[i, a] = B[i, a] + s[i] * Edir[i, a]
+    if how < 0:
+        return
+    if how == 0:
+        tips, tip_r0 = ws[22], ws[23]
+        for c in range(N_CHAINS):
+            for a in range(3):
+                Y[a, c] = tips[a, c] + r0[c, a] - tip_r0[c, a]
+            for a in range(3, 12):
+                Y[a, c] = tips[a, c]
+    else:
+        integrate_chains(r0, R0, lam, seg, steps, 6 if how == 2 else 0, Y, ws[1], ws[2], rkb)
+
+
+@njit(cache=True)
+def _remember(s, geo, ws):
+    """The state just converged closes every chain on its clamp: keep those as its tips."""
+    B, Edir = geo[0], geo[1]
+    P, Rt, tips, tip_r0 = ws[11], ws[12], ws[22], ws[23]
+    for c in range(N_CHAINS):
+        for a in range(3):
+            tips[a, c] = P[c, a]
+            tip_r0[c, a] = B[c, a] + s[c] * Edir[c, a]
+            for b in range(3):
+                tips[3 + 3 * a + b, c] = Rt[c, a, b]
+    ws[21][1] = 1
+
+
+@njit(cache=True)
+def _home_state(s, t, Rp, lam, geo, ws, home_jac):
+    """Reset to home (unloaded, λ = 0 exact) with the home Jacobian factorised in ``home_jac``."""
+    s[:] = 0.0
+    t[:] = 0.0
+    Rp[:, :] = 0.0
+    for a in range(3):
+        Rp[a, a] = 1.0
+    lam[:, :] = 0.0
+    JLU, JPIV, V, H, piv, F7, F7PIV = home_jac
+    ws[17][:] = JLU
+    ws[18][:] = JPIV
+    ws[8][:] = V
+    ws[9][:] = H
+    ws[6][:] = piv
+    ws[19][:] = F7
+    ws[20][:] = F7PIV
+    ws[21][0] = 1
+    _evaluate(s, t, Rp, lam, geo, ws, -1)  # the home clamps: where the straight chains end
+    _remember(s, geo, ws)
+
+
+@njit(cache=True)
+def home_jacobian(mode, geo, load, tol):
+    """The factorised Jacobian at home (λ = 0, s = 0, pose 0) of ``mode``'s Newton iteration."""
+    ws = _make_ws()
+    s = np.zeros(6)
+    t = np.zeros(3)
+    Rp = np.eye(3)
+    lam = np.zeros((6, 6))
+    if mode == _MODE_FK:
+        _newton_forward(s, t, Rp, lam, 1.0, geo, load, tol, 1, False, ws)
+    elif mode == _MODE_EQ:
+        _newton_equilibrium_ik(t, Rp, s, lam, 1.0, geo, load, tol, 1, False, ws)
+    else:
+        _newton_free_sliders(t, Rp, s, lam, geo, tol, 1, False, ws)
+    return (ws[17].copy(), ws[18].copy(), ws[8].copy(), ws[9].copy(), ws[6].copy(), ws[19].copy(),
+            ws[20].copy())
+
+
+@njit(cache=True)
+def _assemble_equilibrium_ik(H, V, lam, r0, home, t, Edir, scratch):
+    """``H = ∂E/∂s`` with the chains eliminated: column i is ``∂E/∂s_i − D_i J_i⁻¹ c_i``.
+
+    ``V[i, 0] = J_i⁻¹ c_i``, ``D_i x = −[x_n ; d_i × x_n + x_m]``, ``d_i = r0_i − P``.
+    """
+    col = scratch[0]
+    d = scratch[1]
+    for i in range(6):
+        v = V[i, 0]
+        for a in range(3):
+            d[a] = r0[i, a] - home[a] - t[a]
+        col[:] = 0.0
+        _cross_into(d, v[0:3], col, 1.0)
+        _cross_into(Edir[i], lam[i, 0:3], col, -1.0)
+        for a in range(3):
+            H[a, i] = v[a]
+            H[3 + a, i] = col[a] + v[3 + a]
+
+
+@njit(cache=True)
+def _assemble_forward(H, V, lam, r0, home, t, Rp, load, ls, scratch):
+    """``H = ∂E/∂q`` with the chains eliminated: ``K − Σ D_i J_i⁻¹ G_i``, ``V[i] = J_i⁻¹ G_i``.
+
+    ``K``: ``−Σ[n_i]×`` on the translation, ``ls [Fg]×[Rp c]×`` on the rotation.
+    """
+    Fg = load[1]
+    com = load[2]
+    c = scratch[0]
+    d = scratch[1]
+    col = scratch[2]
+    for a in range(6):
+        for b in range(6):
+            H[a, b] = 0.0
+    for a in range(3):
+        c[a] = Rp[a, 0] * com[0] + Rp[a, 1] * com[1] + Rp[a, 2] * com[2]
+    fc = Fg[0] * c[0] + Fg[1] * c[1] + Fg[2] * c[2]  # [F][c] = c Fᵀ − (F·c) I
+    for a in range(3):
+        for b in range(3):
+            H[3 + a, 3 + b] = ls * (c[a] * Fg[b] - (fc if a == b else 0.0))
+    for i in range(6):
+        n0, n1, n2 = lam[i, 0], lam[i, 1], lam[i, 2]
+        H[3, 1] += n2
+        H[3, 2] -= n1
+        H[4, 0] -= n2
+        H[4, 2] += n0
+        H[5, 0] += n1
+        H[5, 1] -= n0
+        for a in range(3):
+            d[a] = r0[i, a] - home[a] - t[a]
+        for b in range(6):
+            v = V[i, b]
+            # K −= D V_b  →  K[:, b] += [v_n ; d × v_n + v_m]
+            col[:] = 0.0
+            _cross_into(d, v[0:3], col, 1.0)
+            for a in range(3):
+                H[a, b] += v[a]
+                H[3 + a, b] += col[a] + v[3 + a]
 
 
 # -------------------------------------------------------------------------------------------
 # Newton solvers (one point, fixed load scale)
 # -------------------------------------------------------------------------------------------
 @njit(cache=True)
-def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, ws):
+def _chord_converged(how, last, step, prev, gmax, tol):
+    """Two chord steps in a row contracting at ``θ = step/prev``: the error left after this
+    step, ``θ/(1 − θ)·step``, and the residual left, ``θ·gmax``, are both below ``tol``
+    (the usual test of a linearly convergent iteration; it saves the step that would only
+    confirm it)."""
+    if how != 1 or last != 1:
+        return False
+    theta = step / prev
+    return theta < CHORD_RATE and theta / (1.0 - theta) * step <= tol and theta * gmax <= tol
+
+
+@njit(cache=True)
+def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws):
     """Sliders ``s`` and chain wrenches λ putting the free platform in equilibrium at (t, Rp).
 
-    Newton with the chain blocks eliminated; between Jacobian refreshes, chord steps reuse
-    the last factorisation (kept in ``ws`` across the poses of a batch) and cost a
-    state-only integration.  A chord step that contracts by less than ``CHORD_RATE``
-    triggers a refresh.
+    Newton with the chain blocks eliminated.  Iteration 1 is the predictor (no integration,
+    see :func:`_evaluate`) when ws holds a factorisation and the tips of the current state;
+    afterwards chord steps (state-only integration, the last factorisation) while they
+    contract by ``CHORD_RATE`` or better — from the start when the target is ``near`` the
+    current state's, else once the correction is below ``CHORD_NEAR`` — and full Newton
+    steps (integration with the tangent, refactorised) otherwise.  Converged when the
+    correction and the closure residual are below ``tol``, or their estimates after a
+    contracting chord step are (:func:`_chord_converged`).
     """
     B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
-    y, work, stress, g, J, MAt, piv, U, V, H, rhs, P, Rt, r0, Eres, arm, tmp, JLU, JPIV, F7, F7PIV, jac = ws
+    Y, g, J, MAt, piv, U, V, H, rhs = ws[0], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8], ws[9], ws[10]
+    P, Rt, r0, Eres, JLU, JPIV, flags = ws[11], ws[12], ws[13], ws[14], ws[17], ws[18], ws[21]
     prev = np.inf
-    Pc = np.empty(3)
-    dvec = np.empty(3)
-    col = np.zeros(3)
-    for a in range(3):
-        Pc[a] = home[a] + t[a]
-    chord = jac[0] == 1
+    last = -1
+    dvec = ws[25][3]
+    col = ws[25][2]
+    predict = flags[0] == 1 and flags[1] == 1
+    chord = flags[0] == 1 and near
+    flags[1] = 0
     for it in range(1, maxit + 1):
+        predicting = predict and it == 1
+        how = 0 if predicting else (1 if chord else 2)
         _equilibrium(lam, s, t, Rp, B, Edir, home, load, ls, Eres)
         for a in range(6):
             rhs[a] = -Eres[a]
-            if not chord:
-                for b in range(6):
-                    H[a, b] = 0.0
+        _evaluate(s, t, Rp, lam, geo, ws, how)
         gmax = 0.0
         for i in range(6):
-            _targets(i, t, Rp, p, home, R0, P, Rt, arm)
             for a in range(3):
-                r0[a] = B[i, a] + s[i] * Edir[i, a]
-                dvec[a] = r0[a] - Pc[a]
+                dvec[a] = r0[i, a] - home[a] - t[a]
             Ji = JLU[i]
-            if chord:
-                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 0, y, work, stress, rkA, rkb)
-                gmax = _nanmax(gmax, closure(y, P, Rt, 0, g, Ji, MAt))
-            else:
-                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 6, y, work, stress, rkA, rkb)
-                gmax = _nanmax(gmax, closure(y, P, Rt, 6, g, Ji, MAt))
+            if how == 2:
+                gmax = _nanmax(gmax, closure(Y, i, P[i], Rt[i], 6, g, Ji, MAt, ws[24]))
                 if lu_factor(Ji, JPIV[i], 6) < SINGULAR_PIVOT:
-                    jac[0] = 0
+                    flags[0] = 0
                     return SINGULAR, it, np.inf
+            else:
+                gmax = _nanmax(gmax, closure(Y, i, P[i], Rt[i], 0, g, J, MAt, ws[24]))
             for a in range(6):
                 U[i, a] = g[a]
             lu_solve(Ji, JPIV[i], U[i], 6)
-            if not chord:
+            if how == 2:
                 v = V[i, 0]
                 for a in range(3):
                     v[a] = Edir[i, a]
                     v[3 + a] = 0.0
                 lu_solve(Ji, JPIV[i], v, 6)
-                # column i of H: ∂E/∂s_i − D_i J⁻¹ c_i, with D_i x = −[x_n ; d × x_n + x_m]
-                col[:] = 0.0
-                _cross_into(dvec, v[0:3], col, 1.0)
-                _cross_into(Edir[i], lam[i, 0:3], col, -1.0)
-                for a in range(3):
-                    H[a, i] = v[a]
-                    H[3 + a, i] = col[a] + v[3 + a]
             # rhs += D_i J⁻¹ g_i
             col[:] = 0.0
             _cross_into(dvec, U[i, 0:3], col, 1.0)
             for a in range(3):
                 rhs[a] -= U[i, a]
                 rhs[3 + a] -= col[a] + U[i, 3 + a]
-        if not chord:
-            if lu_factor(H, piv, 6) < SINGULAR_PIVOT:
-                jac[0] = 0
-                return SINGULAR, it, np.inf
-            jac[0] = 1
+        # the 6×6 in s, with the chain blocks J⁻¹ c_i of the last refresh and the current
+        # moment arms (the equilibrium is about P, which moves with the target)
+        _assemble_equilibrium_ik(H, V, lam, r0, home, t, Edir, ws[25])
+        if lu_factor(H, piv, 6) < SINGULAR_PIVOT:
+            flags[0] = 0
+            return SINGULAR, it, np.inf
+        if how == 2:
+            flags[0] = 1
         lu_solve(H, piv, rhs, 6)
         step = 0.0
         for i in range(6):
@@ -301,46 +472,51 @@ def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, ws):
             for a in range(6):
                 lam[i, a] -= U[i, a] + V[i, 0, a] * ds
         if not (step < MAX_STEP):
-            jac[0] = 0
+            flags[0] = 0
             return NOT_CONVERGED, it, step
-        if step <= tol and gmax <= tol:
+        if how != 0 and (step <= tol and gmax <= tol or _chord_converged(how, last, step, prev, gmax, tol)):
+            _remember(s, geo, ws)
             return OK, it, step
-        if not chord and it >= 6 and step > prev:
-            jac[0] = 0
+        if how == 2 and it >= 6 and step > prev:
+            flags[0] = 0
             return NOT_CONVERGED, it, step
         # next: chord while it contracts well, else refresh the Jacobian
-        chord = step < CHORD_NEAR and ((not chord) or step < CHORD_RATE * prev)
+        if how == 0:
+            chord = near
+        else:
+            chord = step < CHORD_NEAR and (how == 2 or step < CHORD_RATE * prev)
         prev = step
-    jac[0] = 0
+        last = how
+    flags[0] = 0
     return NOT_CONVERGED, maxit, prev
 
 
 @njit(cache=True)
-def _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, ws):
+def _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws):
     """Per chain: ``(λ_i, s_i)`` with the upper end at the held platform and zero rail force.
 
-    Newton on 7 unknowns per chain, with chord steps as in :func:`_newton_equilibrium_ik`.
+    Newton on 7 unknowns per chain, the six chains iterated together (one integration of all
+    chains per iteration), with the predictor and chord steps of
+    :func:`_newton_equilibrium_ik`.
     """
     B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
-    y, work, stress, g, J, MAt, piv, U, V, H, rhs, P, Rt, r0, Eres, arm, tmp, JLU, JPIV, F7, F7PIV, jac = ws
-    total = 0
-    worst = 0.0
-    for i in range(6):
-        _targets(i, t, Rp, p, home, R0, P, Rt, arm)
-        prev = np.inf
-        done = False
-        chord = jac[0] == 1
-        M = F7[i]
-        for it in range(1, maxit + 1):
-            total += 1
-            for a in range(3):
-                r0[a] = B[i, a] + s[i] * Edir[i, a]
-            if chord:
-                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 0, y, work, stress, rkA, rkb)
-                gmax = closure(y, P, Rt, 0, g, J, MAt)
-            else:
-                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 6, y, work, stress, rkA, rkb)
-                gmax = closure(y, P, Rt, 6, g, J, MAt)
+    Y, g, J, MAt, rhs = ws[0], ws[3], ws[4], ws[5], ws[10]
+    P, Rt, F7, F7PIV, flags = ws[11], ws[12], ws[19], ws[20], ws[21]
+    prev = np.inf
+    last = -1
+    predict = flags[0] == 1 and flags[1] == 1
+    chord = flags[0] == 1 and near
+    flags[1] = 0
+    for it in range(1, maxit + 1):
+        predicting = predict and it == 1
+        how = 0 if predicting else (1 if chord else 2)
+        _evaluate(s, t, Rp, lam, geo, ws, how)
+        gmax = 0.0
+        step = 0.0
+        for i in range(6):
+            M = F7[i]
+            if how == 2:
+                gmax = _nanmax(gmax, closure(Y, i, P[i], Rt[i], 6, g, J, MAt, ws[24]))
                 for a in range(6):
                     for b in range(6):
                         M[a, b] = J[a, b]
@@ -351,8 +527,10 @@ def _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, ws):
                     M[6, 3 + a] = 0.0
                 M[6, 6] = 0.0
                 if lu_factor(M, F7PIV[i], 7) < SINGULAR_PIVOT:
-                    jac[0] = 0
-                    return SINGULAR, total, np.inf
+                    flags[0] = 0
+                    return SINGULAR, it, np.inf
+            else:
+                gmax = _nanmax(gmax, closure(Y, i, P[i], Rt[i], 0, g, J, MAt, ws[24]))
             for a in range(6):
                 rhs[a] = -g[a]
             rhs[6] = -(lam[i, 0] * Edir[i, 0] + lam[i, 1] * Edir[i, 1] + lam[i, 2] * Edir[i, 2])
@@ -360,82 +538,63 @@ def _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, ws):
             for a in range(6):
                 lam[i, a] += rhs[a]
             s[i] += rhs[6]
-            step = abs(rhs[6])
-            if not (step < MAX_STEP):
-                jac[0] = 0
-                return NOT_CONVERGED, total, step
-            if step <= tol and gmax <= tol:
-                done = True
-                worst = max(worst, step)
-                break
-            if not chord and it >= 6 and step > prev:
-                jac[0] = 0
-                return NOT_CONVERGED, total, step
-            chord = step < CHORD_NEAR and ((not chord) or step < CHORD_RATE * prev)
-            prev = step
-        if not done:
-            jac[0] = 0
-            return NOT_CONVERGED, total, prev
-    jac[0] = 1
-    return OK, total, worst
+            if not (abs(rhs[6]) <= step):
+                step = abs(rhs[6])
+        if how == 2:
+            flags[0] = 1
+        if not (step < MAX_STEP):
+            flags[0] = 0
+            return NOT_CONVERGED, it, step
+        if how != 0 and (step <= tol and gmax <= tol or _chord_converged(how, last, step, prev, gmax, tol)):
+            _remember(s, geo, ws)
+            return OK, it, step
+        if how == 2 and it >= 6 and step > prev:
+            flags[0] = 0
+            return NOT_CONVERGED, it, step
+        if how == 0:
+            chord = near
+        else:
+            chord = step < CHORD_NEAR and (how == 2 or step < CHORD_RATE * prev)
+        prev = step
+        last = how
+    flags[0] = 0
+    return NOT_CONVERGED, maxit, prev
 
 
 @njit(cache=True)
-def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, ws):
+def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
     """Platform pose (t, Rp) and chain wrenches λ in equilibrium for fixed sliders ``s``.
 
-    Newton with the chain blocks eliminated, chord steps as in :func:`_newton_equilibrium_ik`.
+    Newton with the chain blocks eliminated; predictor and chord steps as in
+    :func:`_newton_equilibrium_ik`.
     """
     B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
-    y, work, stress, g, J, MAt, piv, U, V, H, rhs, P, Rt, r0, Eres, arm, tmp, JLU, JPIV, F7, F7PIV, jac = ws
+    Y, g, J, MAt, piv, U, V, H, rhs = ws[0], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8], ws[9], ws[10]
+    P, Rt, r0, Eres, arm, tmp, JLU, JPIV, flags = ws[11], ws[12], ws[13], ws[14], ws[15], ws[16], ws[17], ws[18], ws[21]
     prev = np.inf
-    Pc = np.empty(3)
-    dvec = np.empty(3)
-    G = np.zeros((6, 6))
-    col = np.zeros(3)
-    c = np.empty(3)
-    Fg = load[1]
-    com = load[2]
-    chord = jac[0] == 1
+    last = -1
+    dvec = ws[25][3]
+    G = ws[26]
+    col = ws[25][2]
+    predict = flags[0] == 1 and flags[1] == 1
+    chord = flags[0] == 1 and near
+    flags[1] = 0
     for it in range(1, maxit + 1):
-        for a in range(3):
-            Pc[a] = home[a] + t[a]
+        predicting = predict and it == 1
+        how = 0 if predicting else (1 if chord else 2)
         _equilibrium(lam, s, t, Rp, B, Edir, home, load, ls, Eres)
         for a in range(6):
             rhs[a] = -Eres[a]
-        if not chord:
-            # K = ∂E/∂q: −Σ[n_i]× on the translation, ls [Fg]×[Rp c]× on the rotation
-            for a in range(6):
-                for b in range(6):
-                    H[a, b] = 0.0
-            for a in range(3):
-                c[a] = Rp[a, 0] * com[0] + Rp[a, 1] * com[1] + Rp[a, 2] * com[2]
-            fc = Fg[0] * c[0] + Fg[1] * c[1] + Fg[2] * c[2]  # [F][c] = c Fᵀ − (F·c) I
-            for a in range(3):
-                for b in range(3):
-                    H[3 + a, 3 + b] = ls * (c[a] * Fg[b] - (fc if a == b else 0.0))
+        _evaluate(s, t, Rp, lam, geo, ws, how)
         gmax = 0.0
         for i in range(6):
-            _targets(i, t, Rp, p, home, R0, P, Rt, arm)
             for a in range(3):
-                r0[a] = B[i, a] + s[i] * Edir[i, a]
-                dvec[a] = r0[a] - Pc[a]
+                dvec[a] = r0[i, a] - home[a] - t[a]
             Ji = JLU[i]
-            if chord:
-                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 0, y, work, stress, rkA, rkb)
-                gmax = _nanmax(gmax, closure(y, P, Rt, 0, g, Ji, MAt))
-            else:
-                n0, n1, n2 = lam[i, 0], lam[i, 1], lam[i, 2]
-                H[3, 1] += n2
-                H[3, 2] -= n1
-                H[4, 0] -= n2
-                H[4, 2] += n0
-                H[5, 0] += n1
-                H[5, 1] -= n0
-                integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 6, y, work, stress, rkA, rkb)
-                gmax = _nanmax(gmax, closure(y, P, Rt, 6, g, Ji, MAt))
+            if how == 2:
+                gmax = _nanmax(gmax, closure(Y, i, P[i], Rt[i], 6, g, Ji, MAt, ws[24]))
                 if lu_factor(Ji, JPIV[i], 6) < SINGULAR_PIVOT:
-                    jac[0] = 0
+                    flags[0] = 0
                     return SINGULAR, it, np.inf
                 # G = ∂g/∂q = [[−I, [arm]×], [0, −MAt]]
                 for a in range(6):
@@ -445,23 +604,20 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, ws):
                     G[a, a] = -1.0
                     for b in range(3):
                         G[3 + a, 3 + b] = -MAt[a, b]
-                G[0, 4] = -arm[2]
-                G[0, 5] = arm[1]
-                G[1, 3] = arm[2]
-                G[1, 5] = -arm[0]
-                G[2, 3] = -arm[1]
-                G[2, 4] = arm[0]
+                ai = arm[i]
+                G[0, 4] = -ai[2]
+                G[0, 5] = ai[1]
+                G[1, 3] = ai[2]
+                G[1, 5] = -ai[0]
+                G[2, 3] = -ai[1]
+                G[2, 4] = ai[0]
                 for b in range(6):
                     v = V[i, b]
                     for a in range(6):
                         v[a] = G[a, b]
                     lu_solve(Ji, JPIV[i], v, 6)
-                    # K −= D V_b  →  K[:, b] += [v_n ; d × v_n + v_m]
-                    col[:] = 0.0
-                    _cross_into(dvec, v[0:3], col, 1.0)
-                    for a in range(3):
-                        H[a, b] += v[a]
-                        H[3 + a, b] += col[a] + v[3 + a]
+            else:
+                gmax = _nanmax(gmax, closure(Y, i, P[i], Rt[i], 0, g, J, MAt, ws[24]))
             for a in range(6):
                 U[i, a] = g[a]
             lu_solve(Ji, JPIV[i], U[i], 6)
@@ -470,11 +626,14 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, ws):
             for a in range(3):
                 rhs[a] -= U[i, a]
                 rhs[3 + a] -= col[a] + U[i, 3 + a]
-        if not chord:
-            if lu_factor(H, piv, 6) < SINGULAR_PIVOT:
-                jac[0] = 0
-                return SINGULAR, it, np.inf
-            jac[0] = 1
+        # the 6×6 in the pose, with the chain blocks J⁻¹ G_i of the last refresh and the
+        # current moment arms and chain forces
+        _assemble_forward(H, V, lam, r0, home, t, Rp, load, ls, ws[25])
+        if lu_factor(H, piv, 6) < SINGULAR_PIVOT:
+            flags[0] = 0
+            return SINGULAR, it, np.inf
+        if how == 2:
+            flags[0] = 1
         lu_solve(H, piv, rhs, 6)
         step = 0.0
         for a in range(3):
@@ -490,16 +649,22 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, ws):
                     acc += V[i, b, a] * rhs[b]
                 lam[i, a] -= acc
         if not (step < MAX_STEP):
-            jac[0] = 0
+            flags[0] = 0
             return NOT_CONVERGED, it, step
-        if step <= tol and gmax <= tol:
+        if how != 0 and (step <= tol and gmax <= tol or _chord_converged(how, last, step, prev, gmax, tol)):
+            # the tips closed on the clamps of the pose *before* this (small) update
+            _remember(s, geo, ws)
             return OK, it, step
-        if not chord and it >= 6 and step > prev:
-            jac[0] = 0
+        if how == 2 and it >= 6 and step > prev:
+            flags[0] = 0
             return NOT_CONVERGED, it, step
-        chord = step < CHORD_NEAR and ((not chord) or step < CHORD_RATE * prev)
+        if how == 0:
+            chord = near
+        else:
+            chord = step < CHORD_NEAR and (how == 2 or step < CHORD_RATE * prev)
         prev = step
-    jac[0] = 0
+        last = how
+    flags[0] = 0
     return NOT_CONVERGED, maxit, prev
 
 
@@ -507,16 +672,20 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, ws):
 # continuation and the batch driver
 # -------------------------------------------------------------------------------------------
 @njit(cache=True)
-def _solve_point(mode, target, start, load0, s, t, Rp, lam, geo, load, tol, maxit, maxsub, ws):
+def _solve_point(mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol, maxit, maxsub, ws, home_jac):
     """Newton at ``target``; on failure, continuation from ``start`` in 2, 4, … sub-steps.
 
     ``start`` is the point (pose for IK, inputs for FK) at which the state (s, t, Rp, λ) is a
-    solution under the load scale ``load0``; pose/inputs and load are stepped together.
+    solution under the load scale ``load0`` (``cold``: home, unloaded); pose/inputs and load
+    are stepped together.
     """
     s_b = s.copy()
     t_b = t.copy()
     R_b = Rp.copy()
     l_b = lam.copy()
+    tips_b = ws[22].copy()
+    tip_r0_b = ws[23].copy()
+    tips_ok = ws[21][1]
     x = np.empty(6)
     total = 0
     nsub = 1
@@ -524,17 +693,22 @@ def _solve_point(mode, target, start, load0, s, t, Rp, lam, geo, load, tol, maxi
     for a in range(6):
         if not (abs(target[a] - start[a]) <= dist):
             dist = abs(target[a] - start[a])
-    if not (dist <= CHORD_REACH):
-        ws[21][0] = 0
     code = NOT_CONVERGED
     step = np.inf
     while nsub <= maxsub:
         if nsub > 1:
-            ws[21][0] = 0
             s[:] = s_b
             t[:] = t_b
             Rp[:, :] = R_b
             lam[:, :] = l_b
+            if cold:
+                _home_state(s, t, Rp, lam, geo, ws, home_jac)
+            else:
+                ws[21][0] = 0
+                ws[21][1] = tips_ok
+                ws[22][:] = tips_b
+                ws[23][:] = tip_r0_b
+        near = dist / nsub <= CHORD_REACH
         ok = True
         for k in range(1, nsub + 1):
             frac = k / nsub
@@ -543,15 +717,15 @@ def _solve_point(mode, target, start, load0, s, t, Rp, lam, geo, load, tol, maxi
             ls = load0 + frac * (1.0 - load0)
             if mode == _MODE_FK:
                 s[:] = x
-                code, it, step = _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, ws)
+                code, it, step = _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws)
             else:
                 for a in range(3):
                     t[a] = x[a]
                 _rot_from_angles(x[3:6], Rp)
                 if mode == _MODE_EQ:
-                    code, it, step = _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, ws)
+                    code, it, step = _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws)
                 else:
-                    code, it, step = _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, ws)
+                    code, it, step = _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws)
             total += it
             if code != OK:
                 ok = False
@@ -566,16 +740,18 @@ def _solve_point(mode, target, start, load0, s, t, Rp, lam, geo, load, tol, maxi
 def _postprocess(s, t, Rp, lam, ls, geo, load, ws, stress_out, rail_out, wrench_out):
     """Closure residual (mm, rad), flexure stresses, rail forces and the net platform wrench."""
     B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
-    y, work, stress, g, J, MAt, piv, U, V, H, rhs, P, Rt, r0, Eres, arm, tmp, JLU, JPIV, F7, F7PIV, jac = ws
+    Y, g, J, MAt, P, Rt, r0, Eres, arm = ws[0], ws[3], ws[4], ws[5], ws[11], ws[12], ws[13], ws[14], ws[15]
+    stress = ws[2]
+    for i in range(6):
+        _targets(i, t, Rp, p, home, R0, P[i], Rt[i], arm[i])
+        for a in range(3):
+            r0[i, a] = B[i, a] + s[i] * Edir[i, a]
+    integrate_chains(r0, R0, lam, seg, steps, 0, Y, ws[1], stress, rkb, True)
     gmax = 0.0
     for i in range(6):
-        _targets(i, t, Rp, p, home, R0, P, Rt, arm)
-        for a in range(3):
-            r0[a] = B[i, a] + s[i] * Edir[i, a]
-        integrate_chain(r0, R0[i], lam[i, 0:3], lam[i, 3:6], seg[i], steps, 0, y, work, stress, rkA, rkb, True)
-        gmax = _nanmax(gmax, closure(y, P, Rt, 0, g, J, MAt))
-        stress_out[i, 0] = stress[0]
-        stress_out[i, 1] = stress[1]
+        gmax = _nanmax(gmax, closure(Y, i, P[i], Rt[i], 0, g, J, MAt, ws[24]))
+        stress_out[i, 0] = stress[i, 0]
+        stress_out[i, 1] = stress[i, 1]
         rail_out[i] = lam[i, 0] * Edir[i, 0] + lam[i, 1] * Edir[i, 1] + lam[i, 2] * Edir[i, 2]
     _equilibrium(lam, s, t, Rp, B, Edir, home, load, ls, Eres)
     for a in range(6):
@@ -584,22 +760,51 @@ def _postprocess(s, t, Rp, lam, ls, geo, load, ws, stress_out, rail_out, wrench_
 
 
 @njit(cache=True)
-def solve_batch(mode, targets, skip, warm, geo, load, tol, maxit, maxsub,
+def _reachable(pose, geo, R):
+    """A straight leg (of the chain's length) reaches its platform joint from its rail line."""
+    B, Edir, p, home, R0, seg = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
+    _rot_from_angles(pose[3:6], R)
+    for i in range(6):
+        length = 0.0
+        for j in range(seg.shape[1]):
+            length += seg[i, j, _rod.SEG_LENGTH]
+        w = np.empty(3)
+        for a in range(3):
+            w[a] = home[a] + pose[a] + R[a, 0] * p[i, 0] + R[a, 1] * p[i, 1] + R[a, 2] * p[i, 2] - B[i, a]
+        we = w[0] * Edir[i, 0] + w[1] * Edir[i, 1] + w[2] * Edir[i, 2]
+        if not (w[0] * w[0] + w[1] * w[1] + w[2] * w[2] - we * we < length * length):
+            return False
+    return True
+
+
+@njit(cache=True)
+def make_state():
+    """Solver state carried along a batch, or across calls by a :class:`Tracker`.
+
+    ``(ws, s, t, Rp, lam, previous target, flags)`` — flags[0] = 1 when the state is the
+    converged solution at the previous target.
+    """
+    return (_make_ws(), np.zeros(6), np.zeros(3), np.eye(3), np.zeros((6, 6)), np.zeros(6),
+            np.zeros(1, dtype=np.int64))
+
+
+@njit(cache=True)
+def solve_batch(mode, targets, warm, post, geo, load, tol, maxit, maxsub, home_jac, state,
                 values, codes, iters, subs, resid, stress, rail, wrench, lams):
-    """Solve a flat batch; see :class:`NonlinearModel` for warm starts and continuation."""
+    """Solve a flat batch in order; see :class:`NonlinearModel` for warm starts and continuation.
+
+    ``post``: also compute the closure residual, flexure stresses and net platform wrench of
+    each solution (one more integration); else ``resid`` is the last Newton correction and
+    only ``values``, ``codes``, ``iters``, ``subs``, ``rail``, ``lams`` are written.
+    """
+    ws, s, t, Rp, lam, prev, have = state
+    Edir = geo[1]
     n = targets.shape[0]
-    ws = _make_ws()
-    s = np.zeros(6)
-    t = np.zeros(3)
-    Rp = np.eye(3)
-    lam = np.zeros((6, 6))
     zero = np.zeros(6)
-    prev = np.zeros(6)
-    have_prev = False
     for k in range(n):
-        if skip[k]:
+        if mode != _MODE_FK and not _reachable(targets[k], geo, ws[16]):
             codes[k] = UNREACHABLE
-            have_prev = False
+            have[0] = 0
             for a in range(6):
                 values[k, a] = np.nan
             continue
@@ -608,7 +813,8 @@ def solve_batch(mode, targets, skip, warm, geo, load, tol, maxit, maxsub,
         total = 0
         nsub = 0
         near = False
-        if warm and have_prev:
+        step = np.inf
+        if warm and have[0] == 1:
             d_prev = 0.0
             d_home = 0.0
             for a in range(6):
@@ -616,23 +822,22 @@ def solve_batch(mode, targets, skip, warm, geo, load, tol, maxit, maxsub,
                 d_home = max(d_home, abs(target[a]))
             near = d_prev < d_home
         if near:
-            code, total, nsub, step = _solve_point(mode, target, prev, 1.0, s, t, Rp, lam,
-                                                   geo, load, tol, maxit, maxsub, ws)
+            code, total, nsub, step = _solve_point(mode, target, prev, 1.0, False, s, t, Rp, lam,
+                                                   geo, load, tol, maxit, maxsub, ws, home_jac)
         if code != OK:
-            ws[21][0] = 0
-            s[:] = 0.0
-            t[:] = 0.0
-            Rp[:, :] = 0.0
-            for a in range(3):
-                Rp[a, a] = 1.0
-            lam[:, :] = 0.0
-            code, it, nsub, step = _solve_point(mode, target, zero, 0.0, s, t, Rp, lam,
-                                                geo, load, tol, maxit, maxsub, ws)
+            _home_state(s, t, Rp, lam, geo, ws, home_jac)
+            code, it, nsub, step = _solve_point(mode, target, zero, 0.0, True, s, t, Rp, lam,
+                                                geo, load, tol, maxit, maxsub, ws, home_jac)
             total += it
         codes[k] = code
         iters[k] = total
         subs[k] = nsub
-        resid[k] = _postprocess(s, t, Rp, lam, 1.0, geo, load, ws, stress[k], rail[k], wrench[k])
+        if post:
+            resid[k] = _postprocess(s, t, Rp, lam, 1.0, geo, load, ws, stress[k], rail[k], wrench[k])
+        else:
+            resid[k] = step
+            for i in range(6):
+                rail[k, i] = lam[i, 0] * Edir[i, 0] + lam[i, 1] * Edir[i, 1] + lam[i, 2] * Edir[i, 2]
         lams[k] = lam
         if mode == _MODE_FK:
             for a in range(3):
@@ -642,10 +847,10 @@ def solve_batch(mode, targets, skip, warm, geo, load, tol, maxit, maxsub,
             for a in range(6):
                 values[k, a] = s[a]
         if code == OK:
-            have_prev = True
+            have[0] = 1
             prev[:] = target
         else:
-            have_prev = False
+            have[0] = 0
     return 0
 
 
@@ -653,22 +858,32 @@ def solve_batch(mode, targets, skip, warm, geo, load, tol, maxit, maxsub,
 def chain_solve(i, s_i, P, Rt, lam_i, geo, tol, maxit):
     """Newton on the six closure equations of chain ``i`` alone (the per-chain solution).
 
+    The chain is integrated in every lane of :func:`integrate_chains` (lane 0 is read).
+
     Returns
     -------
     code, iterations, J (6×6, ∂g/∂λ at the solution), MAt (3×3), r0 (3,)
     """
     B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
     ws = _make_ws()
-    y, work, stress, g, J, MAt, piv = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
-    r0 = np.empty(3)
-    for a in range(3):
-        r0[a] = B[i, a] + s_i * Edir[i, a]
+    Y, g, J, MAt, piv = ws[0], ws[3], ws[4], ws[5], ws[6]
+    r0 = np.empty((N_CHAINS, 3))
+    R0i = np.empty((N_CHAINS, 3, 3))
+    segi = np.empty((N_CHAINS, seg.shape[1], seg.shape[2]))
+    lams = np.empty((N_CHAINS, 6))
+    for c in range(N_CHAINS):
+        for a in range(3):
+            r0[c, a] = B[i, a] + s_i * Edir[i, a]
+        R0i[c] = R0[i]
+        segi[c] = seg[i]
     Jout = np.zeros((6, 6))
     code = NOT_CONVERGED
     it = 0
     for it in range(1, maxit + 1):
-        integrate_chain(r0, R0[i], lam_i[0:3], lam_i[3:6], seg[i], steps, 6, y, work, stress, rkA, rkb)
-        gmax = closure(y, P, Rt, 6, g, J, MAt)
+        for c in range(N_CHAINS):
+            lams[c] = lam_i
+        integrate_chains(r0, R0i, lams, segi, steps, 6, Y, ws[1], ws[2], rkb)
+        gmax = closure(Y, 0, P, Rt, 6, g, J, MAt, ws[24])
         Jout[:, :] = J
         if lu_factor(J, piv, 6) < SINGULAR_PIVOT:
             code = SINGULAR
@@ -683,7 +898,7 @@ def chain_solve(i, s_i, P, Rt, lam_i, geo, tol, maxit):
         if gmax <= tol and step <= 1e3 * tol:
             code = OK
             break
-    return code, it, Jout, MAt.copy(), r0
+    return code, it, Jout, MAt.copy(), r0[0].copy()
 
 
 # -------------------------------------------------------------------------------------------
@@ -744,7 +959,8 @@ class NonlinearModel(KinematicModel):
         in s at ±6 mm / ±3°; docs/nonlinear.md).
     tolerance : float
         Newton stops when the correction of the primary unknowns (mm; rotations as mm at the
-        joints) and every chain's closure residual (mm, rad) are below this.
+        joints) and every chain's closure residual (mm, rad) are below this — or, after two
+        chord steps in a row, their estimates left after the step (from the contraction rate).
     max_iterations : int
         Newton iterations per solve (per chain in free-sliders mode) before a continuation
         is tried.
@@ -752,8 +968,9 @@ class NonlinearModel(KinematicModel):
         Largest number of continuation sub-steps (2, 4, … up to this) before a pose is
         reported ``"not-converged"``.
     warm_start : bool
-        Start each pose of a batch from the previous converged solution (a trajectory).
-        Off: every pose starts from home.
+        A batch whose consecutive poses are close (a trajectory) warm-starts each pose from the
+        previous solution (when that is nearer than home); a single pose starts from home
+        (cold).  Off: every pose starts from home.  Across calls: :meth:`tracker`.
 
     Notes
     -----
@@ -764,7 +981,11 @@ class NonlinearModel(KinematicModel):
     (≈ 0 for equilibrium IK and forward; for free-sliders IK the wrench the holder supplies);
     ``substeps`` (…) continuation sub-steps used (1 = plain Newton).
     ``residual`` is the largest chain-closure residual of the returned state (mm, and rad for
-    the clamp orientation).
+    the clamp orientation).  ``iterations`` counts the predictor (no integration) as one.
+
+    :meth:`inverse` and :meth:`forward` return the values only (no stresses: one integration
+    fewer per pose, and little Python around the kernel); :meth:`solve_inverse` /
+    :meth:`solve_forward` add the diagnostics and extras.
     """
 
     name = "nonlinear"
@@ -812,6 +1033,7 @@ class NonlinearModel(KinematicModel):
         self.warm_start = bool(warm_start)
         self._geo = _geometry(platform, steps, integrator)
         self._load = self._load_table()
+        self._home_jac = {}
 
     def __repr__(self) -> str:
         return f"NonlinearModel({self.platform.name!r}, ik_mode={self.ik_mode!r})"
@@ -831,21 +1053,82 @@ class NonlinearModel(KinematicModel):
         return table
 
     # -- solves --------------------------------------------------------------------------------
-    def _run(self, mode, flat, skip):
+    def _home_jacobian(self, mode):
+        """Factorised Newton Jacobian at home for ``mode`` (design-derived, computed once)."""
+        jac = self._home_jac.get(mode)
+        if jac is None:
+            jac = self._home_jac[mode] = home_jacobian(mode, self._geo, self._load, self.tolerance)
+        return jac
+
+    def _run(self, mode, flat, post=True, state=None):
         n = flat.shape[0]
-        values = np.zeros((n, 6))
-        codes = np.zeros(n, dtype=np.int64)
-        iters = np.zeros(n, dtype=np.int64)
-        subs = np.zeros(n, dtype=np.int64)
-        resid = np.zeros(n)
+        values = np.empty((n, 6))
+        codes = np.empty(n, dtype=np.int64)
+        iters = np.empty(n, dtype=np.int64)
+        subs = np.empty(n, dtype=np.int64)
+        resid = np.empty(n)
         stress = np.zeros((n, 6, 2))
-        rail = np.zeros((n, 6))
+        rail = np.empty((n, 6))
         wrench = np.zeros((n, 6))
-        lams = np.zeros((n, 6, 6))
-        solve_batch(mode, np.ascontiguousarray(flat), skip, self.warm_start, self._geo, self._load,
-                    self.tolerance, self.max_iterations, self.max_substeps,
+        lams = np.empty((n, 6, 6))
+        if state is None:
+            state = make_state()
+        solve_batch(mode, np.ascontiguousarray(flat), self.warm_start, post, self._geo, self._load,
+                    self.tolerance, self.max_iterations, self.max_substeps, self._home_jacobian(mode), state,
                     values, codes, iters, subs, resid, stress, rail, wrench, lams)
         return values, codes, iters, subs, resid, stress, rail, wrench, lams
+
+    def _fast(self, mode, x, check_limits, state=None):
+        """Values only (no stresses): the path of :meth:`inverse` / :meth:`forward`.
+
+        Returns None when a pose failed or left the stroke (the caller re-solves with the
+        full path, which names the failure).
+        """
+        a = np.asarray(x, dtype=float)
+        if a.ndim == 0 or a.shape[-1] != 6 or not np.isfinite(a).all():
+            return None
+        flat = np.ascontiguousarray(a.reshape(-1, 6))
+        values, codes, *_ = self._run(mode, flat, post=False, state=state)
+        if codes.any():
+            return None
+        if check_limits:
+            s = flat if mode == _MODE_FK else values
+            strokes = self.platform.strokes
+            if ((s < strokes[:, 0]) | (s > strokes[:, 1])).any():
+                return None
+        return values.reshape(a.shape)
+
+    def inverse(self, poses, *, check_limits: bool = True) -> np.ndarray:
+        """Actuator inputs (mm) for poses (mm, deg), shape like ``poses``; no stresses computed.
+
+        A batch whose consecutive poses are close (a trajectory) warm-starts each pose from the
+        previous solution; a single pose starts from home (cold).  To warm-start single poses
+        across calls (a servo loop), use :meth:`tracker`.
+
+        Raises
+        ------
+        UnreachablePoseError, LimitError, ConvergenceError, ConfigError
+        """
+        mode = _MODE_EQ if self.ik_mode == "equilibrium" else _MODE_FREE
+        out = self._fast(mode, poses, check_limits)
+        return super().inverse(poses, check_limits=check_limits) if out is None else out
+
+    def forward(self, actuators, *, check_limits: bool = True) -> np.ndarray:
+        """Equilibrium poses (mm, deg) for inputs (mm), shape like ``actuators``; no stresses.
+
+        Warm starts as in :meth:`inverse`.
+
+        Raises
+        ------
+        LimitError, ConvergenceError, ConfigError
+        """
+        out = self._fast(_MODE_FK, actuators, check_limits)
+        return super().forward(actuators, check_limits=check_limits) if out is None else out
+
+    def tracker(self) -> "Tracker":
+        """A :class:`Tracker`: single poses (or chunks) along a trajectory, each warm-started
+        from the previous call's solution."""
+        return Tracker(self)
 
     def _pack(self, poses, actuators, codes, iters, subs, resid, stress, rail, wrench, what):
         status = np.array([_STATUS[int(c)] for c in codes], dtype=object)
@@ -882,27 +1165,13 @@ class NonlinearModel(KinematicModel):
                 "more sub-steps")
 
     def _solve_inverse(self, poses):
-        skip = ~self._reachable(poses)
         mode = _MODE_EQ if self.ik_mode == "equilibrium" else _MODE_FREE
-        values, codes, iters, subs, resid, stress, rail, wrench, _ = self._run(mode, poses, skip)
+        values, codes, iters, subs, resid, stress, rail, wrench, _ = self._run(mode, poses)
         return self._pack(poses, values, codes, iters, subs, resid, stress, rail, wrench, "pose")
 
     def _solve_forward(self, actuators):
-        skip = np.zeros(actuators.shape[0], dtype=bool)
-        values, codes, iters, subs, resid, stress, rail, wrench, _ = self._run(_MODE_FK, actuators, skip)
+        values, codes, iters, subs, resid, stress, rail, wrench, _ = self._run(_MODE_FK, actuators)
         return self._pack(values, actuators, codes, iters, subs, resid, stress, rail, wrench, "actuators")
-
-    def _reachable(self, poses):
-        """A straight leg of full length can reach its platform joint from its rail line."""
-        from ..transforms import rotation_matrix
-
-        p = self.platform
-        R = rotation_matrix(poses[:, 3:])
-        upper = p.home_position + poses[:, None, :3] + np.einsum("nab,ib->nia", R, p.platform_joints)
-        w = upper - p.base_joints
-        we = np.einsum("nia,ia->ni", w, p.directions)
-        perp2 = np.einsum("nia,nia->ni", w, w) - we**2
-        return (perp2 < p.leg_lengths**2).all(axis=1)
 
     # -- the per-chain solution -------------------------------------------------------------
     def solve_chain(self, leg: int, s: float, joint_position, platform_rotation, *,
@@ -982,6 +1251,68 @@ class NonlinearModel(KinematicModel):
         dwds[3:] += -np.cross(geo[1][leg], n)
         return ChainSolution(wrench=wrench, tangent=tangent, d_wrench_ds=dwds, base_wrench=lam.copy(),
                              rail_force=float(n @ geo[1][leg]), iterations=int(it))
+
+
+class Tracker:
+    """Follows a trajectory one call at a time, each call warm-started from the previous one.
+
+    The explicit holder of the solver state between calls (the model itself keeps none): the
+    last converged solution and the factorised Jacobian, per direction.  Each pose is solved
+    from the previous call's solution when that is nearer than home (a first-order predictor
+    ``x + (dx/dq)Δq`` costing no integration, then chord steps), else from home.  The answer
+    is the model's: the residual defines it, to the model's ``tolerance``.
+
+    >>> tr = model.tracker()
+    >>> for pose in trajectory:           # servo loop
+    ...     s = tr.inverse(pose)
+
+    Parameters
+    ----------
+    model : NonlinearModel
+    """
+
+    def __init__(self, model: "NonlinearModel"):
+        self.model = model
+        self._state = {}
+
+    def _get(self, mode):
+        st = self._state.get(mode)
+        if st is None:
+            st = self._state[mode] = make_state()
+        return st
+
+    def reset(self) -> None:
+        """Forget the previous solutions (the next call starts from home)."""
+        self._state.clear()
+
+    def inverse(self, poses, *, check_limits: bool = True) -> np.ndarray:
+        """Actuator inputs (mm) for poses (mm, deg) shaped (..., 6), continuing the trajectory.
+
+        Raises
+        ------
+        UnreachablePoseError, LimitError, ConvergenceError, ConfigError
+        """
+        m = self.model
+        mode = _MODE_EQ if m.ik_mode == "equilibrium" else _MODE_FREE
+        out = m._fast(mode, poses, check_limits, state=self._get(mode))
+        if out is None:
+            self._state.pop(mode, None)
+            return m.inverse(poses, check_limits=check_limits)
+        return out
+
+    def forward(self, actuators, *, check_limits: bool = True) -> np.ndarray:
+        """Equilibrium poses (mm, deg) for inputs (mm) shaped (..., 6), continuing the trajectory.
+
+        Raises
+        ------
+        LimitError, ConvergenceError, ConfigError
+        """
+        m = self.model
+        out = m._fast(_MODE_FK, actuators, check_limits, state=self._get(_MODE_FK))
+        if out is None:
+            self._state.pop(_MODE_FK, None)
+            return m.forward(actuators, check_limits=check_limits)
+        return out
 
 
 def _skew(v):
