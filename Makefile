@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: setup
-	$(VENV)/bin/elastokin table2
+	$(VENV)/bin/elastokin reproduce --out out/reproduce
 
 test: setup
 	$(PY) -m pytest -q

@@ -70,15 +70,20 @@ def _check(platform, solver, mesh):
 
 
 def _solve(solver, platform, mesh, analysis, flat, nlgeom, *, workers=1, keep=None, **options) -> dict:
-    """One solver job per chunk of the batch, ``workers`` of them at a time; raw arrays merged.
+    """Solver jobs for a batch, ``workers`` of them at a time; raw arrays merged in order.
 
-    Each job is an external process (ccx, or the OpenSees worker), so threads suffice to run
-    them side by side.  With ``keep``, chunk k keeps its work directory in ``keep/part-k``.
+    A CalculiX large-deflection batch runs as one job per pose: within one job each ``*STEP``
+    starts from the previous pose, and two nearly equal consecutive poses make ccx's relative
+    convergence criterion unreachable ("too many cutbacks"); from home every pose converges.
+    Other batches are split into ``workers`` chunks.  Each job is an external process (ccx or
+    the OpenSees worker), so threads suffice to run them side by side.  With ``keep``, job k
+    keeps its work directory in ``keep/part-k``.
     """
     workers = int(workers)
     if workers < 1:
         raise ConfigError(f"workers must be a positive integer, got {workers}")
-    chunks = [c for c in np.array_split(flat, min(workers, len(flat))) if len(c)]
+    per_pose = solver == "calculix" and nlgeom
+    chunks = [c for c in np.array_split(flat, len(flat) if per_pose else min(workers, len(flat))) if len(c)]
     if len(chunks) == 1:
         return SOLVERS[solver].solve(platform, mesh, analysis, flat, nlgeom, keep=keep, **options)
     from concurrent.futures import ThreadPoolExecutor
@@ -88,7 +93,7 @@ def _solve(solver, platform, mesh, analysis, flat, nlgeom, *, workers=1, keep=No
         part_keep = None if keep is None else Path(keep) / f"part-{k}"
         return SOLVERS[solver].solve(platform, mesh, analysis, chunks[k], nlgeom, keep=part_keep, **options)
 
-    with ThreadPoolExecutor(max_workers=len(chunks)) as pool:
+    with ThreadPoolExecutor(max_workers=min(workers, len(chunks))) as pool:
         parts = list(pool.map(job, range(len(chunks))))
     merged = dict(parts[0])
     for key, value in parts[0].items():
@@ -123,9 +128,10 @@ def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool
     timeout : float
         s per solver run.
     workers : int
-        Split the batch into this many solver jobs run side by side (one core each).  The
-        problem is elastic and path-independent, so the results equal one job's up to the
-        solver tolerance.
+        Solver jobs run side by side (one core each).  A CalculiX large-deflection batch is
+        one job per pose (each pose loaded from home); other batches are split into this many
+        jobs.  The problem is elastic and path-independent, so the answers do not depend on
+        the split beyond the solver tolerance.
     **solver_options
         Passed to the backend (e.g. ``executable="ccx"``, ``field_controls=``,
         ``increments=`` for CalculiX; ``steps=``, ``tolerance=`` for OpenSees).

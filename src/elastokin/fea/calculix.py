@@ -12,7 +12,9 @@ cross-sections with a finite-rotation node): P (six spokes), each upper joint
 * forward: each slider's travel prescribed, P free.
 
 One ``*STEP`` per pose; in a large-deflection run each step starts from the
-previous pose (elastic and path-independent).  Every number in the deck is
+previous pose (elastic and path-independent).  :func:`elastokin.fea.inverse` and
+:func:`~elastokin.fea.forward` run large-deflection batches as one job per pose, since two
+nearly equal consecutive steps can stall ccx's relative convergence test.  Every number in the deck is
 written with at most 20 characters, the most ccx reads.
 """
 
@@ -37,8 +39,11 @@ MAX_FIELD = 20
 #: converges (round-off); 1e-4 and the defaults agree to the .dat's 7 digits at x = 6 mm.
 DEFAULT_FIELD_CONTROLS = (1e-4, 1e-4)
 
-#: Large-deflection step increments: initial, minimum, maximum (fractions of a step).
-DEFAULT_INCREMENTS = (0.25, 1e-5, 0.5)
+#: Large-deflection step increments: initial, minimum, maximum (fractions of a step).  The
+#: whole step first: ccx cuts back by itself when an increment fails.  Measured on hou-6pss:
+#: the same answers to the .dat's 7 digits as (0.25, 1e-5, 0.5), the forward analysis
+#: ≈ 2.7 s per pose instead of ≈ 15 s (the inverse is unchanged, ≈ 6 s).
+DEFAULT_INCREMENTS = (1.0, 1e-5, 1.0)
 
 JOBNAME = "elastokin"
 INSTALL_HINT = "install CalculiX (Debian/Ubuntu: apt-get install calculix-ccx) or pass executable="
