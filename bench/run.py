@@ -159,6 +159,28 @@ def calculix_ratio_lines(rows, calculix_seconds_per_pose, label="CalculiX NLGEOM
     return lines
 
 
+def fea_seconds(platform, poses=3):
+    """Seconds per pose of each FEA solver and analysis (one process; Table II poses or their inputs).
+
+    Returns
+    -------
+    dict
+        ``"{solver} {analysis} {linear|nlgeom}" -> seconds per pose``.
+    """
+    from elastokin import fea
+    from elastokin.paper import TABLE2_POSES
+
+    q = np.array(TABLE2_POSES[:poses])
+    s = ek.NonlinearModel(platform).inverse(q, check_limits=False)
+    out = {}
+    for solver in ("calculix", "opensees"):
+        for nlgeom in (False, True):
+            for analysis, values in (("inverse", q), ("forward", s)):
+                key = f"{solver} {analysis} {'nlgeom' if nlgeom else 'linear'}"
+                out[key] = fea.time_per_pose(platform, analysis, solver=solver, nlgeom=nlgeom, values=values)
+    return out
+
+
 def closed_form_rows(platform, limits):
     bandwidth, flops = limits
     rows = []
@@ -208,6 +230,7 @@ def main(argv=None) -> int:
     parser.add_argument("--calculix-nlgeom", type=float, metavar="SECONDS",
                         help="CalculiX large-deflection seconds per pose: print the nonlinear model's speed-up")
     parser.add_argument("--skip-nonlinear", action="store_true", help="closed-form models only")
+    parser.add_argument("--skip-fea", action="store_true", help="do not time CalculiX and OpenSees")
     args = parser.parse_args(argv)
     platform = ek.load_platform()
     limits = machine_limits()
@@ -215,16 +238,23 @@ def main(argv=None) -> int:
     if not args.skip_nonlinear:
         rows += nonlinear_rows(platform)
     extra = []
-    if args.calculix_nlgeom:
-        extra = calculix_ratio_lines(rows, args.calculix_nlgeom)
+    fea_times = {} if args.skip_fea else fea_seconds(platform)
+    if fea_times:
+        extra.append("\nFEA seconds per pose (one solver process, 3 Table II poses, default mesh):")
+        extra += [f"  {k:<28}{v:8.2f} s" for k, v in fea_times.items()]
+    calculix = args.calculix_nlgeom or fea_times.get("calculix inverse nlgeom")
+    if calculix and not args.skip_nonlinear:
+        extra += calculix_ratio_lines(rows, calculix)
     print_table(rows, limits, extra)
     out = {
         "machine": {"processor": _host.processor(), "machine": _host.machine(), "python": sys.version.split()[0],
                     "numpy": np.__version__, "bandwidth_GBps": limits[0] / 1e9, "matmul_GFLOPs": limits[1] / 1e9},
         "rows": [asdict(r) for r in rows],
     }
-    if args.calculix_nlgeom:
-        out["calculix_nlgeom_s_per_pose"] = args.calculix_nlgeom
+    if fea_times:
+        out["fea_seconds_per_pose"] = fea_times
+    if calculix:
+        out["calculix_nlgeom_s_per_pose"] = calculix
     (HERE / "results.json").write_text(json.dumps(out, indent=2))
     print(f"\nwrote {HERE / 'results.json'}")
     return 0

@@ -159,3 +159,15 @@ def test_cli_missing_solver_exit_code(monkeypatch, tmp_path, capsys):
     monkeypatch.setenv("PATH", str(tmp_path))
     assert main(["fea", "ik", "--pose", "1", "0", "0", "0", "0", "0", "--linear"]) == 1
     assert "not found on PATH" in capsys.readouterr().err
+
+
+def test_jobs_split_batches_in_order_and_at_near_duplicates():
+    from elastokin.fea import NEAR_DUPLICATE, _jobs
+
+    flat = np.array([[0.0] * 6, [1.0] * 6, [1.0 + NEAR_DUPLICATE / 10] * 6, [2.0] * 6, [3.0] * 6])
+    plain = _jobs(flat, 2, split_near_duplicates=False)
+    assert [len(j) for j in plain] == [3, 2]
+    split = _jobs(flat, 2, split_near_duplicates=True)
+    assert [len(j) for j in split] == [2, 1, 2]  # rows 1 and 2 nearly coincide: row 2 starts anew
+    np.testing.assert_array_equal(np.concatenate(split), flat)
+    assert len(_jobs(flat[:1], 4, True)) == 1

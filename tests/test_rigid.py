@@ -109,3 +109,13 @@ def test_kernels_match_the_vectorised_equations(model, rng):
 def test_inverse_fast_path_equals_full_solve(model, rng):
     poses = random_poses(rng, 30, trans=3.0, rot=1.5)
     np.testing.assert_array_equal(model.inverse(poses), model.solve_inverse(poses).actuators)
+
+
+def test_rotation_kernel_matches_transforms(rng):
+    from elastokin.models._kernels import rotation_from_angles
+    from elastokin.transforms import rotation_matrix
+
+    R = np.empty((3, 3))
+    for angles in rng.uniform(-90, 90, (10, 3)):
+        rotation_from_angles(angles, R)
+        np.testing.assert_allclose(R, rotation_matrix(angles), atol=1e-15)

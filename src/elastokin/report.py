@@ -29,6 +29,17 @@ COLUMN_LABELS = {
     "calculix_linear": "CalculiX, linear",
     "calculix_nlgeom": "CalculiX, NLGEOM",
 }
+SHORT_LABELS = {
+    "paper_elastokinematic": "paper EK",
+    "paper_fea": "paper FEA",
+    "linear": "linear",
+    "linear_free_sliders": "linear c_s=∞",
+    "rigid": "rigid",
+    "nonlinear_equilibrium": "nonlinear eq.",
+    "nonlinear_free_sliders": "nonlinear free",
+    "calculix_linear": "CalculiX lin.",
+    "calculix_nlgeom": "CalculiX NLGEOM",
+}
 LEG_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
 
 
@@ -49,7 +60,7 @@ def figure_table2(results):
     rows = results["table2"]
     ref_name = "calculix_nlgeom" if "calculix_nlgeom" in rows[0] else "nonlinear_free_sliders"
     cols = [c for c in COLUMN_LABELS if c in rows[0] and c != ref_name]
-    fig, ax = plt.subplots(figsize=(9, 4.2))
+    fig, ax = plt.subplots(figsize=(9, 5))
     width = 0.8 / len(cols)
     for j, c in enumerate(cols):
         dev = [1e3 * np.abs(np.subtract(r[c], r[ref_name])).max() for r in rows]
@@ -59,8 +70,8 @@ def figure_table2(results):
     ax.set_xticks(range(5), ["x=6", "y=6", "z=6", "(3,3,3) mm", "(3°,3°,3°)"])
     ax.set_ylabel(f"max |Δs| vs {COLUMN_LABELS[ref_name]} [µm]")
     ax.set_xlabel("Table II pose")
-    ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.16, 1, 1))
+    fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=7, frameon=False)
     caption = (f"Table II: largest deviation of each model's six actuator inputs from the large-deflection "
                f"reference ({COLUMN_LABELS[ref_name]}), µm, log scale; dashed line {HIGHLIGHT_UM:g} µm.")
     return "table2_deviation", fig, caption
@@ -77,7 +88,8 @@ def figure_forward_check(results):
             vals = [max(entry["error_um"][t][n], 1e-4) for n in names]
             ax.bar(np.arange(len(names)) + (j - len(throughs) / 2 + 0.5) * width, vals, width, label=t.replace("_", " "))
         ax.set_yscale("log")
-        ax.set_xticks(range(len(names)), [COLUMN_LABELS[n].replace(", ", "\n", 1) for n in names], fontsize=6)
+        ax.set_xticks(range(len(names)), [SHORT_LABELS[n] for n in names], fontsize=7, rotation=20)
+        ax.set_xlabel("inputs from")
         ax.set_title(f"commanded {entry['axis']} = 6 mm")
         ax.set_ylabel("position error of P reached [µm]")
     axes[0].legend(fontsize=7)

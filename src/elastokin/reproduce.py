@@ -20,6 +20,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Callable
 
@@ -33,6 +35,7 @@ from .platform import Platform
 CIRCLE_RADIUS = 6.0
 CIRCLE_POINTS = 72
 CIRCLE_FEA_POINTS = 12
+CIRCLE_STRIDE = CIRCLE_POINTS // CIRCLE_FEA_POINTS
 
 #: CalculiX jobs run side by side (one core each; the machine this was built for has two).
 FEA_WORKERS = 2
@@ -48,7 +51,12 @@ def _nonlinear(platform, ik_mode="equilibrium"):
 
 
 class _FEA:
-    """CalculiX runs with a JSON cache on disk (``--quick`` reads it, never runs the solver)."""
+    """CalculiX runs with a JSON cache on disk (``--quick`` reads it, never runs the solver).
+
+    Runs whose inputs do not need the nonlinear model can be :meth:`prefetch`-ed: they start in a
+    background thread (the solver processes run outside Python) while the nonlinear model's
+    kernels compile, which uses one core.
+    """
 
     def __init__(self, platform: Platform, cache_path: Path | None, run_solver: bool, progress):
         self.platform = platform
@@ -63,17 +71,38 @@ class _FEA:
                 self.cache = data.get("runs", {})
         self.used = False
         self.meta = {}
+        self._lock = threading.Lock()
+        self._pool = None
+        self._pending = {}
+
+    def _key(self, analysis, values, nlgeom) -> str:
+        text = f"{analysis}|{'nlgeom' if nlgeom else 'linear'}|" + ",".join(f"{v:.9f}" for v in values.ravel())
+        return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+    def prefetch(self, analysis: str, values, nlgeom: bool, label: str) -> None:
+        """Start a run in the background; :meth:`__call__` with the same request collects it."""
+        values = np.asarray(values, dtype=float)
+        key = self._key(analysis, values, nlgeom)
+        if not self.run_solver or key in self.cache or key in self._pending:
+            return
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1)
+        self._pending[key] = self._pool.submit(self._run, key, analysis, values, nlgeom, label)
 
     def __call__(self, analysis: str, values, nlgeom: bool, label: str):
         """Results of one batch (dict with 'actuators' or 'poses', 'max_von_mises'), or None."""
         values = np.asarray(values, dtype=float)
-        key = f"{analysis}|{'nlgeom' if nlgeom else 'linear'}|" + ",".join(f"{v:.9f}" for v in values.ravel())
-        key = hashlib.sha256(key.encode()).hexdigest()[:24]
+        key = self._key(analysis, values, nlgeom)
+        if key in self._pending:
+            return self._pending.pop(key).result()
         if key in self.cache:
             self.used = True
             return {k: np.array(v) for k, v in self.cache[key].items()}
         if not self.run_solver:
             return None
+        return self._run(key, analysis, values, nlgeom, label)
+
+    def _run(self, key, analysis, values, nlgeom, label) -> dict:
         from . import fea
 
         self.progress(f"CalculiX {'NLGEOM' if nlgeom else 'linear'} {analysis}: {label}")
@@ -82,18 +111,20 @@ class _FEA:
         out = {"actuators": res.actuators, "poses": res.poses}
         if analysis == "forward":
             out["max_von_mises"] = res.max_von_mises
-        times = {**self.meta.get("seconds_per_pose", {}),
-                 f"{analysis}-{'nlgeom' if nlgeom else 'linear'}": res.wall_time_per_pose * FEA_WORKERS}
-        self.meta = {"solver": res.solver, "solver_version": res.solver_version, "mesh": str(res.mesh),
-                     "workers": FEA_WORKERS, "seconds_per_pose": times}
-        self.cache[key] = {k: np.asarray(v).tolist() for k, v in out.items()}
-        self.used = True
-        self._save()
+        with self._lock:
+            times = {**self.meta.get("seconds_per_pose", {}),
+                     f"{analysis}-{'nlgeom' if nlgeom else 'linear'}": res.wall_time_per_pose * FEA_WORKERS}
+            self.meta = {"solver": res.solver, "solver_version": res.solver_version, "mesh": str(res.mesh),
+                         "workers": FEA_WORKERS, "seconds_per_pose": times}
+            self.cache[key] = {k: np.asarray(v).tolist() for k, v in out.items()}
+            self.used = True
+            if self.cache_path is not None:
+                self.cache_path.write_text(json.dumps({"platform_key": self.key, "runs": self.cache}))
         return out
 
-    def _save(self):
-        if self.cache_path is not None:
-            self.cache_path.write_text(json.dumps({"platform_key": self.key, "runs": self.cache}))
+    def close(self):
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 def reproduce(platform: Platform, *, quick: bool = False, cache_dir: Path | None = None,
@@ -123,21 +154,32 @@ def reproduce(platform: Platform, *, quick: bool = False, cache_dir: Path | None
         "linear": LinearModel(platform),
         "linear_free_sliders": LinearModel(platform, actuator_compliance=math.inf),
         "rigid": RigidModel(platform),
-        "nonlinear_equilibrium": _nonlinear(platform, "equilibrium"),
-        "nonlinear_free_sliders": _nonlinear(platform, "free-sliders"),
     }
-    plant = models["nonlinear_equilibrium"]  # the "real" platform: sliders held, platform free
+    try:
+        # FEA runs that need no nonlinear input go first, beside the kernels' compilation
+        poses = np.array(paper.TABLE2_POSES)
+        for nlgeom in (False, True):
+            fea_run.prefetch("inverse", poses, nlgeom, "Table II poses")
+        for axis, inputs in _forward_check_inputs(models).items():
+            for nlgeom in (False, True):
+                fea_run.prefetch("forward", inputs, nlgeom, f"{axis} = 6 mm, linear-model inputs")
+        fea_run.prefetch("forward", _circle_linear_inputs(models)[::CIRCLE_STRIDE], True, "circle, linear inputs")
+        models["nonlinear_equilibrium"] = _nonlinear(platform, "equilibrium")
+        models["nonlinear_free_sliders"] = _nonlinear(platform, "free-sliders")
+        plant = models["nonlinear_equilibrium"]  # the "real" platform: sliders held, platform free
 
-    progress("Table II through the models")
-    table2 = _table2(models, fea_run)
-    progress("forward check (Figs. 6-7)")
-    forward_check = _forward_check(models, plant, fea_run, table2)
-    progress("circular track (Figs. 8-9)")
-    circle = _circle(models, plant, fea_run)
-    progress("experiment (Figs. 13-16)")
-    experiment = _experiment(models, plant)
-    progress("stiffness")
-    k = models["linear"].stiffness()
+        progress("Table II through the models")
+        table2 = _table2(models, fea_run)
+        progress("forward check (Figs. 6-7)")
+        forward_check = _forward_check(models, plant, fea_run, table2)
+        progress("circular track (Figs. 8-9)")
+        circle = _circle(models, plant, fea_run)
+        progress("experiment (Figs. 13-16)")
+        experiment = _experiment(models, plant)
+        progress("stiffness")
+        k = models["linear"].stiffness()
+    finally:
+        fea_run.close()
     fea_meta = dict(fea_run.meta) if fea_run.used else None
     if fea_meta is not None and quick:
         fea_meta["cached"] = True
@@ -174,28 +216,38 @@ def _table2(models, fea_run) -> list[dict]:
     return [{"pose": poses[k].tolist(), **{c: v[k].tolist() for c, v in columns.items()}} for k in range(len(poses))]
 
 
+def _forward_check_inputs(models) -> dict:
+    """The inputs for x = 6 and y = 6 mm that need no nonlinear model (paper columns, LinearModel)."""
+    out = {}
+    for axis, row in (("x", 0), ("y", 1)):
+        pose = np.zeros(6)
+        pose[row] = 6.0
+        out[axis] = np.array([paper.TABLE2_ELASTOKINEMATIC[row], paper.TABLE2_FEA[row],
+                              models["linear"].inverse(pose, check_limits=False)])
+    return out
+
+
+FORWARD_CHECK_INPUTS = ("paper_elastokinematic", "paper_fea", "linear", "nonlinear_equilibrium",
+                        "nonlinear_free_sliders")
+
+
 def _forward_check(models, plant, fea_run, table2) -> list[dict]:
     """Inputs for x = 6 and y = 6 mm from each model through the forward analyses (Figs. 6–7)."""
     out = []
-    for axis, row in (("x", 0), ("y", 1)):
+    for (axis, linear_inputs), row in zip(_forward_check_inputs(models).items(), (0, 1)):
         commanded = np.zeros(6)
-        commanded["xy".index(axis)] = 6.0
-        inputs = {
-            "paper_elastokinematic": np.array(paper.TABLE2_ELASTOKINEMATIC[row]),
-            "paper_fea": np.array(paper.TABLE2_FEA[row]),
-            "linear": np.array(table2[row]["linear"]),
-            "nonlinear_equilibrium": np.array(table2[row]["nonlinear_equilibrium"]),
-            "nonlinear_free_sliders": np.array(table2[row]["nonlinear_free_sliders"]),
-        }
-        names = list(inputs)
-        stack = np.array([inputs[n] for n in names])
+        commanded[row] = 6.0
+        nonlinear_inputs = np.array([table2[row]["nonlinear_equilibrium"], table2[row]["nonlinear_free_sliders"]])
+        stack = np.r_[linear_inputs, nonlinear_inputs]
+        names = FORWARD_CHECK_INPUTS
         reached = {"nonlinear_model": plant.forward(stack, check_limits=False)}
         for nlgeom in (False, True):
-            res = fea_run("forward", stack, nlgeom, f"{axis} = 6 mm inputs")
-            if res is not None:
-                reached["calculix_nlgeom" if nlgeom else "calculix_linear"] = res["poses"]
+            parts = [fea_run("forward", linear_inputs, nlgeom, f"{axis} = 6 mm, linear-model inputs"),
+                     fea_run("forward", nonlinear_inputs, nlgeom, f"{axis} = 6 mm, nonlinear-model inputs")]
+            if all(p is not None for p in parts):
+                reached["calculix_nlgeom" if nlgeom else "calculix_linear"] = np.r_[parts[0]["poses"], parts[1]["poses"]]
         entry = {"axis": axis, "commanded": commanded.tolist(),
-                 "paper": paper.FORWARD_CHECK[axis], "inputs": {n: inputs[n].tolist() for n in names},
+                 "paper": paper.FORWARD_CHECK[axis], "inputs": {n: stack[k].tolist() for k, n in enumerate(names)},
                  "reached": {}, "error_um": {}}
         for through, poses in reached.items():
             entry["reached"][through] = {n: poses[k].tolist() for k, n in enumerate(names)}
@@ -214,11 +266,14 @@ def circle_poses(n=CIRCLE_POINTS, radius=CIRCLE_RADIUS) -> tuple[np.ndarray, np.
     return angle, poses
 
 
+def _circle_linear_inputs(models) -> np.ndarray:
+    return models["linear"].inverse(circle_poses()[1], check_limits=False)
+
+
 def _circle(models, plant, fea_run) -> dict:
     angle, poses = circle_poses()
-    stride = CIRCLE_POINTS // CIRCLE_FEA_POINTS
-    inputs = {"linear": models["linear"].inverse(poses, check_limits=False),
-              "nonlinear": plant.inverse(poses, check_limits=False)}
+    stride = CIRCLE_STRIDE
+    inputs = {"linear": _circle_linear_inputs(models), "nonlinear": plant.inverse(poses, check_limits=False)}
     tracks, errors, max_err, fea_tracks = {}, {}, {}, {}
     stresses = None
     for name, s in inputs.items():

@@ -69,32 +69,51 @@ def _check(platform, solver, mesh):
     return build_mesh(platform, mesh)
 
 
-def _solve(solver, platform, mesh, analysis, flat, nlgeom, *, workers=1, keep=None, **options) -> dict:
-    """Solver jobs for a batch, ``workers`` of them at a time; raw arrays merged in order.
+#: Consecutive rows of a CalculiX large-deflection batch closer than this (mm, or degrees) go to
+#: separate jobs, each loaded from home (see :func:`_jobs`).
+NEAR_DUPLICATE = 1e-2
 
-    A CalculiX large-deflection batch runs as one job per pose: within one job each ``*STEP``
-    starts from the previous pose, and two nearly equal consecutive poses make ccx's relative
-    convergence criterion unreachable ("too many cutbacks"); from home every pose converges.
-    Other batches are split into ``workers`` chunks.  Each job is an external process (ccx or
-    the OpenSees worker), so threads suffice to run them side by side.  With ``keep``, job k
-    keeps its work directory in ``keep/part-k``.
+
+def _jobs(flat, workers, split_near_duplicates) -> list[np.ndarray]:
+    """The batch cut into solver jobs: ``workers`` contiguous chunks, in order.
+
+    Inside one CalculiX job every ``*STEP`` starts from the previous pose, which is faster along
+    a path (≈ 1.8× for 30° steps on a circle) but stalls ccx's relative convergence test when two
+    consecutive poses nearly coincide ("too many cutbacks", seen for inputs 0.2 µm apart): with
+    ``split_near_duplicates`` such a row starts a new job from home.
+    """
+    chunks = [c for c in np.array_split(flat, min(workers, len(flat))) if len(c)]
+    if not split_near_duplicates:
+        return chunks
+    jobs = []
+    for chunk in chunks:
+        step = np.abs(np.diff(chunk, axis=0)).max(axis=1) if len(chunk) > 1 else np.array([])
+        cuts = np.flatnonzero(step < NEAR_DUPLICATE) + 1
+        jobs += np.split(chunk, cuts)
+    return jobs
+
+
+def _solve(solver, platform, mesh, analysis, flat, nlgeom, *, workers=1, keep=None, **options) -> dict:
+    """Solver jobs for a batch (see :func:`_jobs`), ``workers`` at a time; raw arrays merged in order.
+
+    Each job is an external process (ccx, or the OpenSees worker), so threads suffice to run them
+    side by side.  With ``keep``, job k keeps its work directory in ``keep/part-k``.
     """
     workers = int(workers)
     if workers < 1:
         raise ConfigError(f"workers must be a positive integer, got {workers}")
-    per_pose = solver == "calculix" and nlgeom
-    chunks = [c for c in np.array_split(flat, len(flat) if per_pose else min(workers, len(flat))) if len(c)]
-    if len(chunks) == 1:
+    jobs = _jobs(flat, workers, split_near_duplicates=solver == "calculix" and nlgeom)
+    if len(jobs) == 1:
         return SOLVERS[solver].solve(platform, mesh, analysis, flat, nlgeom, keep=keep, **options)
     from concurrent.futures import ThreadPoolExecutor
     from pathlib import Path
 
     def job(k):
         part_keep = None if keep is None else Path(keep) / f"part-{k}"
-        return SOLVERS[solver].solve(platform, mesh, analysis, chunks[k], nlgeom, keep=part_keep, **options)
+        return SOLVERS[solver].solve(platform, mesh, analysis, jobs[k], nlgeom, keep=part_keep, **options)
 
-    with ThreadPoolExecutor(max_workers=min(workers, len(chunks))) as pool:
-        parts = list(pool.map(job, range(len(chunks))))
+    with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        parts = list(pool.map(job, range(len(jobs))))
     merged = dict(parts[0])
     for key, value in parts[0].items():
         if isinstance(value, np.ndarray):
@@ -128,10 +147,10 @@ def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool
     timeout : float
         s per solver run.
     workers : int
-        Solver jobs run side by side (one core each).  A CalculiX large-deflection batch is
-        one job per pose (each pose loaded from home); other batches are split into this many
-        jobs.  The problem is elastic and path-independent, so the answers do not depend on
-        the split beyond the solver tolerance.
+        Solver jobs run side by side (one core each): the batch is split into this many
+        contiguous jobs (CalculiX large deflection: also wherever two consecutive rows nearly
+        coincide, see ``NEAR_DUPLICATE``).  The problem is elastic and path-independent, so the
+        answers do not depend on the split beyond the solver tolerance.
     **solver_options
         Passed to the backend (e.g. ``executable="ccx"``, ``field_controls=``,
         ``increments=`` for CalculiX; ``steps=``, ``tolerance=`` for OpenSees).

@@ -13,8 +13,8 @@ cross-sections with a finite-rotation node): P (six spokes), each upper joint
 
 One ``*STEP`` per pose; in a large-deflection run each step starts from the
 previous pose (elastic and path-independent).  :func:`elastokin.fea.inverse` and
-:func:`~elastokin.fea.forward` run large-deflection batches as one job per pose, since two
-nearly equal consecutive steps can stall ccx's relative convergence test.  Every number in the deck is
+:func:`~elastokin.fea.forward` start a new job wherever two consecutive poses nearly coincide,
+which stalls ccx's relative convergence test.  Every number in the deck is
 written with at most 20 characters, the most ccx reads.
 """
 

@@ -51,7 +51,6 @@ import math
 import numpy as np
 from numba import njit
 
-from ._linalg import lu_factor, lu_solve  # noqa: F401  (re-exported for the solvers)
 
 #: Columns of the per-segment property table ``seg[c, j]``.
 SEG_LENGTH, SEG_EA, SEG_EI, SEG_GJ, SEG_RADIUS = 0, 1, 2, 3, 4

@@ -57,7 +57,7 @@ from ..errors import ConfigError
 from ..platform import Platform
 from ..transforms import frame_along
 from . import _rod
-from ._linalg import lu_factor, lu_solve
+from ._kernels import lu_factor, lu_solve, rotation_from_angles
 from ._rod import N_CHAINS, N_SEG_PROPS, N_STATE, closure, integrate_chains
 from .base import KinematicModel
 
@@ -88,24 +88,6 @@ DEFAULT_STEPS = (6, 1, 6)
 # -------------------------------------------------------------------------------------------
 # small numba helpers
 # -------------------------------------------------------------------------------------------
-@njit(cache=True)
-def _rot_from_angles(a, R):
-    """``R = Rz Ry Rx`` from fixed-axis angles in degrees (as transforms.rotation_matrix)."""
-    d = math.pi / 180.0
-    cx, sx = math.cos(a[0] * d), math.sin(a[0] * d)
-    cy, sy = math.cos(a[1] * d), math.sin(a[1] * d)
-    cz, sz = math.cos(a[2] * d), math.sin(a[2] * d)
-    R[0, 0] = cz * cy
-    R[0, 1] = cz * sy * sx - sz * cx
-    R[0, 2] = cz * sy * cx + sz * sx
-    R[1, 0] = sz * cy
-    R[1, 1] = sz * sy * sx + cz * cx
-    R[1, 2] = sz * sy * cx - cz * sx
-    R[2, 0] = -sy
-    R[2, 1] = cy * sx
-    R[2, 2] = cy * cx
-
-
 @njit(cache=True)
 def _angles_from_rot(R, out):
     """Fixed-axis (rx, ry, rz) in degrees from ``R = Rz Ry Rx`` (|ry| < 90°)."""
@@ -721,7 +703,7 @@ def _solve_point(mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol
             else:
                 for a in range(3):
                     t[a] = x[a]
-                _rot_from_angles(x[3:6], Rp)
+                rotation_from_angles(x[3:6], Rp)
                 if mode == _MODE_EQ:
                     code, it, step = _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws)
                 else:
@@ -763,7 +745,7 @@ def _postprocess(s, t, Rp, lam, ls, geo, load, ws, stress_out, rail_out, wrench_
 def _reachable(pose, geo, R):
     """A straight leg (of the chain's length) reaches its platform joint from its rail line."""
     B, Edir, p, home, R0, seg = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
-    _rot_from_angles(pose[3:6], R)
+    rotation_from_angles(pose[3:6], R)
     for i in range(6):
         length = 0.0
         for j in range(seg.shape[1]):

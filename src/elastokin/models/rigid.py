@@ -19,7 +19,7 @@ from numba import njit
 
 from ..platform import Platform
 from ..transforms import euler_rate_matrix, rotation_matrix
-from ._linalg import lu_factor, lu_solve
+from ._kernels import lu_factor, lu_solve, rotation_from_angles
 from .base import KinematicModel, _as_batch, closed_form_result
 
 #: The Jacobian is called singular when its smallest LU pivot, relative to its largest entry,
@@ -170,29 +170,12 @@ class RigidModel(KinematicModel):
 # numba kernels
 # -------------------------------------------------------------------------------------------
 @njit(cache=True)
-def _rotation(rx, ry, rz, R):
-    """``R = Rz Ry Rx`` from fixed-axis angles in degrees, into R (3, 3)."""
-    ca, sa = math.cos(rx * _DEG), math.sin(rx * _DEG)
-    cb, sb = math.cos(ry * _DEG), math.sin(ry * _DEG)
-    cc, sc = math.cos(rz * _DEG), math.sin(rz * _DEG)
-    R[0, 0] = cc * cb
-    R[0, 1] = cc * sb * sa - sc * ca
-    R[0, 2] = cc * sb * ca + sc * sa
-    R[1, 0] = sc * cb
-    R[1, 1] = sc * sb * sa + cc * ca
-    R[1, 2] = sc * sb * ca - cc * sa
-    R[2, 0] = -sb
-    R[2, 1] = cb * sa
-    R[2, 2] = cb * ca
-
-
-@njit(cache=True)
 def _inverse_kernel(poses, home, base, dirs, upper, lengths, branch, s, disc):
     """Closed-form inverse of a batch: s (n, 6) and each leg's discriminant (< 0: unreachable)."""
     R = np.empty((3, 3))
     w = np.empty(3)
     for k in range(poses.shape[0]):
-        _rotation(poses[k, 3], poses[k, 4], poses[k, 5], R)
+        rotation_from_angles(poses[k, 3:6], R)
         for i in range(6):
             ww = 0.0
             we = 0.0
@@ -215,7 +198,7 @@ def _inverse_kernel(poses, home, base, dirs, upper, lengths, branch, s, disc):
 def _closure(q, act, home, base, dirs, upper, lengths, f, J):
     """Leg closure f (6,) and its Jacobian J (6, 6) per (mm, rad) at pose q (mm, deg)."""
     R = np.empty((3, 3))
-    _rotation(q[3], q[4], q[5], R)
+    rotation_from_angles(q[3:6], R)
     b, c = q[4] * _DEG, q[5] * _DEG
     # columns of the angle-rate matrix E = [Rz Ry x̂, Rz ŷ, ẑ]
     E = np.empty((3, 3))

@@ -1,4 +1,4 @@
-"""Small dense linear algebra for numba kernels: LU with partial pivoting on 6×6-sized systems.
+"""Small numba kernels shared by the models: the pose rotation and LU on 6×6-sized systems.
 
 LAPACK through ``np.linalg`` costs microseconds of call overhead per 6×6 solve and gives no
 cheap singularity measure; these loops cost ≈ 0.2 µs and return the pivot ratio, which the
@@ -7,8 +7,32 @@ kernels use as their singularity test.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
+
+_DEG = math.pi / 180.0
+
+
+@njit(cache=True)
+def rotation_from_angles(angles, R):
+    """``R = Rz Ry Rx`` from fixed-axis angles (rx, ry, rz) in degrees, into R (3, 3).
+
+    The kernel twin of :func:`elastokin.transforms.rotation_matrix` (tested against it).
+    """
+    cx, sx = math.cos(angles[0] * _DEG), math.sin(angles[0] * _DEG)
+    cy, sy = math.cos(angles[1] * _DEG), math.sin(angles[1] * _DEG)
+    cz, sz = math.cos(angles[2] * _DEG), math.sin(angles[2] * _DEG)
+    R[0, 0] = cz * cy
+    R[0, 1] = cz * sy * sx - sz * cx
+    R[0, 2] = cz * sy * cx + sz * sx
+    R[1, 0] = sz * cy
+    R[1, 1] = sz * sy * sx + cz * cx
+    R[1, 2] = sz * sy * cx - cz * sx
+    R[2, 0] = -sy
+    R[2, 1] = cy * sx
+    R[2, 2] = cy * cx
 
 
 @njit(cache=True)
