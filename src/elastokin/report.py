@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._json import json_default
 from .reproduce import HIGHLIGHT_UM
 
 COLUMN_LABELS = {
@@ -225,7 +226,7 @@ def write_report(results: dict, out_dir, platform) -> Path:
     plt = _plt()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(results, indent=1, default=_json))
+    (out / "results.json").write_text(json.dumps(results, indent=1, default=json_default))
     _write_csvs(results, out)
     figures = []
     for make in (figure_table2, figure_forward_check, figure_circle_track, figure_circle_errors,
@@ -243,14 +244,6 @@ def write_report(results: dict, out_dir, platform) -> Path:
     path = out / "report.html"
     path.write_text(_html(results, embedded), encoding="utf-8")
     return path
-
-
-def _json(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    raise TypeError(type(x))
 
 
 def _write_csvs(results, out):

@@ -12,12 +12,20 @@ from pathlib import Path
 
 import numpy as np
 
+from .._json import json_default
 from ..errors import ConfigError
 from ..platform import DEFAULT_PLATFORM, load_platform
 
 POSE_COLUMNS = ("x", "y", "z", "rx", "ry", "rz")
 ACTUATOR_COLUMNS = ("s1", "s2", "s3", "s4", "s5", "s6")
 POSE_UNITS = ("mm", "mm", "mm", "deg", "deg", "deg")
+#: Units of the model outputs in ``extras`` (``--json``).
+EXTRA_UNITS = {
+    "flexure_stress": "MPa, max von Mises per leg (lower, upper flexure)",
+    "rail_force": "N, force of each chain on its slider along the rail",
+    "platform_wrench": "N and N*mm, net wrench on the platform at P, base frame",
+    "substeps": "continuation sub-steps used (1 = plain Newton)",
+}
 
 
 def formatter():
@@ -119,15 +127,7 @@ def write_csv(path, header, rows, extra=None):
 
 
 def print_json(obj):
-    print(json.dumps(obj, indent=2, default=_json_default, allow_nan=False))
-
-
-def _json_default(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    raise TypeError(type(x))
+    print(json.dumps(obj, indent=2, default=json_default, allow_nan=False))
 
 
 def json_number(x):

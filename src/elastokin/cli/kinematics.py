@@ -73,8 +73,9 @@ def _run(args, values, inverse, single) -> int:
                     np.hstack([res.poses, res.actuators]), extra={"status": list(res.status)})
     if args.json:
         records = [_record(res, k) for k in range(len(values))]
-        head = {"model": model.name, "platform": platform.name,
-                "units": {"pose": list(c.POSE_UNITS), "actuators": "mm"}}
+        units = {"pose": list(c.POSE_UNITS), "actuators": "mm", "residual": "mm"}
+        units.update({k: u for k, u in c.EXTRA_UNITS.items() if k in res.extras})
+        head = {"model": model.name, "platform": platform.name, "units": units}
         c.print_json({**head, **records[0]} if single else {**head, "results": records})
     elif not args.output or single:
         print(f"{'inverse' if inverse else 'forward'} kinematics · model {model.name} · platform {platform.name}")
