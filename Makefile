@@ -4,9 +4,16 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup demo test bench clean
+.PHONY: setup ccx demo test bench clean
 
-setup: $(STAMP)
+setup: $(STAMP) ccx
+
+# CalculiX for the FEA checks (Debian/Ubuntu package calculix-ccx); installed when missing and apt-get can.
+ccx:
+	@command -v ccx >/dev/null 2>&1 || { \
+	  if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+	    DEBIAN_FRONTEND=noninteractive apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq calculix-ccx >/dev/null; \
+	  else echo "CalculiX (ccx) is missing: install it, e.g. sudo apt-get install calculix-ccx" >&2; exit 1; fi; }
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
