@@ -406,3 +406,23 @@ def test_continuation_rescues_a_weak_newton(platform, eq):
     res = m.solve_inverse(pose, check_limits=False)
     assert res.ok and res.extras["substeps"][()] > 1
     np.testing.assert_allclose(res.actuators, eq.inverse(pose, check_limits=False), atol=1e-9)
+
+
+def test_centerlines_land_on_the_upper_joints(platform):
+    """An independent integrator (SciPy DOP853) from the solved base wrenches closes each chain."""
+    from elastokin.transforms import rotation_matrix
+
+    model = ek.NonlinearModel(platform)
+    pose = np.array([6.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    s = model.inverse(pose)
+    lines = model.centerlines(pose, s)
+    assert lines.shape == (6, 63, 3)
+    joints = platform.home_position + pose[:3] + platform.platform_joints @ rotation_matrix(pose[3:]).T
+    np.testing.assert_allclose(lines[:, -1], joints, atol=1e-6)  # mm: two integrators, one answer
+    np.testing.assert_allclose(lines[:, 0], platform.base_joints + s[:, None] * platform.directions, atol=1e-12)
+    # legs 2 and 5 bend at x = 6 mm (their sliders barely move); 1, 3, 4, 6 nearly translate
+    # rigidly (equilibrium IK leaves them ≈ 0.07 µm of bending to hold the platform still)
+    chord = lines[:, -1] - lines[:, 0]
+    unit = chord / np.linalg.norm(chord, axis=1, keepdims=True)
+    sag = np.linalg.norm(np.cross(lines - lines[:, :1], unit[:, None, :]), axis=2).max(axis=1)  # mm
+    assert sag[[1, 4]].min() > 0.1 and sag[[0, 2, 3, 5]].max() < 1e-3

@@ -187,34 +187,39 @@ def figure_stresses(results):
     return "stresses", fig, caption
 
 
-def figure_platform(results, platform):
+def figure_platform(results, platform, magnify=10.0):
     plt = _plt()
-    from .models import RigidModel
+    from .models.nonlinear import NonlinearModel
 
     fig = plt.figure(figsize=(6.5, 5.5))
     ax = fig.add_subplot(projection="3d")
-    rigid = RigidModel(platform)
     pose = np.array([6.0, 0, 0, 0, 0, 0])
     s = np.array(results["table2"][0]["nonlinear_equilibrium"])
-    for label, q, act, style in (("home", np.zeros(6), np.zeros(6), "-"), ("x = 6 mm", pose, s, ":")):
-        upper = rigid.upper_joints(q)[0]
-        lower = platform.base_joints + act[:, None] * platform.directions
-        for i in range(6):
-            ax.plot(*np.c_[lower[i], upper[i]], style, color=LEG_COLOURS[i], lw=2 if style == "-" else 1.2)
-            if style == "-":
-                ax.text(*lower[i], f" {i + 1}", color=LEG_COLOURS[i])
-                ax.plot(*np.c_[lower[i] - 12 * platform.directions[i], lower[i] + 12 * platform.directions[i]],
-                        color="0.6", lw=4, alpha=0.5)
-        ring = np.vstack([upper, upper[:1]])
-        ax.plot(*ring.T, style, color="k")
+    model = NonlinearModel(platform)
+    home_lines = model.centerlines(np.zeros(6), np.zeros(6))
+    lines = model.centerlines(pose, s)
+    # magnify each leg's bending: its distance from the straight chord, times `magnify`
+    chord0 = lines[:, :1]
+    unit = lines[:, -1:] - chord0
+    unit /= np.linalg.norm(unit, axis=2, keepdims=True)
+    straight = chord0 + np.sum((lines - chord0) * unit, axis=2, keepdims=True) * unit
+    bent = straight + magnify * (lines - straight)
+    for i in range(6):
+        ax.plot(*home_lines[i].T, "-", color=LEG_COLOURS[i], lw=2)
+        ax.plot(*bent[i].T, ":", color=LEG_COLOURS[i], lw=1.5)
+        ax.text(*home_lines[i, 0], f" {i + 1}", color=LEG_COLOURS[i])
+        rail = platform.directions[i] * platform.strokes[i, 1]
+        ax.plot(*np.c_[home_lines[i, 0] - rail, home_lines[i, 0] + rail], color="0.6", lw=4, alpha=0.5)
+    for ends, style in ((home_lines[:, -1], "-"), (lines[:, -1], ":")):
+        ax.plot(*np.vstack([ends, ends[:1]]).T, style, color="k")
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
     ax.set_zlabel("z [mm]")
     ax.set_box_aspect((1, 1, 0.5))
     fig.tight_layout()
     caption = ("The platform (base frame, mm): legs at home (solid, numbered at their sliders; grey bars the "
-               "±12 mm rails) and at x = 6 mm with the nonlinear model's inputs (dotted), legs drawn as "
-               "straight lines between their joints.")
+               f"rails over their stroke) and at x = 6 mm with the nonlinear model's inputs (dotted): the deformed "
+               f"centrelines of the nonlinear model, their bending magnified ×{magnify:g} about each leg's chord.")
     return "platform", fig, caption
 
 

@@ -1155,6 +1155,64 @@ class NonlinearModel(KinematicModel):
         values, codes, iters, subs, resid, stress, rail, wrench, _ = self._run(_MODE_FK, actuators)
         return self._pack(values, actuators, codes, iters, subs, resid, stress, rail, wrench, "actuators")
 
+    # -- shapes ------------------------------------------------------------------------------
+    def centerlines(self, pose, actuators, points: int = 21) -> np.ndarray:
+        """Deformed centreline of each chain for a pose and slider inputs, for drawing and checks.
+
+        Each chain is solved for its base wrench (:meth:`solve_chain`), then its rod equations
+        (``r' = (1 + n·d3/EA) d3``, ``R' = R [C⁻¹ Rᵀ m]×``, ``m = m0 + n × (r − r0)``) are
+        integrated again with SciPy's adaptive ``solve_ivp`` (rtol 1e-10) — an integrator
+        independent of the kernels', so the landing point of each curve on its upper joint is
+        a check of both.
+
+        Parameters
+        ----------
+        pose : array_like, shape (6,)
+            mm and degrees.
+        actuators : array_like, shape (6,)
+            mm.
+        points : int
+            Points per segment (lower flexure, rod, upper flexure).
+
+        Returns
+        -------
+        ndarray, shape (6, 3 * points, 3)
+            Centreline points of each leg from the slider to the upper joint, base frame, mm.
+        """
+        from scipy.integrate import solve_ivp
+
+        from ..transforms import rotation_matrix
+
+        pose = np.asarray(pose, dtype=float)
+        actuators = np.asarray(actuators, dtype=float)
+        B, Edir, p, home, R0, seg = self._geo[:6]
+        R_platform = rotation_matrix(pose[3:])
+        out = np.empty((6, 3 * points, 3))
+        for i in range(6):
+            joint = home + pose[:3] + R_platform @ p[i]
+            sol = self.solve_chain(i, actuators[i], joint, R_platform)
+            n, m0 = sol.base_wrench[:3], sol.base_wrench[3:]
+            r0 = B[i] + actuators[i] * Edir[i]
+            state = np.r_[r0, R0[i].ravel()]
+            k = 0
+            for j in range(3):
+                L, EA, EI, GJ = (seg[i, j, c] for c in (_rod.SEG_LENGTH, _rod.SEG_EA, _rod.SEG_EI, _rod.SEG_GJ))
+                compliance = np.array([1.0 / EI, 1.0 / EI, 1.0 / GJ])
+
+                def rhs(_, y, EA=EA, compliance=compliance):
+                    r, R = y[:3], y[3:].reshape(3, 3)
+                    m = m0 + np.cross(n, r - r0)
+                    kappa = compliance * (R.T @ m)
+                    dR = R @ _skew(kappa)
+                    return np.r_[(1.0 + n @ R[:, 2] / EA) * R[:, 2], dR.ravel()]
+
+                grid = np.linspace(0.0, L, points)
+                res = solve_ivp(rhs, (0.0, L), state, t_eval=grid, rtol=1e-10, atol=1e-12, method="DOP853")
+                out[i, k:k + points] = res.y[:3].T
+                state = res.y[:, -1]
+                k += points
+        return out
+
     # -- the per-chain solution -------------------------------------------------------------
     def solve_chain(self, leg: int, s: float, joint_position, platform_rotation, *,
                     initial=None) -> ChainSolution:
