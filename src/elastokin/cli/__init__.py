@@ -14,10 +14,10 @@ import sys
 
 from .. import __version__
 from ..errors import ElastokinError
-from . import kinematics, stiffness, table2
+from . import check, fea, kinematics, reproduce, stiffness, table2, trajectory, workspace
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = [kinematics, stiffness, table2]
+COMMANDS = [kinematics, stiffness, check, trajectory, workspace, fea, reproduce, table2]
 
 CONVENTIONS = """\
 conventions:
@@ -30,19 +30,6 @@ exit codes:  0 ok · 1 solver did not converge / failed · 2 malformed input · 
 """
 
 
-def _optional_commands():
-    """Subcommand modules still being built (fea, trajectory, check, workspace): those present."""
-    import importlib
-    import importlib.util
-
-    names = ("fea", "trajectory", "check", "workspace", "reproduce")
-    return [
-        importlib.import_module(f"elastokin.cli.{n}")
-        for n in names
-        if importlib.util.find_spec(f"elastokin.cli.{n}") is not None
-    ]
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="elastokin",
@@ -52,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"elastokin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in COMMANDS + _optional_commands():
+    for module in COMMANDS:
         module.register(sub)
     return parser
 
