@@ -388,18 +388,22 @@ def check(
 
     margins, values, limits, critical, scales = {}, {}, {}, {}, {}
     checked = ["solvable", "stroke"]
+    rows = np.arange(n)
+
+    def record(name, margin, value, limit, scale):
+        """Keep, per pose, the least margin over the components (columns) of one constraint."""
+        j = _argmin_nan(margin)
+        margins[name] = margin[rows, j]
+        values[name] = value[rows, j]
+        limits[name] = limit(j) if callable(limit) else limit[j]
+        critical[name] = np.where(np.isnan(margins[name]), -1, j)
+        scales[name] = scale[j]
 
     # stroke
     lo, hi = platform.strokes[:, 0], platform.strokes[:, 1]
     to_lo, to_hi = s - lo, hi - s
-    m = np.minimum(to_lo, to_hi)
-    j = _argmin_nan(m)
-    rows = np.arange(n)
-    margins["stroke"] = m[rows, j]
-    values["stroke"] = s[rows, j]
-    limits["stroke"] = np.where(to_lo[rows, j] < to_hi[rows, j], lo[j], hi[j])
-    critical["stroke"] = np.where(np.isnan(margins["stroke"]), -1, j)
-    scales["stroke"] = 0.5 * (hi - lo)[j]
+    record("stroke", np.minimum(to_lo, to_hi), s,
+           lambda j: np.where(to_lo[rows, j] < to_hi[rows, j], lo[j], hi[j]), 0.5 * (hi - lo))
 
     # actuator velocity
     if vmax is None:
@@ -410,33 +414,20 @@ def check(
     else:
         checked.append("actuator_velocity")
         sdot = np.abs(np.gradient(s, t, axis=0))
-        m = vmax - sdot
-        j = _argmin_nan(m)
-        margins["actuator_velocity"] = m[rows, j]
-        values["actuator_velocity"] = sdot[rows, j]
-        limits["actuator_velocity"] = vmax[j]
-        critical["actuator_velocity"] = np.where(np.isnan(margins["actuator_velocity"]), -1, j)
-        scales["actuator_velocity"] = vmax[j]
+        record("actuator_velocity", vmax - sdot, sdot, vmax, vmax)
 
     # stress
     stress = None
     if STRESS_KEY not in res.extras:
         notes.append(f"stress not checked: model {mdl.name!r} does not report flexure stresses "
                      f"(extras[{STRESS_KEY!r}])")
-    elif np.isnan(allow).all():
-        stress = np.asarray(res.extras[STRESS_KEY], dtype=float).reshape(n, 6, 2)
     else:
         stress = np.asarray(res.extras[STRESS_KEY], dtype=float).reshape(n, 6, 2)
-        checked.append("stress")
-        a = allow.reshape(12)
-        sig = np.where(solved[:, None], stress.reshape(n, 12), np.nan)
-        m = a - sig
-        j = _argmin_nan(m)
-        margins["stress"] = m[rows, j]
-        values["stress"] = sig[rows, j]
-        limits["stress"] = a[j]
-        critical["stress"] = np.where(np.isnan(margins["stress"]), -1, j)
-        scales["stress"] = a[j]
+        if not np.isnan(allow).all():  # otherwise the note says the limit is not set
+            checked.append("stress")
+            a = allow.reshape(12)
+            sig = np.where(solved[:, None], stress.reshape(n, 12), np.nan)
+            record("stress", a - sig, sig, a, a)
 
     def shaped(d):
         return {k: np.asarray(v).reshape(lead) if np.ndim(v) else v for k, v in d.items()}
