@@ -11,6 +11,7 @@ import pytest
 
 import elastokin as ek
 from elastokin.models.linear import chain_stiffness, joint_adjoints
+from elastokin.models.nonlinear import DEFAULT_STEPS
 from elastokin.paper import TABLE2_POSES
 from elastokin.transforms import rotation_matrix
 
@@ -101,7 +102,7 @@ def test_fast_paths_agree_with_the_cold_plain_solve(platform, mode):
     targets, path, at = _through(rng)
     ik_mode = "equilibrium" if mode == "forward" else mode
     model = ek.NonlinearModel(platform, ik_mode=ik_mode)
-    cold = ek.NonlinearModel(platform, ik_mode=ik_mode, warm_start=False)
+    cold = ek.NonlinearModel(platform, ik_mode=ik_mode, warm_start=False, tangent_steps=DEFAULT_STEPS)  # exact Newton
     if mode == "forward":  # the same trajectory, as slider inputs
         path = model.inverse(path, check_limits=False)
         targets = path[at]

@@ -35,9 +35,10 @@ This module is the single source of truth for the chain mechanics; the platform 
 
 The six chains of the platform are integrated together, in lock-step (they share the number
 of segments and of steps per segment; lengths and sections are per chain): every array has the
-chain as its last, contiguous axis (``N_CHAINS`` lanes), so the compiled loops over the chains
-are vectorised (SIMD) and six independent dependency chains overlap — 2.5× faster than one
-chain after the other, with the same arithmetic per chain.
+chain as its last, contiguous axis (the *lanes*), and the Runge–Kutta loops run over the lanes
+in one flat buffer at compile-time row offsets (``_make_integrator``), which LLVM vectorises
+(SIMD) — 1.7× faster (state) and 1.4× (state and tangent) than the same loops on separate
+arrays, which it left scalar.
 
 Layout of the state ``Y`` (shape ``(N_STATE, N_CHAINS)``, column c = chain c): ``r`` at rows
 0:3, ``R`` row-major at 3:12, ``δr`` for column k at ``12 + 3k``, ``δθ`` for column k at
@@ -64,94 +65,6 @@ N_CHAINS = 6
 #: the chains vectorise) and reciprocals; NaN and infinity keep their IEEE meaning (the
 #: solvers test for them).
 FASTMATH = {"contract", "reassoc", "arcp", "nsz"}
-
-
-@njit(cache=True, fastmath=FASTMATH)
-def _rhs(Y, dY, lam, r0, iEA, cb, ct, ncol):
-    """Right-hand side of the rod ODE and of its variations (``ncol`` = 0 or 6), every chain."""
-    for c in range(N_CHAINS):
-        ex = Y[0, c] - r0[0, c]
-        ey = Y[1, c] - r0[1, c]
-        ez = Y[2, c] - r0[2, c]
-        n0, n1, n2 = lam[0, c], lam[1, c], lam[2, c]
-        mx = lam[3, c] + n1 * ez - n2 * ey
-        my = lam[4, c] + n2 * ex - n0 * ez
-        mz = lam[5, c] + n0 * ey - n1 * ex
-        R00, R01, R02 = Y[3, c], Y[4, c], Y[5, c]
-        R10, R11, R12 = Y[6, c], Y[7, c], Y[8, c]
-        R20, R21, R22 = Y[9, c], Y[10, c], Y[11, c]
-        # d3 = third column of R
-        T = n0 * R02 + n1 * R12 + n2 * R22
-        f = 1.0 + T * iEA[c]
-        dY[0, c] = f * R02
-        dY[1, c] = f * R12
-        dY[2, c] = f * R22
-        # kappa = C^-1 R^T m
-        k0 = (R00 * mx + R10 * my + R20 * mz) * cb[c]
-        k1 = (R01 * mx + R11 * my + R21 * mz) * cb[c]
-        k2 = (R02 * mx + R12 * my + R22 * mz) * ct[c]
-        # R' = R [kappa]x
-        dY[3, c] = R01 * k2 - R02 * k1
-        dY[4, c] = R02 * k0 - R00 * k2
-        dY[5, c] = R00 * k1 - R01 * k0
-        dY[6, c] = R11 * k2 - R12 * k1
-        dY[7, c] = R12 * k0 - R10 * k2
-        dY[8, c] = R10 * k1 - R11 * k0
-        dY[9, c] = R21 * k2 - R22 * k1
-        dY[10, c] = R22 * k0 - R20 * k2
-        dY[11, c] = R20 * k1 - R21 * k0
-    if ncol == 0:
-        return
-    for c in range(N_CHAINS):
-        ex = Y[0, c] - r0[0, c]
-        ey = Y[1, c] - r0[1, c]
-        ez = Y[2, c] - r0[2, c]
-        n0, n1, n2 = lam[0, c], lam[1, c], lam[2, c]
-        mx = lam[3, c] + n1 * ez - n2 * ey
-        my = lam[4, c] + n2 * ex - n0 * ez
-        mz = lam[5, c] + n0 * ey - n1 * ex
-        R00, R01, R02 = Y[3, c], Y[4, c], Y[5, c]
-        R10, R11, R12 = Y[6, c], Y[7, c], Y[8, c]
-        R20, R21, R22 = Y[9, c], Y[10, c], Y[11, c]
-        f = 1.0 + (n0 * R02 + n1 * R12 + n2 * R22) * iEA[c]
-        ie = iEA[c]
-        cbc = cb[c]
-        ctc = ct[c]
-        for k in range(6):
-            # column k: δλ = unit vector k; u = δn, w = δm0 (0/1 selectors)
-            u0 = 1.0 if k == 0 else 0.0
-            u1 = 1.0 if k == 1 else 0.0
-            u2 = 1.0 if k == 2 else 0.0
-            w0 = 1.0 if k == 3 else 0.0
-            w1 = 1.0 if k == 4 else 0.0
-            w2 = 1.0 if k == 5 else 0.0
-            a = OFF_DR + 3 * k
-            b = OFF_DT + 3 * k
-            drx, dry, drz = Y[a, c], Y[a + 1, c], Y[a + 2, c]
-            dtx, dty, dtz = Y[b, c], Y[b + 1, c], Y[b + 2, c]
-            # δm = δm0 + δn × (r − r0) + n × δr
-            dmx = w0 + u1 * ez - u2 * ey + n1 * drz - n2 * dry
-            dmy = w1 + u2 * ex - u0 * ez + n2 * drx - n0 * drz
-            dmz = w2 + u0 * ey - u1 * ex + n0 * dry - n1 * drx
-            # δd3 = δθ × d3
-            q0 = dty * R22 - dtz * R12
-            q1 = dtz * R02 - dtx * R22
-            q2 = dtx * R12 - dty * R02
-            dT = u0 * R02 + u1 * R12 + u2 * R22 + n0 * q0 + n1 * q1 + n2 * q2
-            g = dT * ie
-            dY[a, c] = g * R02 + f * q0
-            dY[a + 1, c] = g * R12 + f * q1
-            dY[a + 2, c] = g * R22 + f * q2
-            # δθ' = R C⁻¹ Rᵀ (δm + m × δθ)
-            v0 = dmx + my * dtz - mz * dty
-            v1 = dmy + mz * dtx - mx * dtz
-            v2 = dmz + mx * dty - my * dtx
-            s0 = (R00 * v0 + R10 * v1 + R20 * v2) * cbc
-            s1 = (R01 * v0 + R11 * v1 + R21 * v2) * cbc
-            s2 = (R02 * v0 + R12 * v1 + R22 * v2) * ctc
-            dY[b, c] = R00 * s0 + R01 * s1 + R02 * s2
-            dY[b + 1, c] = R10 * s0 + R11 * s1 + R12 * s2
-            dY[b + 2, c] = R20 * s0 + R21 * s1 + R22 * s2
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -205,145 +118,289 @@ TABLEAUX = {
 ORDERS = {"rk4": 4, "rk6": 6}
 
 
+# -------------------------------------------------------------------------------------------
+# The integrator, compiled once per lane count
+# -------------------------------------------------------------------------------------------
+# Every array the Runge–Kutta loops touch lives in one flat buffer ``W`` of rows of ``lanes``
+# numbers, at row offsets that are compile-time constants, indexed with unsigned integers.
+# That is what lets LLVM's loop vectoriser prove the loads and stores independent (one base
+# pointer, constant distances; no negative-index wrap-around) and vectorise every loop over
+# the lanes: 2–4× faster than the same arithmetic on separate 2-D arrays, which it left
+# scalar.  Rows of ``W``:
+_ROW_Y = 0  # state (N_STATE rows)
+_ROW_K = N_STATE  # Runge–Kutta stages 0..6 (N_STATE rows each)
+_ROW_YT = 8 * N_STATE  # the stage argument
+_ROW_LAM = 9 * N_STATE  # λ = (n, m0), 6 rows
+_ROW_P0 = _ROW_LAM + 6  # lower clamp positions, 3 rows
+_ROW_H, _ROW_IEA, _ROW_CB, _ROW_CT = _ROW_P0 + 3, _ROW_P0 + 4, _ROW_P0 + 5, _ROW_P0 + 6  # per segment
+_ROWS = _ROW_P0 + 7
+
+
+def _make_integrator(lanes):
+    """Compile :func:`integrate_chains` for ``lanes`` chains in lock-step (a compile-time constant)."""
+    U = np.uint64
+    UL = U(lanes)
+
+    def row(r):
+        return U(r * lanes)
+
+    LAM, P0, H, IEA, CB, CT = row(_ROW_LAM), row(_ROW_P0), row(_ROW_H), row(_ROW_IEA), row(_ROW_CB), row(_ROW_CT)
+    YT = row(_ROW_YT)
+    Y0 = row(_ROW_Y)
+    K0, K1, K2, K3, K4, K5, K6 = (row(_ROW_K + j * N_STATE) for j in range(7))
+    DR, DT = U(OFF_DR * lanes), U(OFF_DT * lanes)
+
+    @njit(inline="always", fastmath=FASTMATH)
+    def rhs(W, src, dst, ncol):
+        """Right-hand side of the rod ODE (and, ``ncol`` = 6, of its variations) at rows ``src``
+        into rows ``dst`` (constant offsets at every call site), every lane."""
+        for c in range(UL):
+            y = src + c
+            ex = W[y] - W[P0 + c]
+            ey = W[y + UL] - W[P0 + UL + c]
+            ez = W[y + U(2) * UL] - W[P0 + U(2) * UL + c]
+            n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + U(2) * UL + c]
+            mx = W[LAM + U(3) * UL + c] + n1 * ez - n2 * ey
+            my = W[LAM + U(4) * UL + c] + n2 * ex - n0 * ez
+            mz = W[LAM + U(5) * UL + c] + n0 * ey - n1 * ex
+            R00, R01, R02 = W[y + U(3) * UL], W[y + U(4) * UL], W[y + U(5) * UL]
+            R10, R11, R12 = W[y + U(6) * UL], W[y + U(7) * UL], W[y + U(8) * UL]
+            R20, R21, R22 = W[y + U(9) * UL], W[y + U(10) * UL], W[y + U(11) * UL]
+            # r' = (1 + n·d3/EA) d3, d3 = third column of R
+            f = 1.0 + (n0 * R02 + n1 * R12 + n2 * R22) * W[IEA + c]
+            cb, ct = W[CB + c], W[CT + c]
+            # κ = C⁻¹ Rᵀ m, R' = R [κ]×
+            k0 = (R00 * mx + R10 * my + R20 * mz) * cb
+            k1 = (R01 * mx + R11 * my + R21 * mz) * cb
+            k2 = (R02 * mx + R12 * my + R22 * mz) * ct
+            d = dst + c
+            W[d] = f * R02
+            W[d + UL] = f * R12
+            W[d + U(2) * UL] = f * R22
+            W[d + U(3) * UL] = R01 * k2 - R02 * k1
+            W[d + U(4) * UL] = R02 * k0 - R00 * k2
+            W[d + U(5) * UL] = R00 * k1 - R01 * k0
+            W[d + U(6) * UL] = R11 * k2 - R12 * k1
+            W[d + U(7) * UL] = R12 * k0 - R10 * k2
+            W[d + U(8) * UL] = R10 * k1 - R11 * k0
+            W[d + U(9) * UL] = R21 * k2 - R22 * k1
+            W[d + U(10) * UL] = R22 * k0 - R20 * k2
+            W[d + U(11) * UL] = R20 * k1 - R21 * k0
+        if ncol == 0:
+            return
+        for c in range(UL):
+            y = src + c
+            d = dst + c
+            ex = W[y] - W[P0 + c]
+            ey = W[y + UL] - W[P0 + UL + c]
+            ez = W[y + U(2) * UL] - W[P0 + U(2) * UL + c]
+            n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + U(2) * UL + c]
+            mx = W[LAM + U(3) * UL + c] + n1 * ez - n2 * ey
+            my = W[LAM + U(4) * UL + c] + n2 * ex - n0 * ez
+            mz = W[LAM + U(5) * UL + c] + n0 * ey - n1 * ex
+            R00, R01, R02 = W[y + U(3) * UL], W[y + U(4) * UL], W[y + U(5) * UL]
+            R10, R11, R12 = W[y + U(6) * UL], W[y + U(7) * UL], W[y + U(8) * UL]
+            R20, R21, R22 = W[y + U(9) * UL], W[y + U(10) * UL], W[y + U(11) * UL]
+            ie = W[IEA + c]
+            f = 1.0 + (n0 * R02 + n1 * R12 + n2 * R22) * ie
+            cb, ct = W[CB + c], W[CT + c]
+            for k in range(6):
+                # column k: δλ = unit vector k; u = δn, w = δm0 (0/1 selectors)
+                u0 = 1.0 if k == 0 else 0.0
+                u1 = 1.0 if k == 1 else 0.0
+                u2 = 1.0 if k == 2 else 0.0
+                w0 = 1.0 if k == 3 else 0.0
+                w1 = 1.0 if k == 4 else 0.0
+                w2 = 1.0 if k == 5 else 0.0
+                a = y + DR + U(3 * k) * UL
+                b = y + DT + U(3 * k) * UL
+                drx, dry, drz = W[a], W[a + UL], W[a + U(2) * UL]
+                dtx, dty, dtz = W[b], W[b + UL], W[b + U(2) * UL]
+                # δm = δm0 + δn × (r − r0) + n × δr
+                dmx = w0 + u1 * ez - u2 * ey + n1 * drz - n2 * dry
+                dmy = w1 + u2 * ex - u0 * ez + n2 * drx - n0 * drz
+                dmz = w2 + u0 * ey - u1 * ex + n0 * dry - n1 * drx
+                # δd3 = δθ × d3
+                q0 = dty * R22 - dtz * R12
+                q1 = dtz * R02 - dtx * R22
+                q2 = dtx * R12 - dty * R02
+                g = (u0 * R02 + u1 * R12 + u2 * R22 + n0 * q0 + n1 * q1 + n2 * q2) * ie
+                a = d + DR + U(3 * k) * UL
+                W[a] = g * R02 + f * q0
+                W[a + UL] = g * R12 + f * q1
+                W[a + U(2) * UL] = g * R22 + f * q2
+                # δθ' = R C⁻¹ Rᵀ (δm + m × δθ)
+                v0 = dmx + my * dtz - mz * dty
+                v1 = dmy + mz * dtx - mx * dtz
+                v2 = dmz + mx * dty - my * dtx
+                s0 = (R00 * v0 + R10 * v1 + R20 * v2) * cb
+                s1 = (R01 * v0 + R11 * v1 + R21 * v2) * cb
+                s2 = (R02 * v0 + R12 * v1 + R22 * v2) * ct
+                b = d + DT + U(3 * k) * UL
+                W[b] = R00 * s0 + R01 * s1 + R02 * s2
+                W[b + UL] = R10 * s0 + R11 * s1 + R12 * s2
+                W[b + U(2) * UL] = R20 * s0 + R21 * s1 + R22 * s2
+
+    @njit(fastmath=FASTMATH)
+    def step_rk6(W, nst, ncol):
+        """One step of Butcher's 7-stage 6th-order method (``"rk6"``, coefficients as literals)."""
+        rhs(W, Y0, K0, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[YT + i] = W[Y0 + i] + W[H + c] * (W[K0 + i] / 3.0)
+        rhs(W, YT, K1, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[YT + i] = W[Y0 + i] + W[H + c] * (2.0 / 3.0 * W[K1 + i])
+        rhs(W, YT, K2, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[YT + i] = W[Y0 + i] + W[H + c] * (W[K0 + i] / 12.0 + W[K1 + i] / 3.0 - W[K2 + i] / 12.0)
+        rhs(W, YT, K3, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[YT + i] = W[Y0 + i] + W[H + c] * (-W[K0 + i] / 16.0 + 9.0 / 8.0 * W[K1 + i]
+                                                    - 3.0 / 16.0 * W[K2 + i] - 3.0 / 8.0 * W[K3 + i])
+        rhs(W, YT, K4, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[YT + i] = W[Y0 + i] + W[H + c] * (9.0 / 8.0 * W[K1 + i] - 3.0 / 8.0 * W[K2 + i]
+                                                    - 0.75 * W[K3 + i] + 0.5 * W[K4 + i])
+        rhs(W, YT, K5, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[YT + i] = W[Y0 + i] + W[H + c] * (9.0 / 44.0 * W[K0 + i] - 9.0 / 11.0 * W[K1 + i]
+                                                    + 63.0 / 44.0 * W[K2 + i] + 18.0 / 11.0 * W[K3 + i]
+                                                    - 16.0 / 11.0 * W[K5 + i])
+        rhs(W, YT, K6, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[Y0 + i] += W[H + c] * (11.0 / 120.0 * (W[K0 + i] + W[K6 + i])
+                                         + 27.0 / 40.0 * (W[K2 + i] + W[K3 + i])
+                                         - 4.0 / 15.0 * (W[K4 + i] + W[K5 + i]))
+
+    @njit(fastmath=FASTMATH)
+    def step_rk4(W, nst, ncol):
+        """One classical RK4 step (the ``"rk4"`` tableau, coefficients as literals)."""
+        rhs(W, Y0, K0, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[YT + i] = W[Y0 + i] + 0.5 * W[H + c] * W[K0 + i]
+        rhs(W, YT, K1, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[YT + i] = W[Y0 + i] + 0.5 * W[H + c] * W[K1 + i]
+        rhs(W, YT, K2, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[YT + i] = W[Y0 + i] + W[H + c] * W[K2 + i]
+        rhs(W, YT, K3, ncol)
+        for a in range(U(nst)):
+            for c in range(UL):
+                i = a * UL + c
+                W[Y0 + i] += W[H + c] / 6.0 * (W[K0 + i] + 2.0 * (W[K1 + i] + W[K2 + i]) + W[K3 + i])
+
+    @njit(cache=True)
+    def make_work():
+        """Scratch of :func:`integrate_chains`: the flat buffer, λ and r0 as (component, lane)."""
+        return np.zeros(_ROWS * lanes), np.zeros((6, lanes)), np.zeros((3, lanes))
+
+    @njit(cache=True, fastmath=FASTMATH)
+    def integrate_chains(r0, R0, lam, seg, steps, ncol, Y, work, stress, rkb, want_stress=False):
+        """Integrate every chain from its lower clamp to its upper end (all chains in lock-step).
+
+        Parameters
+        ----------
+        r0 : ndarray, shape (lanes, 3)
+            Lower clamp positions (slider at ``s``), base frame, mm.
+        R0 : ndarray, shape (lanes, 3, 3)
+            Lower clamp section frames (``d3`` along the home leg axis).
+        lam : ndarray, shape (lanes, 6)
+            Per chain ``(n, m0)``: force (N) and moment at the lower clamp (N·mm), base frame.
+        seg : ndarray, shape (lanes, 3, N_SEG_PROPS)
+            Per chain and segment: length (mm), EA (N), EI (N·mm²), GJ (N·mm²), radius (mm).
+        steps : ndarray of int, shape (3,)
+            Runge–Kutta steps per segment (equal steps; a step always ends at a segment end).
+        ncol : int
+            0 (state only) or 6 (state and the variations w.r.t. ``(n, m0)``).
+        Y : ndarray, shape (N_STATE, lanes)
+            Output: states at the upper ends (see module docstring).
+        work : tuple
+            Scratch from ``make_work``.
+        stress : ndarray, shape (lanes, 2)
+            Output (when ``want_stress``): max von Mises stress (MPa) over the step nodes of the
+            lower and upper flexures.
+        rkb : ndarray
+            Weights of the Butcher tableau (``TABLEAUX``); only its number of stages is read
+            (7: ``"rk6"``, 4: ``"rk4"``), the steps have the coefficients as literals.
+        want_stress : bool
+            Track the flexure stresses (off inside Newton iterations).
+        """
+        W, L2, P2 = work
+        nst = 12 + 6 * ncol
+        for c in range(UL):
+            for a in range(U(6)):
+                W[LAM + a * UL + c] = lam[c, a]
+                L2[a, c] = lam[c, a]
+            for a in range(U(3)):
+                W[P0 + a * UL + c] = r0[c, a]
+                P2[a, c] = r0[c, a]
+                W[Y0 + a * UL + c] = r0[c, a]
+                for b in range(U(3)):
+                    W[Y0 + (U(3) + U(3) * a + b) * UL + c] = R0[c, a, b]
+        for i in range(U(12) * UL, U(N_STATE) * UL):
+            W[Y0 + i] = 0.0
+        for j in range(3):
+            nsteps = steps[j]
+            for c in range(UL):
+                W[H + c] = seg[c, j, SEG_LENGTH] / nsteps
+                W[IEA + c] = 1.0 / seg[c, j, SEG_EA]
+                W[CB + c] = 1.0 / seg[c, j, SEG_EI]
+                W[CT + c] = 1.0 / seg[c, j, SEG_GJ]
+            sidx = 0 if j == 0 else (1 if j == 2 else -1)
+            track = want_stress and sidx >= 0
+            if track:
+                _track_stress(W, Y, L2, P2, seg, j, stress, sidx, True)
+            for _ in range(nsteps):
+                if rkb.shape[0] == 7:
+                    step_rk6(W, nst, ncol)
+                else:
+                    step_rk4(W, nst, ncol)
+                if track:
+                    _track_stress(W, Y, L2, P2, seg, j, stress, sidx, False)
+        for a in range(U(N_STATE)):
+            for c in range(UL):
+                Y[a, c] = W[Y0 + a * UL + c]
+
+    return integrate_chains, make_work
+
+
 @njit(cache=True)
-def make_work():
-    """Scratch arrays of :func:`integrate_chains`: (stages + 1) states, lane copies, step sizes."""
-    return (np.zeros((8, N_STATE, N_CHAINS)), np.zeros((6, N_CHAINS)), np.zeros((3, N_CHAINS)),
-            np.zeros((4, N_CHAINS)))
-
-
-@njit(cache=True, fastmath=FASTMATH)
-def integrate_chains(r0, R0, lam, seg, steps, ncol, Y, work, stress, rkb, want_stress=False):
-    """Integrate every chain from its lower clamp to its upper end (all chains in lock-step).
-
-    Parameters
-    ----------
-    r0 : ndarray, shape (N_CHAINS, 3)
-        Lower clamp positions (slider at ``s``), base frame, mm.
-    R0 : ndarray, shape (N_CHAINS, 3, 3)
-        Lower clamp section frames (``d3`` along the home leg axis).
-    lam : ndarray, shape (N_CHAINS, 6)
-        Per chain ``(n, m0)``: force (N) and moment at the lower clamp (N·mm), base frame.
-    seg : ndarray, shape (N_CHAINS, 3, N_SEG_PROPS)
-        Per chain and segment: length (mm), EA (N), EI (N·mm²), GJ (N·mm²), radius (mm).
-    steps : ndarray of int, shape (3,)
-        Runge–Kutta steps per segment (equal steps; a step always ends at a segment end).
-    ncol : int
-        0 (state only) or 6 (state and the variations w.r.t. ``(n, m0)``).
-    Y : ndarray, shape (N_STATE, N_CHAINS)
-        Output: states at the upper ends (see module docstring).
-    work : tuple
-        Scratch from :func:`make_work`.
-    stress : ndarray, shape (N_CHAINS, 2)
-        Output (when ``want_stress``): max von Mises stress (MPa) over the step nodes of the
-        lower and upper flexures.
-    rkb : ndarray
-        Weights of the Butcher tableau (see ``TABLEAUX``); the steps are coded with the
-        coefficients as literals (``_step_rk6``, ``_step_rk4``), selected by the number of stages.
-    want_stress : bool
-        Track the flexure stresses (off inside Newton iterations).
-    """
-    K, L, P0, prop = work
-    nst = 12 + 6 * ncol
-    ns = rkb.shape[0]
-    for c in range(N_CHAINS):
-        for a in range(6):
-            L[a, c] = lam[c, a]
-        for a in range(3):
-            P0[a, c] = r0[c, a]
-            Y[a, c] = r0[c, a]
-            for b in range(3):
-                Y[3 + 3 * a + b, c] = R0[c, a, b]
-    for a in range(12, N_STATE):
-        for c in range(N_CHAINS):
-            Y[a, c] = 0.0
-    h, iEA, cb, ct = prop[0], prop[1], prop[2], prop[3]
-    for j in range(3):
-        nsteps = steps[j]
-        for c in range(N_CHAINS):
-            h[c] = seg[c, j, SEG_LENGTH] / nsteps
-            iEA[c] = 1.0 / seg[c, j, SEG_EA]
-            cb[c] = 1.0 / seg[c, j, SEG_EI]
-            ct[c] = 1.0 / seg[c, j, SEG_GJ]
-        sidx = 0 if j == 0 else (1 if j == 2 else -1)
-        if want_stress and sidx >= 0:
-            _track_stress(Y, L, P0, seg, j, stress, sidx, True)
-        for _ in range(nsteps):
-            if ns == 7:
-                _step_rk6(Y, h, K, nst, L, P0, iEA, cb, ct, ncol)
-            else:
-                _step_rk4(Y, h, K, nst, L, P0, iEA, cb, ct, ncol)
-            if want_stress and sidx >= 0:
-                _track_stress(Y, L, P0, seg, j, stress, sidx, False)
-
-
-@njit(cache=True)
-def _track_stress(Y, L, P0, seg, j, stress, sidx, first):
-    for c in range(N_CHAINS):
+def _track_stress(W, Y, L, P0, seg, j, stress, sidx, first):
+    """Fold the von Mises stress of the state in ``W`` (copied to ``Y``) into ``stress``."""
+    lanes = Y.shape[1]
+    for a in range(12):
+        for c in range(lanes):
+            Y[a, c] = W[a * lanes + c]
+    for c in range(lanes):
         rad = seg[c, j, SEG_RADIUS]
         vm = _von_mises(Y, c, L, P0, math.pi * rad * rad, math.pi * rad * rad * rad / 4.0)
         if first or vm > stress[c, sidx]:
             stress[c, sidx] = vm
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _step_rk4(Y, h, K, nst, L, P0, iEA, cb, ct, ncol):
-    """One classical RK4 step of every chain (the ``"rk4"`` tableau, coefficients as literals)."""
-    yt = K[7]
-    _rhs(Y, K[0], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            yt[a, c] = Y[a, c] + 0.5 * h[c] * K[0, a, c]
-    _rhs(yt, K[1], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            yt[a, c] = Y[a, c] + 0.5 * h[c] * K[1, a, c]
-    _rhs(yt, K[2], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            yt[a, c] = Y[a, c] + h[c] * K[2, a, c]
-    _rhs(yt, K[3], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            Y[a, c] += h[c] / 6.0 * (K[0, a, c] + 2.0 * (K[1, a, c] + K[2, a, c]) + K[3, a, c])
-
-
-@njit(cache=True, fastmath=FASTMATH)
-def _step_rk6(Y, h, K, nst, L, P0, iEA, cb, ct, ncol):
-    """One step of Butcher's 7-stage 6th-order method, every chain (``"rk6"``, as literals)."""
-    yt = K[7]
-    _rhs(Y, K[0], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            yt[a, c] = Y[a, c] + h[c] * (K[0, a, c] / 3.0)
-    _rhs(yt, K[1], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            yt[a, c] = Y[a, c] + h[c] * (2.0 / 3.0 * K[1, a, c])
-    _rhs(yt, K[2], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            yt[a, c] = Y[a, c] + h[c] * (K[0, a, c] / 12.0 + K[1, a, c] / 3.0 - K[2, a, c] / 12.0)
-    _rhs(yt, K[3], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            yt[a, c] = Y[a, c] + h[c] * (-K[0, a, c] / 16.0 + 9.0 / 8.0 * K[1, a, c] - 3.0 / 16.0 * K[2, a, c]
-                                         - 3.0 / 8.0 * K[3, a, c])
-    _rhs(yt, K[4], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            yt[a, c] = Y[a, c] + h[c] * (9.0 / 8.0 * K[1, a, c] - 3.0 / 8.0 * K[2, a, c] - 0.75 * K[3, a, c]
-                                         + 0.5 * K[4, a, c])
-    _rhs(yt, K[5], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            yt[a, c] = Y[a, c] + h[c] * (9.0 / 44.0 * K[0, a, c] - 9.0 / 11.0 * K[1, a, c] + 63.0 / 44.0 * K[2, a, c]
-                                         + 18.0 / 11.0 * K[3, a, c] - 16.0 / 11.0 * K[5, a, c])
-    _rhs(yt, K[6], L, P0, iEA, cb, ct, ncol)
-    for a in range(nst):
-        for c in range(N_CHAINS):
-            Y[a, c] += h[c] * (11.0 / 120.0 * (K[0, a, c] + K[6, a, c]) + 27.0 / 40.0 * (K[2, a, c] + K[3, a, c])
-                               - 4.0 / 15.0 * (K[4, a, c] + K[5, a, c]))
+#: The six chains of one platform (the solvers' own path).
+integrate_chains, make_work = _make_integrator(N_CHAINS)
 
 
 @njit(cache=True)

@@ -83,6 +83,11 @@ CHORD_NEAR = 1e-3
 MAX_STEP = 50.0
 #: Default Runge–Kutta steps per segment: lower flexure, rod, upper flexure (docs/nonlinear.md).
 DEFAULT_STEPS = (6, 1, 6)
+#: Default steps of the tangent (Newton Jacobian) integration, per integrator: a coarser grid
+#: than the state's — the Jacobian only steers Newton (rk6 (1, 1, 1): ≤ 2e-4 relative error at
+#: ±6 mm/±3°, so Newton still contracts ≥ 1000× a step), while the residual, and hence the
+#: answer, is the state's (docs/nonlinear.md, "Speed").
+DEFAULT_TANGENT_STEPS = {"rk6": (1, 1, 1), "rk4": (2, 1, 2)}
 
 
 # -------------------------------------------------------------------------------------------
@@ -216,6 +221,7 @@ def _make_ws():
         np.zeros((3, 3)),  # 24 scratch of closure
         np.zeros((4, 3)),  # 25 scratch vectors
         np.zeros((6, 6)),  # 26 G = ∂g_i/∂q (forward)
+        np.zeros((N_STATE, N_CHAINS)),  # 27 Y of the tangent integration (its own grid, tsteps)
     )
 
 
@@ -231,7 +237,7 @@ def _evaluate(s, t, Rp, lam, geo, ws, how):
     no integration and a Newton step from it with the stored factorisation is the first-order
     predictor ``x + (dx/dq) Δq``.
     """
-    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    B, Edir, p, home, R0, seg, steps, prad, tsteps, rkb = geo
     Y, P, Rt, r0, arm = ws[0], ws[11], ws[12], ws[13], ws[15]
     for i in range(6):
         _targets(i, t, Rp, p, home, R0, P[i], Rt[i], arm[i])
@@ -246,8 +252,27 @@ def _evaluate(s, t, Rp, lam, geo, ws, how):
                 Y[a, c] = tips[a, c] + r0[c, a] - tip_r0[c, a]
             for a in range(3, 12):
                 Y[a, c] = tips[a, c]
+    elif how == 1 or not _same_steps(steps, tsteps):
+        integrate_chains(r0, R0, lam, seg, steps, 0, Y, ws[1], ws[2], rkb)
+        if how == 2:
+            integrate_chains(r0, R0, lam, seg, tsteps, 6, ws[27], ws[1], ws[2], rkb)
     else:
-        integrate_chains(r0, R0, lam, seg, steps, 6 if how == 2 else 0, Y, ws[1], ws[2], rkb)
+        integrate_chains(r0, R0, lam, seg, steps, 6, Y, ws[1], ws[2], rkb)
+        ws[27][:] = Y
+
+
+@njit(cache=True)
+def _same_steps(a, b):
+    return a[0] == b[0] and a[1] == b[1] and a[2] == b[2]
+
+
+@njit(cache=True)
+def _closure_tangent(Y, Yt, i, P, Rt, g, J, MAt, A):
+    """Closure residual ``g`` of chain ``i`` from the state ``Y``, its Jacobian ``J`` and
+    ``MAt`` from the tangent integration ``Yt``; returns ``max |g|``.  (Arrays, not the
+    workspace tuple: passing that to a call costs ≈ 0.2 µs in reference counting.)"""
+    closure(Yt, i, P, Rt, 6, g, J, MAt, A)
+    return closure(Y, i, P, Rt, 0, g, J, MAt, A)
 
 
 @njit(cache=True)
@@ -392,7 +417,7 @@ def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws):
     correction and the closure residual are below ``tol``, or their estimates after a
     contracting chord step are (:func:`_chord_converged`).
     """
-    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    B, Edir, p, home, R0, seg, steps, prad, tsteps, rkb = geo
     Y, g, J, MAt, piv, U, V, H, rhs = ws[0], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8], ws[9], ws[10]
     P, Rt, r0, Eres, JLU, JPIV, flags = ws[11], ws[12], ws[13], ws[14], ws[17], ws[18], ws[21]
     prev = np.inf
@@ -415,7 +440,7 @@ def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws):
                 dvec[a] = r0[i, a] - home[a] - t[a]
             Ji = JLU[i]
             if how == 2:
-                gmax = _nanmax(gmax, closure(Y, i, P[i], Rt[i], 6, g, Ji, MAt, ws[24]))
+                gmax = _nanmax(gmax, _closure_tangent(Y, ws[27], i, P[i], Rt[i], g, Ji, MAt, ws[24]))
                 if lu_factor(Ji, JPIV[i], 6) < SINGULAR_PIVOT:
                     flags[0] = 0
                     return SINGULAR, it, np.inf
@@ -481,7 +506,7 @@ def _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws):
     chains per iteration), with the predictor and chord steps of
     :func:`_newton_equilibrium_ik`.
     """
-    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    B, Edir, p, home, R0, seg, steps, prad, tsteps, rkb = geo
     Y, g, J, MAt, rhs = ws[0], ws[3], ws[4], ws[5], ws[10]
     P, Rt, F7, F7PIV, flags = ws[11], ws[12], ws[19], ws[20], ws[21]
     prev = np.inf
@@ -498,7 +523,7 @@ def _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws):
         for i in range(6):
             M = F7[i]
             if how == 2:
-                gmax = _nanmax(gmax, closure(Y, i, P[i], Rt[i], 6, g, J, MAt, ws[24]))
+                gmax = _nanmax(gmax, _closure_tangent(Y, ws[27], i, P[i], Rt[i], g, J, MAt, ws[24]))
                 for a in range(6):
                     for b in range(6):
                         M[a, b] = J[a, b]
@@ -550,7 +575,7 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
     Newton with the chain blocks eliminated; predictor and chord steps as in
     :func:`_newton_equilibrium_ik`.
     """
-    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    B, Edir, p, home, R0, seg, steps, prad, tsteps, rkb = geo
     Y, g, J, MAt, piv, U, V, H, rhs = ws[0], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8], ws[9], ws[10]
     P, Rt, r0, Eres, arm, tmp, JLU, JPIV, flags = ws[11], ws[12], ws[13], ws[14], ws[15], ws[16], ws[17], ws[18], ws[21]
     prev = np.inf
@@ -574,7 +599,7 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
                 dvec[a] = r0[i, a] - home[a] - t[a]
             Ji = JLU[i]
             if how == 2:
-                gmax = _nanmax(gmax, closure(Y, i, P[i], Rt[i], 6, g, Ji, MAt, ws[24]))
+                gmax = _nanmax(gmax, _closure_tangent(Y, ws[27], i, P[i], Rt[i], g, Ji, MAt, ws[24]))
                 if lu_factor(Ji, JPIV[i], 6) < SINGULAR_PIVOT:
                     flags[0] = 0
                     return SINGULAR, it, np.inf
@@ -721,7 +746,7 @@ def _solve_point(mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol
 @njit(cache=True)
 def _postprocess(s, t, Rp, lam, ls, geo, load, ws, stress_out, rail_out, wrench_out):
     """Closure residual (mm, rad), flexure stresses, rail forces and the net platform wrench."""
-    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    B, Edir, p, home, R0, seg, steps, prad, tsteps, rkb = geo
     Y, g, J, MAt, P, Rt, r0, Eres, arm = ws[0], ws[3], ws[4], ws[5], ws[11], ws[12], ws[13], ws[14], ws[15]
     stress = ws[2]
     for i in range(6):
@@ -846,7 +871,7 @@ def chain_solve(i, s_i, P, Rt, lam_i, geo, tol, maxit):
     -------
     code, iterations, J (6×6, ∂g/∂λ at the solution), MAt (3×3), r0 (3,)
     """
-    B, Edir, p, home, R0, seg, steps, prad, rkA, rkb = geo
+    B, Edir, p, home, R0, seg, steps, prad, tsteps, rkb = geo
     ws = _make_ws()
     Y, g, J, MAt, piv = ws[0], ws[3], ws[4], ws[5], ws[6]
     r0 = np.empty((N_CHAINS, 3))
@@ -939,6 +964,11 @@ class NonlinearModel(KinematicModel):
         Runge–Kutta steps in the lower flexure, the rod and the upper flexure (default
         ``(6, 1, 6)`` with ``integrator="rk6"``: discretisation error below 10 nm
         in s at ±6 mm / ±3°; docs/nonlinear.md).
+    tangent_steps : tuple of 3 int, optional
+        Steps of the integration that gives Newton's Jacobian (the variational equations),
+        default ``(1, 1, 1)`` for ``"rk6"``: coarser than ``steps``, as only the convergence
+        rate depends on it, not the answer (capped at ``steps``; ``tangent_steps=steps`` is
+        exact Newton).
     tolerance : float
         Newton stops when the correction of the primary unknowns (mm; rotations as mm at the
         joints) and every chain's closure residual (mm, rad) are below this — or, after two
@@ -983,6 +1013,7 @@ class NonlinearModel(KinematicModel):
         wrench=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
         steps=DEFAULT_STEPS,
         integrator: str = "rk6",
+        tangent_steps=None,
         tolerance: float = 1e-10,
         max_iterations: int = 20,
         max_substeps: int = 64,
@@ -1013,7 +1044,13 @@ class NonlinearModel(KinematicModel):
         if self.max_iterations < 1 or self.max_substeps < 1:
             raise ConfigError("max_iterations and max_substeps must be >= 1")
         self.warm_start = bool(warm_start)
-        self._geo = _geometry(platform, steps, integrator)
+        if tangent_steps is None:
+            tangent_steps = DEFAULT_TANGENT_STEPS[integrator]
+        tangent_steps = tuple(int(k) for k in tangent_steps)
+        if len(tangent_steps) != 3 or min(tangent_steps) < 1:
+            raise ConfigError(f"tangent_steps must be 3 positive integers, got {tangent_steps!r}")
+        self.tangent_steps = tuple(min(a, b) for a, b in zip(tangent_steps, steps))
+        self._geo = _geometry(platform, steps, self.tangent_steps, integrator)
         self._load = self._load_table()
         self._home_jac = {}
 
@@ -1366,7 +1403,7 @@ def _vec(x, n, what):
     return a
 
 
-def _geometry(platform: Platform, steps, integrator) -> tuple:
+def _geometry(platform: Platform, steps, tangent_steps, integrator) -> tuple:
     """The constant arrays the kernels read (a tuple: numba takes it as one argument)."""
     B = np.ascontiguousarray(platform.base_joints, dtype=float)
     Edir = np.ascontiguousarray(platform.directions, dtype=float)
@@ -1386,6 +1423,6 @@ def _geometry(platform: Platform, steps, integrator) -> tuple:
             seg[i, j, _rod.SEG_GJ] = mat.shear_modulus * sec.polar_moment
             seg[i, j, _rod.SEG_RADIUS] = sec.radius
     prad = float(np.linalg.norm(p, axis=1).max())
-    rkA, rkb = _rod.TABLEAUX[integrator]
+    rkb = _rod.TABLEAUX[integrator][1]
     return (B, Edir, p, home, R0, seg, np.asarray(steps, dtype=np.int64), prad,
-            np.ascontiguousarray(rkA, dtype=float), np.ascontiguousarray(rkb, dtype=float))
+            np.asarray(tangent_steps, dtype=np.int64), np.ascontiguousarray(rkb, dtype=float))
