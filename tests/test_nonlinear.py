@@ -49,6 +49,8 @@ def test_bad_arguments_are_refused(platform):
         ek.NonlinearModel(platform, steps=(0, 1, 1))
     with pytest.raises(ek.ConfigError, match="integrator"):
         ek.NonlinearModel(platform, integrator="euler")
+    with pytest.raises(ek.ConfigError, match="tangent_steps"):
+        ek.NonlinearModel(platform, tangent_steps=(1, 0, 1))
 
 
 def test_home_is_zero(eq, free):
@@ -120,6 +122,38 @@ def test_fast_paths_agree_with_the_cold_plain_solve(platform, mode):
     for got in (batch[at], one_by_one[at], shuffled):
         np.testing.assert_allclose(got, ref, atol=FAST_TOL)
     np.testing.assert_allclose(one_by_one, batch, atol=FAST_TOL)
+
+
+@pytest.mark.parametrize("mode", ["equilibrium", "forward"])
+def test_scattered_batch_is_solved_in_a_local_order_with_the_same_answer(platform, mode):
+    """A batch of scattered poses is solved along a Morton curve (warm starts from near poses):
+    the answers are those of each pose alone from home with exact Newton (to 1e-9 mm), and
+    do not depend on the order the batch is given in."""
+    rng = np.random.default_rng(21)
+    model = ek.NonlinearModel(platform)
+    exact = ek.NonlinearModel(platform, warm_start=False, tangent_steps=DEFAULT_STEPS)
+    x = random_poses(rng, 40)
+    fn, ref_fn = model.inverse, exact.inverse
+    if mode == "forward":
+        x = model.inverse(x, check_limits=False)
+        fn, ref_fn = model.forward, exact.forward
+    ref = np.array([ref_fn(a, check_limits=False) for a in x])
+    np.testing.assert_allclose(fn(x, check_limits=False), ref, atol=FAST_TOL)
+    perm = rng.permutation(len(x))
+    np.testing.assert_allclose(fn(x[perm], check_limits=False), ref[perm], atol=FAST_TOL)
+
+
+def test_locality_order():
+    from elastokin.models.nonlinear import locality_order
+    rng = np.random.default_rng(3)
+    scattered = random_poses(rng, 500)
+    order = locality_order(scattered)
+    assert order is not None and np.array_equal(np.sort(order), np.arange(500))
+    step = lambda q: np.abs(np.diff(q, axis=0)).max(axis=1).sum()  # noqa: E731
+    assert step(scattered[order]) < 0.5 * step(scattered)
+    path = np.linspace(0.0, 1.0, 200)[:, None] * scattered[0]  # a trajectory keeps its order
+    assert locality_order(path) is None
+    assert locality_order(scattered[:2]) is None
 
 
 def test_fast_inverse_equals_solve_inverse(eq, poses):

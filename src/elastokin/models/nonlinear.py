@@ -81,6 +81,17 @@ CHORD_REACH = 0.2
 CHORD_NEAR = 1e-3
 #: A Newton correction larger than this (mm, or mm at the joints for rotations) is divergence.
 MAX_STEP = 50.0
+#: Kinds of Newton iteration (``how``): the predictor (no integration), a chord step (the state
+#: integrated, the last factorisation), a full step (the state, and the tangent on its own grid,
+#: refactorised) and a coarse step (state and tangent both on the tangent grid: Newton on the
+#: coarse discretisation, for the first iterations from a far start point).
+PREDICT, CHORD, FULL, COARSE = 0, 1, 2, 3
+#: Coarse steps until the correction is below this (mm): the coarse iterate is then nearer the
+#: coarse solution than that is to the fine one (≤ 7e-4 mm for rk6 (1, 1, 1) at ±6 mm/±3°),
+#: and chord steps on the state close the gap at the coarse Jacobian's ≈ 2e-4 rate.
+COARSE_NEAR = 1e-2
+#: ``_verdict``: keep iterating.
+CONTINUE = -1
 #: Default Runge–Kutta steps per segment: lower flexure, rod, upper flexure (docs/nonlinear.md).
 DEFAULT_STEPS = (6, 1, 6)
 #: Default steps of the tangent (Newton Jacobian) integration, per integrator: a coarser grid
@@ -131,7 +142,7 @@ def _rotate_left(phi, R, tmp):
             R[a, b] = tmp[a, b]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _targets(i, t, Rp, p, home, R0, P, Rt, arm):
     """Upper clamp of chain i: position ``P = home + t + Rp p_i``, frame ``Rt = Rp R0_i``."""
     for a in range(3):
@@ -178,13 +189,13 @@ def _equilibrium(lam, s, t, Rp, B, Edir, home, load, ls, Eres):
     return emax
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _nanmax(a, b):
     """max(a, b) that propagates NaN (Python's max drops a NaN second argument)."""
     return b if not (b <= a) else a
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cross_into(a, b, out, sign):
     out[0] += sign * (a[1] * b[2] - a[2] * b[1])
     out[1] += sign * (a[2] * b[0] - a[0] * b[2])
@@ -225,12 +236,13 @@ def _make_ws():
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _evaluate(s, t, Rp, lam, geo, ws, how):
     """Clamp targets of the state (s, t, Rp), and the chains' upper ends in ``ws[0]``.
 
-    ``how``: 2 integrate with the tangent, 1 state only, −1 targets only, 0 no integration —
-    the *predictor*:
+    ``how``: ``FULL`` the state, and the tangent on its grid (``ws[27]``); ``CHORD`` the state
+    only; ``COARSE`` state and tangent on the tangent grid (both ``ws[0]`` and ``ws[27]``);
+    −1 targets only; ``PREDICT`` no integration — the *predictor*:
     the upper ends are those of the last converged state (``ws[22]``, where the chains closed
     on their clamps), translated with their lower clamps (λ unchanged, a chain's shape does
     not depend on where its lower clamp is), so the closure residual at a new target costs
@@ -252,9 +264,12 @@ def _evaluate(s, t, Rp, lam, geo, ws, how):
                 Y[a, c] = tips[a, c] + r0[c, a] - tip_r0[c, a]
             for a in range(3, 12):
                 Y[a, c] = tips[a, c]
-    elif how == 1 or not _same_steps(steps, tsteps):
+    elif how == COARSE:
+        integrate_chains(r0, R0, lam, seg, tsteps, 6, ws[27], ws[1], ws[2], rkb)
+        Y[:, :] = ws[27]
+    elif how == CHORD or not _same_steps(steps, tsteps):
         integrate_chains(r0, R0, lam, seg, steps, 0, Y, ws[1], ws[2], rkb)
-        if how == 2:
+        if how == FULL:
             integrate_chains(r0, R0, lam, seg, tsteps, 6, ws[27], ws[1], ws[2], rkb)
     else:
         integrate_chains(r0, R0, lam, seg, steps, 6, Y, ws[1], ws[2], rkb)
@@ -266,7 +281,7 @@ def _same_steps(a, b):
     return a[0] == b[0] and a[1] == b[1] and a[2] == b[2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _closure_tangent(Y, Yt, i, P, Rt, g, J, MAt, A):
     """Closure residual ``g`` of chain ``i`` from the state ``Y``, its Jacobian ``J`` and
     ``MAt`` from the tangent integration ``Yt``; returns ``max |g|``.  (Arrays, not the
@@ -398,10 +413,52 @@ def _chord_converged(how, last, step, prev, gmax, tol):
     step, ``θ/(1 − θ)·step``, and the residual left, ``θ·gmax``, are both below ``tol``
     (the usual test of a linearly convergent iteration; it saves the step that would only
     confirm it)."""
-    if how != 1 or last != 1:
+    if how != CHORD or last != CHORD:
         return False
     theta = step / prev
     return theta < CHORD_RATE and theta / (1.0 - theta) * step <= tol and theta * gmax <= tol
+
+
+@njit(cache=True)
+def _first_kind(flags, near, coarse):
+    """Kind of a solve's first iteration: the predictor when the workspace holds a factorisation
+    and the tips of the start state, else a chord step (``near``), a coarse or a full step."""
+    if flags[0] == 1 and flags[1] == 1:
+        return PREDICT
+    if flags[0] == 1 and near:
+        return CHORD
+    return COARSE if coarse else FULL
+
+
+@njit(cache=True)
+def _verdict(how, last, it, step, prev, gmax, tol):
+    """After an iteration with correction ``step`` and closure residual ``gmax`` (before it):
+    ``OK``, ``NOT_CONVERGED`` (diverging) or ``CONTINUE``.  Only the fine discretisation's
+    residual can converge (``CHORD``, ``FULL``)."""
+    if not (step < MAX_STEP):
+        return NOT_CONVERGED
+    fine = how == CHORD or how == FULL
+    if fine and (step <= tol and gmax <= tol or _chord_converged(how, last, step, prev, gmax, tol)):
+        return OK
+    if how >= FULL and it >= 6 and step > prev:
+        return NOT_CONVERGED
+    return CONTINUE
+
+
+@njit(cache=True)
+def _next_kind(how, last, step, prev, near, coarse):
+    """Kind of the next iteration: coarse steps while far (``COARSE_NEAR``), then chord steps
+    while they contract by ``CHORD_RATE`` (after a predictor only when ``near``, after a
+    refresh once the correction is below ``CHORD_NEAR``), full steps otherwise."""
+    if how == PREDICT:
+        return CHORD if near else (COARSE if coarse else FULL)
+    if coarse and step >= COARSE_NEAR:
+        return COARSE
+    if how == COARSE:
+        return CHORD
+    if step < CHORD_NEAR and (how == FULL or last == COARSE or step < CHORD_RATE * prev):
+        return CHORD
+    return FULL
 
 
 @njit(cache=True)
@@ -424,12 +481,10 @@ def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws):
     last = -1
     dvec = ws[25][3]
     col = ws[25][2]
-    predict = flags[0] == 1 and flags[1] == 1
-    chord = flags[0] == 1 and near
+    coarse = not _same_steps(steps, tsteps)
+    how = _first_kind(flags, near, coarse)
     flags[1] = 0
     for it in range(1, maxit + 1):
-        predicting = predict and it == 1
-        how = 0 if predicting else (1 if chord else 2)
         _equilibrium(lam, s, t, Rp, B, Edir, home, load, ls, Eres)
         for a in range(6):
             rhs[a] = -Eres[a]
@@ -439,7 +494,7 @@ def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws):
             for a in range(3):
                 dvec[a] = r0[i, a] - home[a] - t[a]
             Ji = JLU[i]
-            if how == 2:
+            if how >= FULL:
                 gmax = _nanmax(gmax, _closure_tangent(Y, ws[27], i, P[i], Rt[i], g, Ji, MAt, ws[24]))
                 if lu_factor(Ji, JPIV[i], 6) < SINGULAR_PIVOT:
                     flags[0] = 0
@@ -449,7 +504,7 @@ def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws):
             for a in range(6):
                 U[i, a] = g[a]
             lu_solve(Ji, JPIV[i], U[i], 6)
-            if how == 2:
+            if how >= FULL:
                 v = V[i, 0]
                 for a in range(3):
                     v[a] = Edir[i, a]
@@ -467,7 +522,7 @@ def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws):
         if lu_factor(H, piv, 6) < SINGULAR_PIVOT:
             flags[0] = 0
             return SINGULAR, it, np.inf
-        if how == 2:
+        if how >= FULL:
             flags[0] = 1
         lu_solve(H, piv, rhs, 6)
         step = 0.0
@@ -478,22 +533,13 @@ def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws):
                 step = abs(ds)
             for a in range(6):
                 lam[i, a] -= U[i, a] + V[i, 0, a] * ds
-        if not (step < MAX_STEP):
-            flags[0] = 0
-            return NOT_CONVERGED, it, step
-        if how != 0 and (step <= tol and gmax <= tol or _chord_converged(how, last, step, prev, gmax, tol)):
-            _remember(s, geo, ws)
-            return OK, it, step
-        if how == 2 and it >= 6 and step > prev:
-            flags[0] = 0
-            return NOT_CONVERGED, it, step
-        # next: chord while it contracts well, else refresh the Jacobian
-        if how == 0:
-            chord = near
-        else:
-            chord = step < CHORD_NEAR and (how == 2 or step < CHORD_RATE * prev)
-        prev = step
-        last = how
+        verdict = _verdict(how, last, it, step, prev, gmax, tol)
+        if verdict == OK:
+            _remember(s, geo, ws)  # the tips closed on the clamps before this (small) update
+        if verdict != CONTINUE:
+            flags[0] = 1 if verdict == OK else 0
+            return verdict, it, step
+        prev, last, how = step, how, _next_kind(how, last, step, prev, near, coarse)
     flags[0] = 0
     return NOT_CONVERGED, maxit, prev
 
@@ -511,18 +557,16 @@ def _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws):
     P, Rt, F7, F7PIV, flags = ws[11], ws[12], ws[19], ws[20], ws[21]
     prev = np.inf
     last = -1
-    predict = flags[0] == 1 and flags[1] == 1
-    chord = flags[0] == 1 and near
+    coarse = not _same_steps(steps, tsteps)
+    how = _first_kind(flags, near, coarse)
     flags[1] = 0
     for it in range(1, maxit + 1):
-        predicting = predict and it == 1
-        how = 0 if predicting else (1 if chord else 2)
         _evaluate(s, t, Rp, lam, geo, ws, how)
         gmax = 0.0
         step = 0.0
         for i in range(6):
             M = F7[i]
-            if how == 2:
+            if how >= FULL:
                 gmax = _nanmax(gmax, _closure_tangent(Y, ws[27], i, P[i], Rt[i], g, J, MAt, ws[24]))
                 for a in range(6):
                     for b in range(6):
@@ -547,23 +591,15 @@ def _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws):
             s[i] += rhs[6]
             if not (abs(rhs[6]) <= step):
                 step = abs(rhs[6])
-        if how == 2:
+        if how >= FULL:
             flags[0] = 1
-        if not (step < MAX_STEP):
-            flags[0] = 0
-            return NOT_CONVERGED, it, step
-        if how != 0 and (step <= tol and gmax <= tol or _chord_converged(how, last, step, prev, gmax, tol)):
-            _remember(s, geo, ws)
-            return OK, it, step
-        if how == 2 and it >= 6 and step > prev:
-            flags[0] = 0
-            return NOT_CONVERGED, it, step
-        if how == 0:
-            chord = near
-        else:
-            chord = step < CHORD_NEAR and (how == 2 or step < CHORD_RATE * prev)
-        prev = step
-        last = how
+        verdict = _verdict(how, last, it, step, prev, gmax, tol)
+        if verdict == OK:
+            _remember(s, geo, ws)  # the tips closed on the clamps before this (small) update
+        if verdict != CONTINUE:
+            flags[0] = 1 if verdict == OK else 0
+            return verdict, it, step
+        prev, last, how = step, how, _next_kind(how, last, step, prev, near, coarse)
     flags[0] = 0
     return NOT_CONVERGED, maxit, prev
 
@@ -583,12 +619,10 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
     dvec = ws[25][3]
     G = ws[26]
     col = ws[25][2]
-    predict = flags[0] == 1 and flags[1] == 1
-    chord = flags[0] == 1 and near
+    coarse = not _same_steps(steps, tsteps)
+    how = _first_kind(flags, near, coarse)
     flags[1] = 0
     for it in range(1, maxit + 1):
-        predicting = predict and it == 1
-        how = 0 if predicting else (1 if chord else 2)
         _equilibrium(lam, s, t, Rp, B, Edir, home, load, ls, Eres)
         for a in range(6):
             rhs[a] = -Eres[a]
@@ -598,7 +632,7 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
             for a in range(3):
                 dvec[a] = r0[i, a] - home[a] - t[a]
             Ji = JLU[i]
-            if how == 2:
+            if how >= FULL:
                 gmax = _nanmax(gmax, _closure_tangent(Y, ws[27], i, P[i], Rt[i], g, Ji, MAt, ws[24]))
                 if lu_factor(Ji, JPIV[i], 6) < SINGULAR_PIVOT:
                     flags[0] = 0
@@ -639,7 +673,7 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
         if lu_factor(H, piv, 6) < SINGULAR_PIVOT:
             flags[0] = 0
             return SINGULAR, it, np.inf
-        if how == 2:
+        if how >= FULL:
             flags[0] = 1
         lu_solve(H, piv, rhs, 6)
         step = 0.0
@@ -655,22 +689,13 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
                 for b in range(6):
                     acc += V[i, b, a] * rhs[b]
                 lam[i, a] -= acc
-        if not (step < MAX_STEP):
-            flags[0] = 0
-            return NOT_CONVERGED, it, step
-        if how != 0 and (step <= tol and gmax <= tol or _chord_converged(how, last, step, prev, gmax, tol)):
-            # the tips closed on the clamps of the pose *before* this (small) update
-            _remember(s, geo, ws)
-            return OK, it, step
-        if how == 2 and it >= 6 and step > prev:
-            flags[0] = 0
-            return NOT_CONVERGED, it, step
-        if how == 0:
-            chord = near
-        else:
-            chord = step < CHORD_NEAR and (how == 2 or step < CHORD_RATE * prev)
-        prev = step
-        last = how
+        verdict = _verdict(how, last, it, step, prev, gmax, tol)
+        if verdict == OK:
+            _remember(s, geo, ws)  # the tips closed on the clamps before this (small) update
+        if verdict != CONTINUE:
+            flags[0] = 1 if verdict == OK else 0
+            return verdict, it, step
+        prev, last, how = step, how, _next_kind(how, last, step, prev, near, coarse)
     flags[0] = 0
     return NOT_CONVERGED, maxit, prev
 
@@ -908,6 +933,43 @@ def chain_solve(i, s_i, P, Rt, lam_i, geo, tol, maxit):
     return code, it, Jout, MAt.copy(), r0[0].copy()
 
 
+def locality_order(points, bits: int = 4):
+    """A solving order for a batch of scattered points (poses or inputs), or None to keep theirs.
+
+    The Morton (Z-order) curve through a ``2**bits`` grid on the batch's bounding box (each
+    column scaled to its range): consecutive points along it are mostly near each other, so
+    each warm-starts from a near solution — on 10⁴ uniform poses within ±6 mm/±3° the median
+    step between consecutive poses falls from 6.5 to 1.8 mm and equilibrium IK runs 1.3× faster.
+    The given order is kept when it is already at least as local (a trajectory): the sum of the
+    scaled steps is compared.  The answer does not depend on the order (it is the residual's;
+    tests compare orders to 1e-9 mm).
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, d)
+
+    Returns
+    -------
+    ndarray of int, shape (n,), or None
+    """
+    n, d = points.shape
+    if n < 3:
+        return None
+    lo = points.min(axis=0)
+    span = points.max(axis=0) - lo
+    span[span == 0.0] = 1.0
+    unit = (points - lo) / span
+    given = np.abs(np.diff(unit, axis=0)).max(axis=1).sum()
+    cells = np.minimum((unit * (1 << bits)).astype(np.int64), (1 << bits) - 1)
+    key = np.zeros(n, dtype=np.int64)
+    for b in range(bits - 1, -1, -1):
+        for c in range(d):
+            key = (key << 1) | ((cells[:, c] >> b) & 1)
+    order = np.argsort(key, kind="stable")
+    along = np.abs(np.diff(unit[order], axis=0)).max(axis=1).sum()
+    return order if along < given else None
+
+
 # -------------------------------------------------------------------------------------------
 # the model
 # -------------------------------------------------------------------------------------------
@@ -1090,11 +1152,20 @@ class NonlinearModel(KinematicModel):
         rail = np.empty((n, 6))
         wrench = np.zeros((n, 6))
         lams = np.empty((n, 6, 6))
-        if state is None:
-            state = make_state()
+        out = values, codes, iters, subs, resid, stress, rail, wrench, lams
+        # a fresh batch of scattered poses is solved in a locality order (each pose then
+        # warm-starts from a near one); a Tracker's calls keep their order (its state is the
+        # previous call's)
+        order = locality_order(flat) if state is None and self.warm_start else None
+        if order is not None:
+            flat = flat[order]
+            out = tuple(np.empty_like(a) for a in out)
         solve_batch(mode, np.ascontiguousarray(flat), self.warm_start, post, self._geo, self._load,
-                    self.tolerance, self.max_iterations, self.max_substeps, self._home_jacobian(mode), state,
-                    values, codes, iters, subs, resid, stress, rail, wrench, lams)
+                    self.tolerance, self.max_iterations, self.max_substeps, self._home_jacobian(mode),
+                    make_state() if state is None else state, *out)
+        if order is not None:
+            for mine, solved in zip((values, codes, iters, subs, resid, stress, rail, wrench, lams), out):
+                mine[order] = solved
         return values, codes, iters, subs, resid, stress, rail, wrench, lams
 
     def _fast(self, mode, x, check_limits, state=None):
