@@ -35,7 +35,7 @@ def rotation_from_angles(angles, R):
     R[2, 2] = cy * cx
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def lu_factor(A, piv, n):
     """In-place LU with partial pivoting of ``A[:n, :n]``; returns the smallest |pivot| / max|A|."""
     amax = 0.0
@@ -73,7 +73,7 @@ def lu_factor(A, piv, n):
     return pmin
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def lu_solve(LU, piv, b, n):
     """Solve in place ``A x = b`` from :func:`lu_factor`'s output; ``b`` becomes ``x``."""
     for k in range(n):

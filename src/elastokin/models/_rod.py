@@ -132,8 +132,9 @@ _ROW_K = N_STATE  # Runge–Kutta stages 0..6 (N_STATE rows each)
 _ROW_YT = 8 * N_STATE  # the stage argument
 _ROW_LAM = 9 * N_STATE  # λ = (n, m0), 6 rows
 _ROW_P0 = _ROW_LAM + 6  # lower clamp positions, 3 rows
-_ROW_H, _ROW_IEA, _ROW_CB, _ROW_CT = _ROW_P0 + 3, _ROW_P0 + 4, _ROW_P0 + 5, _ROW_P0 + 6  # per segment
-_ROWS = _ROW_P0 + 7
+_ROW_IEA, _ROW_CB, _ROW_CT = _ROW_P0 + 3, _ROW_P0 + 4, _ROW_P0 + 5  # 1/EA, 1/EI, 1/GJ per segment
+_ROW_HH = _ROW_P0 + 6  # the step size of each lane, repeated on N_STATE rows (flat stage loops)
+_ROWS = _ROW_HH + N_STATE
 
 
 def _make_integrator(lanes):
@@ -144,8 +145,8 @@ def _make_integrator(lanes):
     def row(r):
         return U(r * lanes)
 
-    LAM, P0, H, IEA, CB, CT = row(_ROW_LAM), row(_ROW_P0), row(_ROW_H), row(_ROW_IEA), row(_ROW_CB), row(_ROW_CT)
-    YT = row(_ROW_YT)
+    LAM, P0, IEA, CB, CT = row(_ROW_LAM), row(_ROW_P0), row(_ROW_IEA), row(_ROW_CB), row(_ROW_CT)
+    YT, HH = row(_ROW_YT), row(_ROW_HH)
     Y0 = row(_ROW_Y)
     K0, K1, K2, K3, K4, K5, K6 = (row(_ROW_K + j * N_STATE) for j in range(7))
     DR, DT = U(OFF_DR * lanes), U(OFF_DT * lanes)
@@ -245,70 +246,48 @@ def _make_integrator(lanes):
     def step_rk6(W, nst, ncol):
         """One step of Butcher's 7-stage 6th-order method (``"rk6"``, coefficients as literals)."""
         rhs(W, Y0, K0, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[YT + i] = W[Y0 + i] + W[H + c] * (W[K0 + i] / 3.0)
+        for i in range(U(nst) * UL):
+            W[YT + i] = W[Y0 + i] + W[HH + i] * (W[K0 + i] / 3.0)
         rhs(W, YT, K1, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[YT + i] = W[Y0 + i] + W[H + c] * (2.0 / 3.0 * W[K1 + i])
+        for i in range(U(nst) * UL):
+            W[YT + i] = W[Y0 + i] + W[HH + i] * (2.0 / 3.0 * W[K1 + i])
         rhs(W, YT, K2, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[YT + i] = W[Y0 + i] + W[H + c] * (W[K0 + i] / 12.0 + W[K1 + i] / 3.0 - W[K2 + i] / 12.0)
+        for i in range(U(nst) * UL):
+            W[YT + i] = W[Y0 + i] + W[HH + i] * (W[K0 + i] / 12.0 + W[K1 + i] / 3.0 - W[K2 + i] / 12.0)
         rhs(W, YT, K3, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[YT + i] = W[Y0 + i] + W[H + c] * (-W[K0 + i] / 16.0 + 9.0 / 8.0 * W[K1 + i]
-                                                    - 3.0 / 16.0 * W[K2 + i] - 3.0 / 8.0 * W[K3 + i])
+        for i in range(U(nst) * UL):
+            W[YT + i] = W[Y0 + i] + W[HH + i] * (-W[K0 + i] / 16.0 + 9.0 / 8.0 * W[K1 + i]
+                                                - 3.0 / 16.0 * W[K2 + i] - 3.0 / 8.0 * W[K3 + i])
         rhs(W, YT, K4, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[YT + i] = W[Y0 + i] + W[H + c] * (9.0 / 8.0 * W[K1 + i] - 3.0 / 8.0 * W[K2 + i]
-                                                    - 0.75 * W[K3 + i] + 0.5 * W[K4 + i])
+        for i in range(U(nst) * UL):
+            W[YT + i] = W[Y0 + i] + W[HH + i] * (9.0 / 8.0 * W[K1 + i] - 3.0 / 8.0 * W[K2 + i]
+                                                - 0.75 * W[K3 + i] + 0.5 * W[K4 + i])
         rhs(W, YT, K5, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[YT + i] = W[Y0 + i] + W[H + c] * (9.0 / 44.0 * W[K0 + i] - 9.0 / 11.0 * W[K1 + i]
-                                                    + 63.0 / 44.0 * W[K2 + i] + 18.0 / 11.0 * W[K3 + i]
-                                                    - 16.0 / 11.0 * W[K5 + i])
+        for i in range(U(nst) * UL):
+            W[YT + i] = W[Y0 + i] + W[HH + i] * (9.0 / 44.0 * W[K0 + i] - 9.0 / 11.0 * W[K1 + i]
+                                                + 63.0 / 44.0 * W[K2 + i] + 18.0 / 11.0 * W[K3 + i]
+                                                - 16.0 / 11.0 * W[K5 + i])
         rhs(W, YT, K6, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[Y0 + i] += W[H + c] * (11.0 / 120.0 * (W[K0 + i] + W[K6 + i])
-                                         + 27.0 / 40.0 * (W[K2 + i] + W[K3 + i])
-                                         - 4.0 / 15.0 * (W[K4 + i] + W[K5 + i]))
+        for i in range(U(nst) * UL):
+            W[Y0 + i] += W[HH + i] * (11.0 / 120.0 * (W[K0 + i] + W[K6 + i])
+                                     + 27.0 / 40.0 * (W[K2 + i] + W[K3 + i])
+                                     - 4.0 / 15.0 * (W[K4 + i] + W[K5 + i]))
 
     @njit(fastmath=FASTMATH)
     def step_rk4(W, nst, ncol):
         """One classical RK4 step (the ``"rk4"`` tableau, coefficients as literals)."""
         rhs(W, Y0, K0, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[YT + i] = W[Y0 + i] + 0.5 * W[H + c] * W[K0 + i]
+        for i in range(U(nst) * UL):
+            W[YT + i] = W[Y0 + i] + 0.5 * W[HH + i] * W[K0 + i]
         rhs(W, YT, K1, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[YT + i] = W[Y0 + i] + 0.5 * W[H + c] * W[K1 + i]
+        for i in range(U(nst) * UL):
+            W[YT + i] = W[Y0 + i] + 0.5 * W[HH + i] * W[K1 + i]
         rhs(W, YT, K2, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[YT + i] = W[Y0 + i] + W[H + c] * W[K2 + i]
+        for i in range(U(nst) * UL):
+            W[YT + i] = W[Y0 + i] + W[HH + i] * W[K2 + i]
         rhs(W, YT, K3, ncol)
-        for a in range(U(nst)):
-            for c in range(UL):
-                i = a * UL + c
-                W[Y0 + i] += W[H + c] / 6.0 * (W[K0 + i] + 2.0 * (W[K1 + i] + W[K2 + i]) + W[K3 + i])
+        for i in range(U(nst) * UL):
+            W[Y0 + i] += W[HH + i] / 6.0 * (W[K0 + i] + 2.0 * (W[K1 + i] + W[K2 + i]) + W[K3 + i])
 
     @njit(cache=True)
     def make_work():
@@ -363,7 +342,9 @@ def _make_integrator(lanes):
         for j in range(3):
             nsteps = steps[j]
             for c in range(UL):
-                W[H + c] = seg[c, j, SEG_LENGTH] / nsteps
+                h = seg[c, j, SEG_LENGTH] / nsteps
+                for a in range(U(N_STATE)):
+                    W[HH + a * UL + c] = h
                 W[IEA + c] = 1.0 / seg[c, j, SEG_EA]
                 W[CB + c] = 1.0 / seg[c, j, SEG_EI]
                 W[CT + c] = 1.0 / seg[c, j, SEG_GJ]
