@@ -15,10 +15,10 @@ Nonlinear model (iterative; what "warm" and "batch" mean there):
 * single, warm: one call per pose along a trajectory (``model.tracker()``, each call
   warm-started from the previous one, as in a servo loop); the note line adds the cold
   single-pose latency (``model.inverse(pose)``: from home) over random poses;
-* batch: ``model.inverse(batch)`` (a batch is solved in order, each pose warm-started from the
-  previous solution when that is nearer than home).  The columns are a *random* batch
-  (independent poses within ±6 mm/±3°: in effect cold from home); the note line gives a
-  *trajectory* batch (consecutive poses ≤ 6 µm apart).
+* batch: ``model.inverse(batch)`` (each pose warm-started from the previous solution when that
+  is nearer than home; a batch of scattered poses is solved along a Morton curve, so that the
+  previous pose is a near one).  The columns are a *random* batch (independent poses within
+  ±6 mm/±3°); the note line gives a *trajectory* batch (consecutive poses ≤ 6 µm apart).
 * ``nonlinear_rows`` also returns what :func:`calculix_ratio_lines` needs to print the speed-up
   over CalculiX NLGEOM once its seconds per pose are measured (``--calculix-nlgeom SECONDS``).
 """
@@ -147,15 +147,18 @@ def calculix_ratio_lines(rows, calculix_seconds_per_pose, label="CalculiX NLGEOM
     """How many times faster per pose each nonlinear row is than ``label`` (seconds per pose).
 
     Per-pose time of the model: its cold single-pose median (the fair comparison: one FEA run
-    solves one pose from the unstressed state) and its warm trajectory median.
+    solves one pose from the unstressed state), a random batch (largest size) and its warm
+    trajectory median.
     """
     lines = [f"\n{label}: {calculix_seconds_per_pose:.3g} s per pose"]
     for r in rows:
         if r.cold_median_us is None:
             continue
         cold = calculix_seconds_per_pose / (r.cold_median_us * 1e-6)
+        batch = calculix_seconds_per_pose * max(r.batch.items())[1]
         warm = calculix_seconds_per_pose / (r.single_median_us * 1e-6)
-        lines.append(f"  {r.model} {r.direction}: {cold:.2g}× faster cold, {warm:.2g}× warm (trajectory)")
+        lines.append(f"  {r.model} {r.direction}: {cold:.2g}× faster cold, {batch:.2g}× in a random batch, "
+                     f"{warm:.2g}× warm (trajectory)")
     return lines
 
 

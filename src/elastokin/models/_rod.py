@@ -152,24 +152,32 @@ def _make_integrator(lanes):
     DR, DT = U(OFF_DR * lanes), U(OFF_DT * lanes)
 
     @njit(inline="always", fastmath=FASTMATH)
+    def lane_state(W, y, c):
+        """Lane ``c`` of the state at row offset ``y``: ``r − r0``, ``n``, ``m`` (about ``r``),
+        ``R`` (row-major), the stretch ``1 + n·d3/EA`` and ``1/EA``, ``1/EI``, ``1/GJ``."""
+        ex = W[y] - W[P0 + c]
+        ey = W[y + UL] - W[P0 + UL + c]
+        ez = W[y + U(2) * UL] - W[P0 + U(2) * UL + c]
+        n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + U(2) * UL + c]
+        mx = W[LAM + U(3) * UL + c] + n1 * ez - n2 * ey
+        my = W[LAM + U(4) * UL + c] + n2 * ex - n0 * ez
+        mz = W[LAM + U(5) * UL + c] + n0 * ey - n1 * ex
+        R00, R01, R02 = W[y + U(3) * UL], W[y + U(4) * UL], W[y + U(5) * UL]
+        R10, R11, R12 = W[y + U(6) * UL], W[y + U(7) * UL], W[y + U(8) * UL]
+        R20, R21, R22 = W[y + U(9) * UL], W[y + U(10) * UL], W[y + U(11) * UL]
+        ie = W[IEA + c]
+        # r' = (1 + n·d3/EA) d3, d3 = third column of R
+        f = 1.0 + (n0 * R02 + n1 * R12 + n2 * R22) * ie
+        return (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22,
+                f, ie, W[CB + c], W[CT + c])
+
+    @njit(inline="always", fastmath=FASTMATH)
     def rhs(W, src, dst, ncol):
         """Right-hand side of the rod ODE (and, ``ncol`` = 6, of its variations) at rows ``src``
         into rows ``dst`` (constant offsets at every call site), every lane."""
         for c in range(UL):
-            y = src + c
-            ex = W[y] - W[P0 + c]
-            ey = W[y + UL] - W[P0 + UL + c]
-            ez = W[y + U(2) * UL] - W[P0 + U(2) * UL + c]
-            n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + U(2) * UL + c]
-            mx = W[LAM + U(3) * UL + c] + n1 * ez - n2 * ey
-            my = W[LAM + U(4) * UL + c] + n2 * ex - n0 * ez
-            mz = W[LAM + U(5) * UL + c] + n0 * ey - n1 * ex
-            R00, R01, R02 = W[y + U(3) * UL], W[y + U(4) * UL], W[y + U(5) * UL]
-            R10, R11, R12 = W[y + U(6) * UL], W[y + U(7) * UL], W[y + U(8) * UL]
-            R20, R21, R22 = W[y + U(9) * UL], W[y + U(10) * UL], W[y + U(11) * UL]
-            # r' = (1 + n·d3/EA) d3, d3 = third column of R
-            f = 1.0 + (n0 * R02 + n1 * R12 + n2 * R22) * W[IEA + c]
-            cb, ct = W[CB + c], W[CT + c]
+            (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22,
+             f, ie, cb, ct) = lane_state(W, src + c, c)
             # κ = C⁻¹ Rᵀ m, R' = R [κ]×
             k0 = (R00 * mx + R10 * my + R20 * mz) * cb
             k1 = (R01 * mx + R11 * my + R21 * mz) * cb
@@ -189,22 +197,11 @@ def _make_integrator(lanes):
             W[d + U(11) * UL] = R20 * k1 - R21 * k0
         if ncol == 0:
             return
-        for c in range(UL):
+        for c in range(UL):  # a second loop: a branch inside the first would stop vectorisation
             y = src + c
             d = dst + c
-            ex = W[y] - W[P0 + c]
-            ey = W[y + UL] - W[P0 + UL + c]
-            ez = W[y + U(2) * UL] - W[P0 + U(2) * UL + c]
-            n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + U(2) * UL + c]
-            mx = W[LAM + U(3) * UL + c] + n1 * ez - n2 * ey
-            my = W[LAM + U(4) * UL + c] + n2 * ex - n0 * ez
-            mz = W[LAM + U(5) * UL + c] + n0 * ey - n1 * ex
-            R00, R01, R02 = W[y + U(3) * UL], W[y + U(4) * UL], W[y + U(5) * UL]
-            R10, R11, R12 = W[y + U(6) * UL], W[y + U(7) * UL], W[y + U(8) * UL]
-            R20, R21, R22 = W[y + U(9) * UL], W[y + U(10) * UL], W[y + U(11) * UL]
-            ie = W[IEA + c]
-            f = 1.0 + (n0 * R02 + n1 * R12 + n2 * R22) * ie
-            cb, ct = W[CB + c], W[CT + c]
+            (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22,
+             f, ie, cb, ct) = lane_state(W, y, c)
             for k in range(6):
                 # column k: δλ = unit vector k; u = δn, w = δm0 (0/1 selectors)
                 u0 = 1.0 if k == 0 else 0.0

@@ -30,19 +30,23 @@ Robustness: a pose is first tried by Newton from the start point; if Newton fail
 approached by continuation — the pose (or inputs) and the load stepped from the start point
 in 2, 4, 8, … sub-steps up to ``max_substeps``.  A batch is solved in order: a batch whose
 consecutive poses are close (a trajectory) warm-starts each pose from the previous solution
-(when that one converged and is nearer than home); a single pose, the first of a batch, one
-after a failure, one nearer home than its predecessor, or one whose warm start fails starts
-from home (cold: unloaded, where λ = 0 is exact).  :class:`Tracker` carries the warm start
-across calls (a servo loop, one pose per call).
+(when that one converged and is nearer than home); a batch of scattered poses is first put in a
+locality order (:func:`locality_order`, a Morton curve), so that its previous pose is a near
+one too; a single pose, the first of a batch, one after a failure, one nearer home than its
+predecessor, or one whose warm start fails starts from home (cold: unloaded, where λ = 0 is
+exact).  :class:`Tracker` carries the warm start across calls (a servo loop, one pose per call).
 
 Speed (docs/nonlinear.md, "Speed"): the six chains are integrated together (SIMD lanes,
 :mod:`._rod`); Newton's first iteration from a start point is a *predictor* that costs no
 integration — the start state's chains close on the start clamps, so the residual at the new
 target is algebraic and the step with the stored factorisation is ``x + (dx/dq)·Δq`` (from
-home: the linearised model); then chord steps (state-only integration, last factorisation,
-the 6×6 platform system re-assembled with the current moment arms) while they contract 1000×
-per step, full Newton steps otherwise.  The converged answer is the residual's, whatever the
-path (tests: fast paths vs the cold plain solve to 1e-9 mm).
+home: the linearised model).  Far from the start, *coarse* steps follow — Newton on the coarse
+tangent grid (state and tangent on ``tangent_steps``) — until the correction is below
+``COARSE_NEAR``; then chord steps (state-only integration, last factorisation, the 6×6
+platform system re-assembled with the current moment arms) while they contract 1000× per
+step, full Newton steps (the state, and the tangent on its coarse grid) otherwise.  The
+converged answer is the fine residual's, whatever the path (tests: fast paths vs the cold
+exact-Newton solve to 1e-9 mm).
 """
 
 from __future__ import annotations
@@ -431,18 +435,23 @@ def _first_kind(flags, near, coarse):
 
 
 @njit(cache=True)
-def _verdict(how, last, it, step, prev, gmax, tol):
+def _verdict(how, last, it, step, prev, gmax, tol, s, geo, ws):
     """After an iteration with correction ``step`` and closure residual ``gmax`` (before it):
-    ``OK``, ``NOT_CONVERGED`` (diverging) or ``CONTINUE``.  Only the fine discretisation's
+    ``OK`` (the converged state's tips kept for the next predictor), ``NOT_CONVERGED``
+    (diverging; the factorisation dropped) or ``CONTINUE``.  Only the fine discretisation's
     residual can converge (``CHORD``, ``FULL``)."""
-    if not (step < MAX_STEP):
-        return NOT_CONVERGED
+    verdict = CONTINUE
     fine = how == CHORD or how == FULL
-    if fine and (step <= tol and gmax <= tol or _chord_converged(how, last, step, prev, gmax, tol)):
-        return OK
-    if how >= FULL and it >= 6 and step > prev:
-        return NOT_CONVERGED
-    return CONTINUE
+    if not (step < MAX_STEP):
+        verdict = NOT_CONVERGED
+    elif fine and (step <= tol and gmax <= tol or _chord_converged(how, last, step, prev, gmax, tol)):
+        verdict = OK
+        _remember(s, geo, ws)  # the tips closed on the clamps before this (small) update
+    elif how >= FULL and it >= 6 and step > prev:
+        verdict = NOT_CONVERGED
+    if verdict != CONTINUE:
+        ws[21][0] = 1 if verdict == OK else 0
+    return verdict
 
 
 @njit(cache=True)
@@ -467,12 +476,12 @@ def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws):
 
     Newton with the chain blocks eliminated.  Iteration 1 is the predictor (no integration,
     see :func:`_evaluate`) when ws holds a factorisation and the tips of the current state;
-    afterwards chord steps (state-only integration, the last factorisation) while they
-    contract by ``CHORD_RATE`` or better — from the start when the target is ``near`` the
-    current state's, else once the correction is below ``CHORD_NEAR`` — and full Newton
-    steps (integration with the tangent, refactorised) otherwise.  Converged when the
-    correction and the closure residual are below ``tol``, or their estimates after a
-    contracting chord step are (:func:`_chord_converged`).
+    unless the target is ``near`` the current state's, coarse steps follow (Newton on the
+    tangent grid) while the correction is above ``COARSE_NEAR``; then chord steps (state-only
+    integration, the last factorisation) while they contract by ``CHORD_RATE`` or better, and
+    full steps (the state, and the tangent on its grid, refactorised) otherwise
+    (:func:`_next_kind`).  Converged when the correction and the fine closure residual are
+    below ``tol``, or their estimates after a contracting chord step are (:func:`_verdict`).
     """
     B, Edir, p, home, R0, seg, steps, prad, tsteps, rkb = geo
     Y, g, J, MAt, piv, U, V, H, rhs = ws[0], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8], ws[9], ws[10]
@@ -533,11 +542,8 @@ def _newton_equilibrium_ik(t, Rp, s, lam, ls, geo, load, tol, maxit, near, ws):
                 step = abs(ds)
             for a in range(6):
                 lam[i, a] -= U[i, a] + V[i, 0, a] * ds
-        verdict = _verdict(how, last, it, step, prev, gmax, tol)
-        if verdict == OK:
-            _remember(s, geo, ws)  # the tips closed on the clamps before this (small) update
+        verdict = _verdict(how, last, it, step, prev, gmax, tol, s, geo, ws)
         if verdict != CONTINUE:
-            flags[0] = 1 if verdict == OK else 0
             return verdict, it, step
         prev, last, how = step, how, _next_kind(how, last, step, prev, near, coarse)
     flags[0] = 0
@@ -593,11 +599,8 @@ def _newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws):
                 step = abs(rhs[6])
         if how >= FULL:
             flags[0] = 1
-        verdict = _verdict(how, last, it, step, prev, gmax, tol)
-        if verdict == OK:
-            _remember(s, geo, ws)  # the tips closed on the clamps before this (small) update
+        verdict = _verdict(how, last, it, step, prev, gmax, tol, s, geo, ws)
         if verdict != CONTINUE:
-            flags[0] = 1 if verdict == OK else 0
             return verdict, it, step
         prev, last, how = step, how, _next_kind(how, last, step, prev, near, coarse)
     flags[0] = 0
@@ -689,11 +692,8 @@ def _newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
                 for b in range(6):
                     acc += V[i, b, a] * rhs[b]
                 lam[i, a] -= acc
-        verdict = _verdict(how, last, it, step, prev, gmax, tol)
-        if verdict == OK:
-            _remember(s, geo, ws)  # the tips closed on the clamps before this (small) update
+        verdict = _verdict(how, last, it, step, prev, gmax, tol, s, geo, ws)
         if verdict != CONTINUE:
-            flags[0] = 1 if verdict == OK else 0
             return verdict, it, step
         prev, last, how = step, how, _next_kind(how, last, step, prev, near, coarse)
     flags[0] = 0
@@ -800,11 +800,13 @@ def _reachable(pose, geo, R):
         length = 0.0
         for j in range(seg.shape[1]):
             length += seg[i, j, _rod.SEG_LENGTH]
-        w = np.empty(3)
+        ww = 0.0
+        we = 0.0
         for a in range(3):
-            w[a] = home[a] + pose[a] + R[a, 0] * p[i, 0] + R[a, 1] * p[i, 1] + R[a, 2] * p[i, 2] - B[i, a]
-        we = w[0] * Edir[i, 0] + w[1] * Edir[i, 1] + w[2] * Edir[i, 2]
-        if not (w[0] * w[0] + w[1] * w[1] + w[2] * w[2] - we * we < length * length):
+            w = home[a] + pose[a] + R[a, 0] * p[i, 0] + R[a, 1] * p[i, 1] + R[a, 2] * p[i, 2] - B[i, a]
+            ww += w * w
+            we += w * Edir[i, a]
+        if not (ww - we * we < length * length):
             return False
     return True
 
