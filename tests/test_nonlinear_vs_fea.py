@@ -116,6 +116,28 @@ def test_equilibrium_ik_through_opensees_forward(platform, models):
     _check_forward(platform, models, REPRESENTATIVE, "opensees", OPENSEES_POSE, OPENSEES_ROT, REFERENCE_MESH)
 
 
+#: A dead wrench at P (N, N·mm, base frame): about a 0.5 kg payload 30 mm off P, with side loads.
+#: The unloaded inputs would miss by 8–15 µm and 0.2–0.8 mrad under it (NonlinearModel), so the
+#: tolerances below tell a wrong sign or point of application apart.
+DEAD_WRENCH = np.array([5.0, -3.0, -20.0, 150.0, -100.0, 50.0])
+
+
+def test_loaded_equilibrium_ik_through_opensees_forward(platform):
+    """Loads: equilibrium IK under a dead wrench at P, fed to the OpenSees forward analysis
+    with the same wrench (``payload``), returns the pose (home, and x = 6 mm)."""
+    _need("opensees")
+    poses = np.array([np.zeros(6), REPRESENTATIVE[0]])
+    loaded = ek.NonlinearModel(platform, wrench=DEAD_WRENCH)
+    s = loaded.inverse(poses, check_limits=False)
+    got = fea.forward(platform, s, solver="opensees", nlgeom=True, mesh=REFERENCE_MESH, payload=DEAD_WRENCH,
+                      **BATCH).poses
+    np.testing.assert_allclose(got[:, :3], poses[:, :3], atol=OPENSEES_POSE)
+    np.testing.assert_allclose(got[:, 3:] * math.pi / 180, poses[:, 3:] * math.pi / 180, atol=OPENSEES_ROT)
+    unloaded = ek.NonlinearModel(platform).inverse(poses, check_limits=False)
+    miss = loaded.forward(unloaded, check_limits=False) - poses
+    assert np.abs(miss[:, :3]).max() > 20 * OPENSEES_POSE  # the load matters at these tolerances
+
+
 # -- the full sets ----------------------------------------------------------------------------------
 @pytest.mark.slow
 def test_free_sliders_vs_opensees_full(platform, models):
