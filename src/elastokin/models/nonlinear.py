@@ -338,12 +338,16 @@ def home_jacobian(mode, geo, load, tol):
     t = np.zeros(3)
     Rp = np.eye(3)
     lam = np.zeros((6, 6))
+    # one iteration, not near: as run-time values, so that numba compiles the Newton kernels
+    # once, for the types _solve_point calls them with (literal arguments are a specialisation)
+    one = ws[21].shape[0] - 1
+    near = one < 0
     if mode == _MODE_FK:
-        _newton_forward(s, t, Rp, lam, 1.0, geo, load, tol, 1, False, ws)
+        _newton_forward(s, t, Rp, lam, 1.0, geo, load, tol, one, near, ws)
     elif mode == _MODE_EQ:
-        _newton_equilibrium_ik(t, Rp, s, lam, 1.0, geo, load, tol, 1, False, ws)
+        _newton_equilibrium_ik(t, Rp, s, lam, 1.0, geo, load, tol, one, near, ws)
     else:
-        _newton_free_sliders(t, Rp, s, lam, geo, tol, 1, False, ws)
+        _newton_free_sliders(t, Rp, s, lam, geo, tol, one, near, ws)
     return (ws[17].copy(), ws[18].copy(), ws[8].copy(), ws[9].copy(), ws[6].copy(), ws[19].copy(),
             ws[20].copy())
 
