@@ -312,11 +312,15 @@ def test_chain_tangent_matches_finite_differences(eq):
     np.testing.assert_allclose(analytic / scale, fd / scale, atol=1e-6)
 
 
-def test_newton_converges_quadratically_from_home(eq):
-    """Few iterations from home: the analytic platform Jacobian is exact."""
-    res = eq.solve_inverse(TABLE2_POSES)
+def test_newton_converges_quadratically_from_home(platform, eq):
+    """Few iterations from home: the analytic platform Jacobian is exact (``tangent_steps=steps``:
+    Newton proper), and the default coarse tangent costs at most one iteration more."""
+    exact = ek.NonlinearModel(platform, tangent_steps=DEFAULT_STEPS, warm_start=False)
+    res = exact.solve_inverse(TABLE2_POSES)
     assert res.ok.all() and (res.extras["substeps"] == 1).all()
     assert res.iterations.max() <= 7
+    fast = ek.NonlinearModel(platform, warm_start=False).solve_inverse(TABLE2_POSES)
+    assert fast.ok.all() and (fast.iterations <= res.iterations + 1).all()
 
 
 # -- discretisation -----------------------------------------------------------------------------
