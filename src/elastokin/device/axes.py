@@ -1,0 +1,84 @@
+"""The six linear axes a controller drives, as a protocol, and the clocks they run on.
+
+A :class:`Controller` talks to its sliders only through :class:`Axes`; the simulated
+machine (:class:`~elastokin.device.SimulatedPlatform`) implements it, and so can a
+driver for real slider controllers, without a change to the controller.
+
+What an implementation promises (units: mm, mm/s, s; slider order = leg order of the
+platform file, ``s > 0`` along each rail's ``direction``):
+
+* ``limits`` — ndarray, shape (6, 2): the hardware travel ``(min, max)`` of each slider, mm.
+* ``max_velocity`` — ndarray, shape (6,): the fastest each slider can move, mm/s.
+* ``move_to(s)`` — command new slider targets, shape (6,), mm; returns at once (the
+  sliders move on their own, with their own velocity and acceleration limits).  Called
+  once per servo period while a trajectory streams.  Targets outside ``limits`` raise
+  :class:`~elastokin.errors.LimitError` and move nothing.
+* ``positions()`` — the encoder readings, shape (6,), mm (quantised to the encoder
+  resolution).  This is *all* the controller knows of where the machine is: the loop is
+  closed on the sliders, not on the platform (half-closed loop).
+* ``on_target()`` — shape (6,) bool: each slider has settled at its last target.
+* ``stop()`` — stop every slider now and hold it where it is (its target becomes its
+  position).
+* ``now()`` — seconds on the axes' clock; ``sleep(dt)`` — let ``dt`` seconds pass on it.
+  Real hardware: the wall clock.  The simulation: a simulated clock that ``sleep``
+  advances instantly, so tests of long moves run in milliseconds and are deterministic.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = ["Axes", "SimulatedClock", "WallClock"]
+
+
+@runtime_checkable
+class Axes(Protocol):
+    """Six linear slider axes (see the module docstring for the contract)."""
+
+    @property
+    def limits(self) -> np.ndarray: ...
+
+    @property
+    def max_velocity(self) -> np.ndarray: ...
+
+    def move_to(self, s) -> None: ...
+
+    def positions(self) -> np.ndarray: ...
+
+    def on_target(self) -> np.ndarray: ...
+
+    def stop(self) -> None: ...
+
+    def now(self) -> float: ...
+
+    def sleep(self, dt: float) -> None: ...
+
+
+class SimulatedClock:
+    """Simulated time, s: starts at 0, advanced only by :meth:`sleep` (deterministic)."""
+
+    def __init__(self, start: float = 0.0):
+        self._t = float(start)
+
+    def now(self) -> float:
+        return self._t
+
+    def sleep(self, dt: float) -> None:
+        self._t += max(float(dt), 0.0)
+
+
+class WallClock:
+    """The wall clock (monotonic), s since construction; :meth:`sleep` really sleeps."""
+
+    def __init__(self):
+        self._t0 = time.monotonic()
+
+    def now(self) -> float:
+        return time.monotonic() - self._t0
+
+    def sleep(self, dt: float) -> None:
+        if dt > 0:
+            time.sleep(dt)

@@ -1,0 +1,143 @@
+"""TCP transport of the GCS protocol: a thin shell over :class:`GCSSession` and :class:`GCSDevice`.
+
+One thread per client reads bytes, feeds them to its own :class:`GCSSession` and sends back
+what the session returns.  Every command runs under one lock, as does the servo thread
+that streams setpoints, so commands of several clients are serialised and never interleave
+(answers go back on the connection that asked).  Nothing a client sends can end the
+server: the protocol layer absorbs malformed input, and a connection error ends only that
+connection.  Stopping the server stops the platform.
+"""
+
+from __future__ import annotations
+
+import logging
+import socket
+import socketserver
+import threading
+
+from .gcs import GCSSession
+from .gcs_commands import GCSDevice
+
+__all__ = ["GCSServer", "DEFAULT_PORT", "MAX_CLIENTS"]
+
+DEFAULT_PORT = 50000
+#: Connections served at once; further ones are closed at once.
+MAX_CLIENTS = 32
+_RECV = 4096
+_log = logging.getLogger(__name__)
+
+
+class GCSServer:
+    """Serve a :class:`GCSDevice` over TCP.
+
+    Parameters
+    ----------
+    device : GCSDevice
+    host : str
+        Address to bind, default ``127.0.0.1`` (loopback only).
+    port : int
+        TCP port, default 50000 (GCS's); 0 picks a free one (see :attr:`address`).
+
+    Examples
+    --------
+    >>> with GCSServer(device, port=0) as server:     # serves in background threads
+    ...     host, port = server.address
+    """
+
+    def __init__(self, device: GCSDevice, host: str = "127.0.0.1", port: int = DEFAULT_PORT):
+        self.device = device
+        self.lock = threading.Lock()
+        self._stopping = threading.Event()
+        self._clients = threading.Semaphore(MAX_CLIENTS)
+        self._tcp = _TCPServer((host, port), _Handler)
+        self._tcp.gcs = self
+        self._threads = []
+
+    @property
+    def address(self) -> tuple[str, int]:
+        """``(host, port)`` the server listens on."""
+        return self._tcp.server_address[:2]
+
+    def execute(self, name, args):
+        """Run one command under the lock (the handler of every session)."""
+        with self.lock:
+            return self.device(name, args)
+
+    def serve_forever(self) -> None:
+        """Serve until :meth:`shutdown` (from another thread) or KeyboardInterrupt."""
+        servo = threading.Thread(target=self._servo_loop, name="gcs-servo", daemon=True)
+        servo.start()
+        try:
+            self._tcp.serve_forever(poll_interval=0.05)
+        finally:
+            self._stopping.set()
+            servo.join()
+            with self.lock:
+                self.device.controller.stop()
+            self._tcp.server_close()
+
+    def start(self) -> "GCSServer":
+        """Serve in a background thread; returns self."""
+        t = threading.Thread(target=self.serve_forever, name="gcs-server", daemon=True)
+        t.start()
+        self._threads.append(t)
+        return self
+
+    def shutdown(self) -> None:
+        """Stop serving (and the platform); returns when done."""
+        self._tcp.shutdown()
+        for t in self._threads:
+            t.join()
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.shutdown()
+
+    def _servo_loop(self) -> None:
+        ctl = self.device.controller
+        period = 1.0 / ctl.servo_rate
+        while not self._stopping.is_set():
+            with self.lock:
+                try:
+                    ctl.tick()
+                except Exception:  # never let the servo thread die silently
+                    _log.exception("servo tick failed; stopping the platform")
+                    ctl.stop()
+            self._stopping.wait(period)
+
+    def _serve_client(self, sock: socket.socket, peer) -> None:
+        if not self._clients.acquire(blocking=False):
+            _log.warning("refusing %s: %d clients already connected", peer, MAX_CLIENTS)
+            return
+        try:
+            _log.info("client %s connected", peer)
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            session = GCSSession(self.execute)
+            while not self._stopping.is_set():
+                try:
+                    data = sock.recv(_RECV)
+                except OSError:
+                    break
+                if not data:
+                    break
+                out = session.receive(data)
+                if out:
+                    try:
+                        sock.sendall(out)
+                    except OSError:
+                        break
+            _log.info("client %s disconnected", peer)
+        finally:
+            self._clients.release()
+
+
+class _TCPServer(socketserver.ThreadingTCPServer):
+    daemon_threads = True
+    allow_reuse_address = True
+
+
+class _Handler(socketserver.BaseRequestHandler):
+    def handle(self):
+        self.server.gcs._serve_client(self.request, self.client_address)
