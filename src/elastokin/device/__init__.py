@@ -15,6 +15,6 @@ Conventions and the command list: ``docs/device.md``.
 
 from .axes import Axes, SimulatedClock, WallClock
 from .controller import Controller
-from .simulated import Instrument, SimulatedPlatform
+from .simulated import Instrument, SimulatedPlatform, as_built_platform
 
-__all__ = ["Axes", "SimulatedClock", "WallClock", "Controller", "Instrument", "SimulatedPlatform"]
+__all__ = ["Axes", "SimulatedClock", "WallClock", "Controller", "Instrument", "SimulatedPlatform", "as_built_platform"]

@@ -19,6 +19,7 @@ no integration error, any time step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -27,7 +28,7 @@ from ..errors import ConfigError, LimitError
 from ..platform import Platform
 from .axes import SimulatedClock, WallClock
 
-__all__ = ["SimulatedPlatform", "Instrument", "trapezoid", "evaluate_profile"]
+__all__ = ["SimulatedPlatform", "Instrument", "as_built_platform", "trapezoid", "evaluate_profile"]
 
 POSE_AXES = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -284,9 +285,58 @@ class Instrument:
         return value
 
 
+def as_built_platform(platform: Platform, *, joint: float = 0.020, rail: float = 0.5e-3,
+                      diameter: float = 0.004, seed=None) -> Platform:
+    """A platform with seeded manufacturing errors: what a machine built to ``platform`` may be.
+
+    Parameters
+    ----------
+    platform : Platform
+        The design.
+    joint : float
+        Every coordinate of every base and platform joint is off by a uniform error in
+        ``±joint``, mm (default 0.020 mm = ±20 µm).
+    rail : float
+        Every slider rail is tilted by uniform errors in ``±rail`` rad about two axes
+        perpendicular to it (default ±0.5 mrad).
+    diameter : float
+        Every flexure diameter is scaled by ``1 + e``, ``e`` uniform in ``±diameter``
+        (default ±0.4 %).
+    seed : int or None
+
+    Returns
+    -------
+    Platform
+        Same home position; each rod's length makes its leg straight (unstressed) at home
+        between the displaced joints.
+    """
+    rng = np.random.default_rng(seed)
+    legs = []
+    for leg in platform.legs:
+        base = np.array(leg.base_joint) + rng.uniform(-joint, joint, 3)
+        top = np.array(leg.platform_joint) + rng.uniform(-joint, joint, 3)
+        d = np.array(leg.direction)
+        e1 = np.cross(d, [0.0, 0.0, 1.0] if abs(d[2]) < 0.9 else [1.0, 0.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(d, e1)
+        d = d + rng.uniform(-rail, rail) * e1 + rng.uniform(-rail, rail) * e2
+        lower, upper = (dataclasses.replace(f, diameter=f.diameter * (1 + rng.uniform(-diameter, diameter)))
+                        for f in (leg.lower_flexure, leg.upper_flexure))
+        span = float(np.linalg.norm(np.asarray(platform.home) + top - base))
+        rod = dataclasses.replace(leg.rod, length=span - lower.length - upper.length)
+        legs.append(dataclasses.replace(
+            leg, base_joint=_floats(base), platform_joint=_floats(top), direction=_floats(d / np.linalg.norm(d)),
+            lower_flexure=lower, rod=rod, upper_flexure=upper))
+    return platform.replace(legs=tuple(legs), source=f"{platform.source} as built (seed {seed})")
+
+
 def _positive6(value, name) -> np.ndarray:
     a = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
     if not (np.all(a > 0) and np.isfinite(a).all()):
         raise ConfigError(f"{name} must be a positive number or 6 positive numbers, got {value!r}")
     a.setflags(write=False)
     return a
+
+
+def _floats(v) -> tuple:
+    return tuple(float(x) for x in v)
