@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from ..errors import ConfigError, ElastokinError, LimitError
-from ..motion import Frames, MotionLimits, line, plan
+from ..motion import Frames, MotionLimits, check, line, plan
 from ..motion._model import resolve_model
 from ..platform import Platform
 from .axes import Axes
@@ -80,6 +80,7 @@ class Controller:
         self.allowable, self.safety_factor = allowable, safety_factor
         self._fk = self.model.tracker() if hasattr(self.model, "tracker") else self.model
         self._fk_cache = (None, None)
+        self._user_cache = {}  # platform pose bytes -> user pose, for the current frames
         self._stream = None  # (t0, actuators (n, 6), platform poses (n, 6)) of the running trajectory
         self._sent = -1
         self._target_q = self._platform_pose()
@@ -90,12 +91,12 @@ class Controller:
     # -- reading ---------------------------------------------------------------------------------
     def target(self) -> np.ndarray:
         """The commanded (end) pose in the current frames, shape (6,), mm and deg."""
-        return self.frames.from_platform(self._target_q)
+        return self._to_user(self._target_q)
 
     def position(self) -> np.ndarray:
         """The pose computed from the encoder readings through the model's forward
         kinematics, in the current frames, shape (6,), mm and deg."""
-        return self.frames.from_platform(self._platform_pose())
+        return self._to_user(self._platform_pose())
 
     @property
     def moving(self) -> bool:
@@ -113,6 +114,7 @@ class Controller:
         if not isinstance(frames, Frames):
             raise ConfigError(f"frames must be an elastokin.Frames, got {type(frames).__name__}")
         self.frames = frames
+        self._user_cache = {}
 
     def set_velocity(self, velocity: float) -> None:
         """Profile speed of every user axis for later moves, mm/s and deg/s."""
@@ -138,6 +140,9 @@ class Controller:
         end = np.asarray(pose, dtype=float)
         if end.shape != (6,) or not np.isfinite(end).all():
             raise ConfigError(f"a pose must be 6 finite numbers (mm, deg), got {pose!r}")
+        # the end pose alone first: a far-off target is refused in one solve, not one per sample
+        check(self.platform, end, model=self.model, frames=self.frames, allowable=self.allowable,
+              safety_factor=self.safety_factor).raise_if_violated("target pose")
         limits = MotionLimits(velocity=self.velocity, acceleration=self.acceleration,
                               actuator_velocity=tuple(self.axes.max_velocity))
         return plan(line(start, end), self.platform, model=self.model, frames=self.frames, limits=limits,
@@ -226,6 +231,16 @@ class Controller:
         if self._fk_cache[0] != key:
             self._fk_cache = (key, np.asarray(self._fk.forward(s, check_limits=False), dtype=float))
         return self._fk_cache[1]
+
+    def _to_user(self, q) -> np.ndarray:
+        """``frames.from_platform(q)``, remembered for the last few poses (queries repeat)."""
+        key = q.tobytes()
+        u = self._user_cache.get(key)
+        if u is None:
+            if len(self._user_cache) > 8:
+                self._user_cache.clear()
+            u = self._user_cache[key] = self.frames.from_platform(q)
+        return u.copy()
 
     def _setpoint_pose(self) -> np.ndarray:
         """The platform pose of the setpoint last sent (the target when nothing streams)."""
