@@ -144,3 +144,30 @@ def test_interferometer_shows_the_nominal_controller_missing_the_as_built_platfo
     calibrated = as_built
     calibrated_miss, _ = _misses(calibrated, as_built, POSES)
     assert np.abs(calibrated_miss).max() < 0.01  # µm
+
+
+def test_streamed_circle_is_followed_and_stops_where_stopped(platform):
+    """A planned circle streams at the servo rate; the sliders trail each setpoint by at most the
+    trapezoid's lag (one period at the slider speed plus v²/2a); STP leaves everything still."""
+    sim, ctl = _rig(platform, platform, model="linear")
+    ctl.move([1, 0, 0, 0, 0, 0])
+    assert ctl.wait()
+    traj = ek.plan(ek.circle(1.0, plane="xy"), platform, model=ctl.model, frames=ctl.frames,
+                   limits=ek.MotionLimits(velocity=5.0, acceleration=50.0), rate=ctl.servo_rate)
+    with pytest.raises(ek.ConfigError, match="starts"):
+        ctl.follow(ek.plan(ek.circle(2.0, plane="xy"), platform, model="linear", rate=ctl.servo_rate))
+    ctl.follow(traj)
+    t0, lag = sim.now(), 0.0
+    speed = np.abs(np.diff(traj.actuators, axis=0)).max() * ctl.servo_rate
+    for _ in range(len(traj.times) // 2):
+        sim.sleep(1.0 / ctl.servo_rate)
+        ctl.tick()
+        due = traj.actuators[min(int(round((sim.now() - t0) * ctl.servo_rate)), len(traj.times) - 1)]
+        lag = max(lag, np.abs(sim.true_actuators() - due).max())
+    assert lag <= speed / ctl.servo_rate + speed**2 / (2 * 100.0) + 1e-9
+    ctl.stop()
+    held = sim.true_actuators()
+    sim.sleep(1.0)
+    ctl.tick()
+    np.testing.assert_array_equal(sim.true_actuators(), held)
+    assert not ctl.moving

@@ -73,7 +73,7 @@ class GCSDevice:
             "ERR?": (None, "ERR?", "get error number (and clear it)"),
             "FRF?": (self._referenced, "FRF? [{<AxisID>}]", "get referencing result (always 1)"),
             "HLP?": (self._help, "HLP?", "get list of available commands"),
-            "HLT": (self._halt, "HLT [{<AxisID>}]", "halt motion smoothly (all axes; latches error 10)"),
+            "HLT": (self._halt, "HLT [{<AxisID>}]", "halt motion (all axes, as STP; latches error 10)"),
             "MOV": (self._move, "MOV {<AxisID> <Position>}",
                     "set target position (mm, deg); refused with error 7, nothing moved, when the move "
                     "leaves a slider stroke, exceeds the flexure stress limit or a slider speed"),
