@@ -6,6 +6,7 @@ import pytest
 import elastokin as ek
 from elastokin.device import Axes, Controller, SimulatedPlatform, as_built_platform
 from elastokin.device.simulated import evaluate_profile, trapezoid
+from elastokin.transforms import rotation_matrix
 
 RES = 1e-6  # encoder quantum, mm
 
@@ -105,6 +106,7 @@ def test_stream_obeys_the_slider_speed(platform):
 
 #: the as-built errors of the issue: joints ±20 µm, rails ±0.5 mrad, flexure diameters ±0.4 %
 AS_BUILT = dict(joint=0.020, rail=0.5e-3, diameter=0.004, seed=14)
+TOOL = np.array([0.0, 0.0, 100.0])  # mm above P: e.g. a fibre tip on the platform
 POSES = np.array([[6, 0, 0, 0, 0, 0], [0, 6, 0, 0, 0, 0], [4, 4, 0, 0, 0, 2], [0, 0, 0, 3, 0, 0]], float)
 
 
@@ -112,18 +114,21 @@ def _misses(believed, as_built, poses):
     """Commanded minus interferometer reading (x, y, z) after each move, µm; and the encoder pose."""
     sim, ctl = _rig(believed, as_built)
     laser = sim.interferometer(("x", "y", "z"), noise=1e-6)  # 1 nm rms
-    out, reported = [], []
+    truth = sim.pose_sensor()
+    out, reported, tool = [], [], []
     for pose in poses:
         ctl.move(pose)
         assert ctl.wait(timeout=10.0)
         out.append((laser.read() - pose[:3]) * 1e3)
         reported.append(ctl.position())
-    return np.array(out), np.array(reported)
+        q = truth.read()  # a point TOOL mm from P on the platform, true minus commanded, µm
+        tool.append((q[:3] + rotation_matrix(q[3:]) @ TOOL - pose[:3] - rotation_matrix(pose[3:]) @ TOOL) * 1e3)
+    return np.array(out), np.array(reported), np.array(tool)
 
 
 def test_interferometer_shows_the_nominal_controller_missing_the_as_built_platform(platform):
     as_built = as_built_platform(platform, **AS_BUILT)
-    nominal_miss, reported = _misses(platform, as_built, POSES)
+    nominal_miss, reported, tool_miss = _misses(platform, as_built, POSES)
     # half-closed loop: the controller believes it arrived (encoders through its own FK) ...
     np.testing.assert_allclose(reported, POSES, atol=1e-5)
     # ... but the platform is elsewhere: where the as-built platform's equilibrium puts it for the
@@ -137,13 +142,14 @@ def test_interferometer_shows_the_nominal_controller_missing_the_as_built_platfo
     lin_nominal, lin_built = ek.LinearModel(platform), ek.LinearModel(as_built)
     predicted = (lin_built.forward(lin_nominal.inverse(POSES))[:, :3] - POSES[:, :3]) * 1e3
     np.testing.assert_allclose(nominal_miss, predicted, atol=1.0)
-    assert np.linalg.norm(nominal_miss, axis=1).max() > 2.0  # µm: far above the 1 nm instrument noise
+    assert np.linalg.norm(nominal_miss, axis=1).max() > 2.0  # µm at P: far above the 1 nm instrument noise
+    assert np.linalg.norm(tool_miss, axis=1).max() > 10.0  # µm at the tool point: the ≈0.2 mrad tilt error
 
     # the controller that knows the as-built platform (swap in ek.calibrate(...).platform when it
     # lands) misses only by the encoder quantum through the FK: 0.5 nm × gain < 3, plus 1 nm noise
     calibrated = as_built
-    calibrated_miss, _ = _misses(calibrated, as_built, POSES)
-    assert np.abs(calibrated_miss).max() < 0.01  # µm
+    calibrated_miss, _, calibrated_tool = _misses(calibrated, as_built, POSES)
+    assert np.abs(calibrated_miss).max() < 0.01 and np.abs(calibrated_tool).max() < 0.01  # µm
 
 
 def test_streamed_circle_is_followed_and_stops_where_stopped(platform):
