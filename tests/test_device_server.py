@@ -210,3 +210,30 @@ def test_serve_cli_rejects_a_busy_port(capsys):
         assert main(["serve", "--model", "linear", "--port", str(busy.getsockname()[1])]) == 2
     assert "choose another --port" in capsys.readouterr().err
     assert main(["serve", "--platform", "no-such.toml"]) == 2
+
+
+def test_elastokin_serve_runs_and_stops_on_ctrl_c():
+    """The CLI as a user starts it: announces its address, answers GCS, exits 0 on SIGINT."""
+    import select
+    import signal
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "elastokin", "serve", "--port", "0", "--model", "linear"],
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        line, deadline = "", time.monotonic() + 300  # kernels load from the on-disk cache
+        while " on 127.0.0.1:" not in line:
+            assert time.monotonic() < deadline and proc.poll() is None, line
+            if select.select([proc.stderr], [], [], 1.0)[0]:
+                line = proc.stderr.readline()
+        port = int(line.split("127.0.0.1:")[1].split(",")[0])
+        with socket.create_connection((HOST, port), timeout=20) as s:
+            assert _ask(s, "*IDN?\n").startswith("elastokin, ")
+            assert _ask(s, "MOV X 0.2\nERR?\n") == "0\n"
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=60) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
