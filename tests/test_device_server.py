@@ -152,7 +152,12 @@ def test_disconnect_mid_move_garbage_and_stopping_the_server(served):
         assert abs(float(_ask(c, "POS? X\n")[2:]) - 1.0) < 1e-5
         c.sendall(b"MOV X 0\n")
         time.sleep(0.05)
-    server.shutdown()  # mid-move: the platform stops with the server
+        with _client(server) as d:
+            server.shutdown()  # mid-move: the platform stops with the server ...
+            try:  # ... which closes every connection
+                assert d.recv(100) == b""
+            except ConnectionResetError:
+                pass
     held = sim.true_actuators()
     time.sleep(0.1)
     np.testing.assert_array_equal(sim.true_actuators(), held)

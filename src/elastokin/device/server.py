@@ -15,7 +15,7 @@ import socket
 import socketserver
 import threading
 
-from .gcs import GCSSession
+from .gcs import E_STOP, GCSError, GCSSession
 from .gcs_commands import GCSDevice
 
 __all__ = ["GCSServer", "DEFAULT_PORT", "MAX_CLIENTS"]
@@ -52,6 +52,7 @@ class GCSServer:
         self._tcp = _TCPServer((host, port), _Handler)
         self._tcp.gcs = self
         self._threads = []
+        self._sockets = set()  # connected clients, closed when the server stops
 
     @property
     def address(self) -> tuple[str, int]:
@@ -59,8 +60,10 @@ class GCSServer:
         return self._tcp.server_address[:2]
 
     def execute(self, name, args):
-        """Run one command under the lock (the handler of every session)."""
+        """Run one command under the lock (the handler of every session); none once stopping."""
         with self.lock:
+            if self._stopping.is_set():
+                raise GCSError(E_STOP, "the server is stopping")
             return self.device(name, args)
 
     def serve_forever(self) -> None:
@@ -74,6 +77,11 @@ class GCSServer:
             servo.join()
             with self.lock:
                 self.device.controller.stop()
+                for sock in list(self._sockets):
+                    try:
+                        sock.shutdown(socket.SHUT_RDWR)
+                    except OSError:
+                        pass
             self._tcp.server_close()
 
     def start(self) -> "GCSServer":
@@ -111,6 +119,8 @@ class GCSServer:
         if not self._clients.acquire(blocking=False):
             _log.warning("refusing %s: %d clients already connected", peer, MAX_CLIENTS)
             return
+        with self.lock:
+            self._sockets.add(sock)
         try:
             _log.info("client %s connected", peer)
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -130,6 +140,8 @@ class GCSServer:
                         break
             _log.info("client %s disconnected", peer)
         finally:
+            with self.lock:
+                self._sockets.discard(sock)
             self._clients.release()
 
 
