@@ -126,7 +126,7 @@ def _misses(believed, as_built, poses):
     return np.array(out), np.array(reported), np.array(tool)
 
 
-def test_interferometer_shows_the_nominal_controller_missing_the_as_built_platform(platform):
+def test_interferometer_shows_the_nominal_controller_missing_the_as_built_platform(platform, tmp_path):
     as_built = as_built_platform(platform, **AS_BUILT)
     nominal_miss, reported, tool_miss = _misses(platform, as_built, POSES)
     # half-closed loop: the controller believes it arrived (encoders through its own FK) ...
@@ -145,10 +145,12 @@ def test_interferometer_shows_the_nominal_controller_missing_the_as_built_platfo
     assert np.linalg.norm(nominal_miss, axis=1).max() > 2.0  # µm at P: far above the 1 nm instrument noise
     assert np.linalg.norm(tool_miss, axis=1).max() > 10.0  # µm at the tool point: the ≈0.2 mrad tilt error
 
-    # the controller that knows the as-built platform (swap in ek.calibrate(...).platform when it
-    # lands) misses only by the encoder quantum through the FK: 0.5 nm × gain < 3, plus 1 nm noise
-    calibrated = as_built
-    calibrated_miss, _, calibrated_tool = _misses(calibrated, as_built, POSES)
+    # the controller that knows the as-built platform misses only by the encoder quantum through
+    # the FK: 0.5 nm × gain < 3, plus 1 nm noise.  Its platform file is used as is.
+    calibrated = as_built  # when ek.calibrate lands: ek.calibrate(...).platform, tolerance its error
+    path = tmp_path / "calibrated.toml"
+    path.write_text(calibrated.to_toml())
+    calibrated_miss, _, calibrated_tool = _misses(ek.load_platform(path), as_built, POSES)
     assert np.abs(calibrated_miss).max() < 0.01 and np.abs(calibrated_tool).max() < 0.01  # µm
 
 

@@ -63,6 +63,7 @@ def build_server(args):
     ctl = Controller(platform, sim, model=args.model, frames=Frames().zeroed(), servo_rate=args.servo_rate)
     ctl.model.solve_inverse(np.zeros(6))  # compile / load the model's kernels before clients arrive
     device = GCSDevice(ctl, sensor=sim.pose_sensor())
+    device("TMN?", [])  # the travel ranges take seconds with the nonlinear model: not on a client's clock
     try:
         return GCSServer(device, host=args.host, port=args.port)
     except OSError as exc:

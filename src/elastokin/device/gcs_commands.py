@@ -35,6 +35,8 @@ AXES = ("X", "Y", "Z", "U", "V", "W")
 PIVOT_AXES = ("R", "S", "T")
 #: Largest system velocity VLS accepts, mm/s and deg/s.
 MAX_VELOCITY = 100.0
+#: TMN?/TMX?: search bound (mm, deg) and resolution (mm, deg) of the travel along each axis.
+TRAVEL_SEARCH, TRAVEL_TOLERANCE = 20.0, 1e-3
 #: |U|, |V|, |W| below this (deg) count as zero for SPI.
 ROTATION_ZERO = 1e-9
 _READY = b"\xb1\n"  # answer of #7 (0xB1 = ready), LF-terminated as clients read it
@@ -158,8 +160,9 @@ class GCSDevice:
             ctl = self.controller
             start = frames.reference()
             directions = np.vstack([np.eye(6), -np.eye(6)])
-            tr = max_travel(ctl.platform, start, directions, model=ctl.model, frames=frames, samples=25,
-                            tolerance=1e-4, allowable=ctl.allowable, safety_factor=ctl.safety_factor)
+            tr = max_travel(ctl.platform, start, directions, model=ctl.model, frames=frames,
+                            max_distance=TRAVEL_SEARCH, samples=20, tolerance=TRAVEL_TOLERANCE,
+                            allowable=ctl.allowable, safety_factor=ctl.safety_factor)
             d = np.asarray(tr.distance, dtype=float)
             self._travel = (frames, np.stack([start - d[6:], start + d[:6]]))
         return _axis_lines(args, self._travel[1][which])
