@@ -1,7 +1,8 @@
 """The controller: poses in, slider setpoints out, every limit checked before anything moves.
 
 Half-closed loop, as on the paper's machine: the controller computes slider setpoints from
-its model of the platform (eq. set of :mod:`elastokin.models`), streams them to the
+its model of the platform (the inverse kinematics of :mod:`elastokin.models`; with the
+nonlinear model, the equilibrium IK: sliders held, platform free), streams them to the
 :class:`~elastokin.device.Axes` at the servo rate, and knows the platform only through the
 slider encoders mapped through the forward kinematics of that same model.  It never reads
 the true pose — a controller whose platform file is wrong misses, and only an external
@@ -21,7 +22,6 @@ import numpy as np
 
 from ..errors import ConfigError, ElastokinError, LimitError
 from ..motion import Frames, MotionLimits, check, line, plan
-from ..motion._model import resolve_model
 from ..platform import Platform
 from .axes import Axes
 
@@ -67,7 +67,7 @@ class Controller:
         if not isinstance(axes, Axes):
             raise ConfigError(f"axes must implement elastokin.device.Axes, got {type(axes).__name__}")
         self.platform = platform
-        self.model = resolve_model(platform, model)
+        self.model = _model(platform, model)
         self.axes = axes
         self.frames = Frames() if frames is None else frames
         if not isinstance(self.frames, Frames):
@@ -247,6 +247,21 @@ class Controller:
         if self._stream is None:
             return self._target_q
         return self._stream[3][max(self._sent, 0)]
+
+
+def _model(platform, model):
+    """A model instance for ``platform``: a name in ``elastokin.MODELS`` or an instance built for it."""
+    from .. import MODELS
+
+    if not isinstance(platform, Platform):
+        raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")
+    if isinstance(model, str):
+        if model not in MODELS:
+            raise ConfigError(f"unknown model {model!r}; available: {', '.join(sorted(MODELS))}")
+        return MODELS[model](platform)
+    if getattr(model, "platform", None) != platform:
+        raise ConfigError("model must be a name in elastokin.MODELS or a model built for the controller's platform")
+    return model
 
 
 def _positive(x, name) -> float:
