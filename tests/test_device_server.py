@@ -62,6 +62,7 @@ def test_pipython_moves_and_reads_the_platform(served):
     from pipython import GCSError, pitools
 
     with gateway, dev:
+        pitools.startup(dev)  # what hexapod scripts begin with: stop all, servo on
         assert "elastokin" in dev.qIDN() and dev.qSAI() == list("XYZUVW") == dev.qSAI_ALL()
         assert dev.HasqPOS() and dev.HasMOV() and dev.HasIsControllerReady() and dev.HasqONT()
         command = {"X": 1.5, "Y": -0.8, "Z": 0.3, "U": 0.4, "V": -0.2, "W": 1.0}
