@@ -96,7 +96,9 @@ def test_pipython_pivot_keeps_the_pivot_point_fixed_in_the_true_pose(served):
         dev.MOV("U", 2.0)
         pitools.waitontarget(dev, timeout=30, polldelay=0.02)
         q = sim.true_pose()  # the simulated truth, which the controller never reads
-        assert dev.qPOS()["U"] == pytest.approx(2.0, abs=1e-5)
+        pos = dev.qPOS()  # PI's pivot convention: X Y Z is the pivot's displacement, U about it
+        assert pos["U"] == pytest.approx(2.0, abs=1e-5)
+        assert max(abs(pos[a]) for a in "XYZVW") < 1e-5
         reading = dev.ReadGCSCommand("IFP? X Y Z U")
     moved = q[:3] + rotation_matrix(q[3:]) @ pivot - pivot
     # encoder rounding through the FK: < 1e-6 deg of rotation × 31 mm lever + 1 nm: 0.1 µm with margin
