@@ -164,6 +164,11 @@ def test_streamed_circle_is_followed_and_stops_where_stopped(platform):
                    limits=ek.MotionLimits(velocity=5.0, acceleration=50.0), rate=ctl.servo_rate)
     with pytest.raises(ek.ConfigError, match="starts"):
         ctl.follow(ek.plan(ek.circle(2.0, plane="xy"), platform, model="linear", rate=ctl.servo_rate))
+    too_fast = ek.plan(ek.circle(1.0, plane="xy"), platform, model="linear", rate=ctl.servo_rate,
+                       limits=ek.MotionLimits(velocity=50.0, acceleration=2000.0))  # planned without slider limit
+    with pytest.raises(ek.LimitError, match="slider . speed"):
+        ctl.follow(too_fast)
+    assert not ctl.moving
     ctl.follow(traj)
     t0, lag = sim.now(), 0.0
     speed = np.abs(np.diff(traj.actuators, axis=0)).max() * ctl.servo_rate

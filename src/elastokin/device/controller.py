@@ -162,32 +162,45 @@ class Controller:
         Raises before anything moves (see :meth:`plan_move`).  A move commanded while
         another runs starts from the current setpoint.
         """
-        self.follow(self.plan_move(pose))
+        traj = self.plan_move(pose)
+        self._start(traj.times, traj.actuators, traj.platform_poses)
 
     def follow(self, trajectory) -> None:
-        """Stream a planned :class:`~elastokin.Trajectory` (from :func:`elastokin.plan` with this
-        controller's platform, model and frames) to the axes at its sample times.
+        """Stream a planned :class:`~elastokin.Trajectory` (e.g. ``elastokin.plan(elastokin.circle(...),
+        ...)``) to the axes at its sample times, after checking it with this controller.
+
+        Every sample's platform pose is checked again with the controller's platform and model
+        (stroke, flexure stress, slider speed along the sample times) and the setpoints are
+        this model's inverse kinematics, whatever model planned the trajectory.
 
         Raises
         ------
         ConfigError
             The trajectory does not start at the current setpoint (to 1e-6 mm / deg).
-        LimitError
-            A setpoint leaves the axes' limits (nothing moves).
+        LimitError, UnreachablePoseError
+            A sample violates a limit (nothing moves).
         """
-        s = np.asarray(trajectory.actuators, dtype=float)
         q = np.asarray(trajectory.platform_poses, dtype=float)
+        times = np.asarray(trajectory.times, dtype=float)
         gap = np.abs(q[0] - self._setpoint_pose()).max()
         if gap > 1e-6:
             raise ConfigError(f"the trajectory starts {gap:.3g} mm/deg away from the current setpoint; "
                               "plan it from Controller.target()")
+        res = check(self.platform, q, model=self.model, times=times if len(times) > 1 else None,
+                    actuator_velocity=self.axes.max_velocity if len(times) > 1 else None,
+                    allowable=self.allowable, safety_factor=self.safety_factor)
+        res.raise_if_violated("trajectory sample")
+        self._start(times, res.actuators, q)
+
+    def _start(self, times, s, q) -> None:
+        """Begin streaming checked setpoints ``s`` (n, 6) mm for platform poses ``q`` at ``times`` s."""
         lo, hi = self.axes.limits[:, 0], self.axes.limits[:, 1]
         if np.any(s < lo) or np.any(s > hi):
-            raise LimitError("a setpoint of the trajectory leaves the sliders' travel; nothing moved")
-        times = np.asarray(trajectory.times, dtype=float)
-        self._stream = (self.axes.now() - times[0], times, s, q)
+            raise LimitError("a setpoint leaves the sliders' hardware travel (Axes.limits); nothing moved")
+        self._stream = (self.axes.now() - times[0], np.asarray(times, dtype=float), np.asarray(s, dtype=float),
+                        np.asarray(q, dtype=float))
         self._sent = -1
-        self._target_q = q[-1].copy()
+        self._target_q = self._stream[3][-1].copy()
         self.tick()
 
     def stop(self) -> None:
