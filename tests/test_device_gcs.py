@@ -1,8 +1,8 @@
 """The GCS protocol layer, tested by feeding bytes to a session over a real controller.
 
-The controller uses the linear model here (cheap, no kernels to compile) on a simulated
-platform in simulated time; the nonlinear model is driven through TCP in
-``test_device_pipython.py``.
+The controller uses the linear model here (cheap setpoints; the simulated truth is always the
+nonlinear model) on a simulated platform in simulated time; a nonlinear-model controller is
+driven through TCP in ``test_device_server.py``.
 """
 
 import numpy as np

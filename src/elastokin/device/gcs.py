@@ -1,6 +1,7 @@
 """The GCS 2.0 line protocol as pure code: bytes in, bytes out, no sockets, no threads.
 
-Written from PI's public GCS 2.0 description; tested by feeding bytes
+Written from the public GCS 2.0 conventions (framing, space-LF continuation, error codes) and
+checked against what PIPython sends and parses; tested by feeding bytes
 (``tests/test_device_gcs.py``).  A :class:`GCSSession` is one client connection:
 
 * **Framing.**  A command is a line ending in LF (a CR before it is ignored); several can
