@@ -1,9 +1,23 @@
-"""Photonic alignment on the compliant platform: coupling model (more to come: issue 15).
+"""Photonic alignment on the compliant platform: coupling model, simulated bench, routines.
 
 * :class:`GaussianCoupling` — power coupling of two Gaussian modes versus lateral offset,
   tilt and axial gap (the overlap integral in closed form).
+* :class:`SimulatedBench` — a fibre on the platform's tool frame, a waveguide facet, a
+  power meter reading the coupling at the simulated machine's *true* pose.
+* Routines (:mod:`.routines`): :func:`spiral_search`, :func:`area_scan`,
+  :func:`gradient_search`, :func:`angular_alignment`; the recipe :func:`align`;
+  :func:`pivot_drift`.
+
+Conventions and measured figures: ``docs/align.md``.
 """
 
+from .bench import SimulatedBench, fibre_frames
 from .coupling import GaussianCoupling, axis_efficiency, to_db
+from .recipe import AlignReport, align, pivot_drift, report_json
+from .routines import AlignmentResult, Bench, angular_alignment, area_scan, gradient_search, spiral_search
 
-__all__ = ["GaussianCoupling", "axis_efficiency", "to_db"]
+__all__ = [
+    "GaussianCoupling", "axis_efficiency", "to_db", "SimulatedBench", "fibre_frames", "Bench",
+    "AlignmentResult", "AlignReport", "spiral_search", "area_scan", "gradient_search",
+    "angular_alignment", "align", "pivot_drift", "report_json",
+]

@@ -181,14 +181,55 @@ class GaussianCoupling:
         -------
         ndarray, shape (...)
         """
+        return self.efficiency(*self.misalignment(pose))
+
+    def misalignment(self, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Offset (µm), tilt (rad) and gap (µm) of a relative pose, as :meth:`efficiency` takes them.
+
+        Parameters
+        ----------
+        pose : array_like, shape (..., 6)
+            As for :meth:`efficiency_at`, mm and degrees.
+
+        Returns
+        -------
+        offset : ndarray, shape (..., 2)
+        tilt : ndarray, shape (..., 2)
+            Angles of the target's axis in the x–z and y–z planes.
+        gap : ndarray, shape (...)
+        """
         pose = np.asarray(pose, dtype=float)
         if pose.shape[-1:] != (6,):
             raise ConfigError(f"pose must have shape (..., 6), got {pose.shape}")
         axis = rotation_matrix(pose[..., 3:])[..., :, 2]
         tilt = np.stack([np.arctan2(axis[..., 0], axis[..., 2]), np.arctan2(axis[..., 1], axis[..., 2])], axis=-1)
-        offset_um = 1e3 * pose[..., :2]
-        gap_um = self.gap + 1e3 * pose[..., 2]
-        return self.efficiency(offset_um, tilt, gap_um)
+        return 1e3 * pose[..., :2], tilt, self.gap + 1e3 * pose[..., 2]
+
+    def best_offset(self, tilt, gap=None) -> np.ndarray:
+        """Lateral offset of maximum coupling for a given tilt and gap, µm.
+
+        Per axis the exponent of :func:`axis_efficiency` is quadratic in the offset ``d``;
+        its maximum is at ``d* = k θ Im(u) / (2 (b Re(u) − 1))`` with ``u = 1 / (a + b)``.
+
+        Parameters
+        ----------
+        tilt : array_like, shape (..., 2)
+            rad.
+        gap : array_like, shape (...), optional
+            µm (default :attr:`gap`).
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+        """
+        tilt = np.asarray(tilt, dtype=float)
+        gap = self.gap if gap is None else np.asarray(gap, dtype=float)
+        w_s, w_t = self.waists
+        k = self.wavenumber
+        a = 1j * k / (2.0 * (np.asarray(gap)[..., None] + 1j * 0.5 * k * w_s**2))
+        b = 1.0 / w_t**2
+        u = 1.0 / (a + b)
+        return k * tilt * u.imag / (2.0 * (b * u.real - 1.0))
 
     @property
     def peak_efficiency(self) -> float:

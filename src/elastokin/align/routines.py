@@ -33,7 +33,9 @@ class Bench(Protocol):
     * ``pose()`` — the commanded pose, shape (6,), mm and degrees (command frame).
     * ``move_to(pose)`` — a point-to-point move; returns when the axes are on target.
     * ``scan(path, rate)`` — stream ``path`` (shape (k, 6)) as setpoints at ``rate`` Hz and
-      return the power read at each setpoint, shape (k,), W.
+      return ``(positions, powers)``: the pose read back (shape (k, 6), mm and degrees) and
+      the power (shape (k,), W) recorded together at each servo period — fits use where
+      the machine *was* when a power was read, not where it was told to be.
     * ``power(samples=1)`` — mean of ``samples`` readings at the current position, W.
     * ``now()`` — seconds on the bench's clock (simulated or wall).
     * ``moves``, ``samples`` — running counts of point-to-point moves and power readings.
@@ -46,7 +48,7 @@ class Bench(Protocol):
 
     def move_to(self, pose) -> None: ...
 
-    def scan(self, path, rate: float) -> np.ndarray: ...
+    def scan(self, path, rate: float) -> tuple[np.ndarray, np.ndarray]: ...
 
     def power(self, samples: int = 1) -> float: ...
 
@@ -74,7 +76,7 @@ class AlignmentResult:
     moves, samples : int
         Point-to-point moves and power readings it made.
     path : ndarray, shape (k, 6)
-        Every setpoint it streamed or moved to, in order.
+        Where each power was read (read-back poses of scans; targets of moves), in order.
     powers : ndarray, shape (k,)
         Power read at each, W (NaN where none was read).
     detail : dict
@@ -103,11 +105,11 @@ class _Record:
         self.path: list[np.ndarray] = []
         self.powers: list[np.ndarray] = []
 
-    def scan(self, path, rate) -> np.ndarray:
-        p = self.bench.scan(path, rate)
-        self.path.append(np.asarray(path, dtype=float))
+    def scan(self, path, rate) -> tuple[np.ndarray, np.ndarray]:
+        x, p = self.bench.scan(path, rate)
+        self.path.append(np.asarray(x, dtype=float))
         self.powers.append(np.asarray(p, dtype=float))
-        return p
+        return np.asarray(x, dtype=float), np.asarray(p, dtype=float)
 
     def move(self, pose, read: int = 0) -> float:
         self.bench.move_to(pose)
@@ -217,11 +219,10 @@ def spiral_search(bench: Bench, *, threshold: float, pitch: float = 0.008, max_r
     for end in np.unique(np.append(edges, radius.size)):
         if end <= begin:
             continue
-        chunk = path[begin:end]
-        p = rec.scan(chunk, rate)
+        x, p = rec.scan(path[begin:end], rate)
         k = int(np.argmax(p))
         if p[k] > best_power:
-            best_pose, best_power = chunk[k], float(p[k])
+            best_pose, best_power = _with_lateral(start, x[k]), float(p[k])
         if best_power >= threshold:
             break
         begin = end
@@ -231,9 +232,9 @@ def spiral_search(bench: Bench, *, threshold: float, pitch: float = 0.008, max_r
     return rec.result(found, final, final_power, threshold=threshold)
 
 
-def area_scan(bench: Bench, *, width: float = 0.02, height: float | None = None, line_spacing: float = 0.001,
-              pattern: str = "raster", estimator: str = "gaussian", speed: float = 1.0,
-              rate: float = 1000.0, fit_fraction: float = 0.2) -> AlignmentResult:
+def area_scan(bench: Bench, *, width: float = 0.03, height: float | None = None, line_spacing: float = 0.0015,
+              pattern: str = "raster", estimator: str = "gaussian", speed: float = 2.0,
+              rate: float = 1000.0, fit_fraction: float = 0.2, rescans: int = 1) -> AlignmentResult:
     """Scan an area around the current pose and move to the estimated peak.
 
     Parameters
@@ -249,6 +250,9 @@ def area_scan(bench: Bench, *, width: float = 0.02, height: float | None = None,
         above ``fit_fraction`` of the maximum (a Gaussian mode's coupling is exactly
         Gaussian in offset); ``"centroid"``: power-weighted centroid of those samples;
         ``"max"``: the best sample.
+    rescans : int
+        When the estimate falls outside the scanned area (the peak lay beyond its edge), scan
+        again around the best sample, up to this many times.
     """
     if pattern not in ("raster", "spiral"):
         raise ConfigError(f"pattern must be 'raster' or 'spiral', got {pattern!r}")
@@ -256,32 +260,32 @@ def area_scan(bench: Bench, *, width: float = 0.02, height: float | None = None,
         raise ConfigError(f"estimator must be 'gaussian', 'centroid' or 'max', got {estimator!r}")
     height = width if height is None else height
     rec = _Record(bench, "area_scan")
-    center = bench.pose().copy()
-    if pattern == "raster":
-        path = raster_path(center, width, height, line_spacing, speed, rate)
-        rec.move(path[0])
-    else:
-        path = spiral_path(center, line_spacing, width / 2, speed, rate)
-    p = rec.scan(path, rate)
-    xy = path[:, :2]
-    k = int(np.argmax(p))
-    use = p >= fit_fraction * p[k]
-    if estimator == "max":
-        peak = xy[k]
-    elif estimator == "centroid":
-        w = p[use]
-        peak = (xy[use] * w[:, None]).sum(axis=0) / w.sum()
-    else:
-        peak = _gaussian_peak(xy[use], p[use], fallback=xy[k])
-    lo, hi = xy.min(axis=0), xy.max(axis=0)
-    inside = bool(np.all(peak >= lo) and np.all(peak <= hi))
-    if not inside:
-        peak = xy[k]
-    final = center.copy()
-    final[:2] = peak
-    final_power = rec.move(final, read=1)
+    for attempt in range(rescans + 1):
+        center = bench.pose().copy()
+        if pattern == "raster":
+            path = raster_path(center, width, height, line_spacing, speed, rate)
+        else:
+            path = spiral_path(center, line_spacing, width / 2, speed, rate)
+        x, p = rec.scan(path, rate)
+        xy = x[:, :2]
+        k = int(np.argmax(p))
+        use = p >= fit_fraction * p[k]
+        if estimator == "max":
+            peak = xy[k]
+        elif estimator == "centroid":
+            w = p[use]
+            peak = (xy[use] * w[:, None]).sum(axis=0) / w.sum()
+        else:
+            peak = _gaussian_peak(xy[use], p[use], fallback=xy[k])
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        inside = bool(np.all(peak >= lo) and np.all(peak <= hi))
+        final = center.copy()
+        final[:2] = peak if inside else xy[k]
+        final_power = rec.move(final, read=1)
+        if inside:
+            break
     return rec.result(inside, final, final_power, estimator=estimator, pattern=pattern,
-                      scan_xy=xy, scan_power=p)
+                      scan_xy=xy, scan_power=p, attempts=attempt + 1)
 
 
 def gradient_search(bench: Bench, *, radius: float = 0.002, frequency: float = 10.0, rate: float = 1000.0,
@@ -290,10 +294,11 @@ def gradient_search(bench: Bench, *, radius: float = 0.002, frequency: float = 1
     """Hill climb by circular dither in the lateral plane.
 
     Each iteration streams one circle of ``radius`` about the current point at ``frequency``
-    and reads the power at its centre.  For a Gaussian peak, log P = K − |x − x₀|²/ρ²; the
-    circle's mean of log P lies ``r²/ρ²`` below the centre's and its first harmonic is
-    ``2 r (x₀ − c)/ρ²`` — together one Newton step to the peak, exact for a Gaussian and
-    clipped to ``max_step`` (default 3 × radius) for anything else.
+    and reads the power at its centre.  For a Gaussian peak, ``log P = K − |x − x₀|²/ρ²``:
+    a least-squares fit of ``K + g·(x − c) + h |x − c|²`` to log-power at the read-back
+    positions (the circle's mean lies ``r²/ρ²`` below the centre, its first harmonic is
+    ``2 r (x₀ − c)/ρ²``) gives the Newton step ``x₀ − c = −g / 2h``, exact for a Gaussian
+    and clipped to ``max_step`` (default 3 × radius) for anything else.
 
     Parameters
     ----------
@@ -311,7 +316,7 @@ def gradient_search(bench: Bench, *, radius: float = 0.002, frequency: float = 1
     rec = _Record(bench, "gradient_search")
     center = bench.pose().copy()
     n = max(int(round(rate / frequency)), 8)
-    phi = 2.0 * math.pi * np.arange(n) / n
+    phi = 2.0 * math.pi * np.arange(1, n + 1) / n     # ends where it starts: back at the centre's radius
     ring = np.stack([np.cos(phi), np.sin(phi)], axis=1)
     converged, iterations, steps = False, 0, []
     t_track_end = None
@@ -319,17 +324,12 @@ def gradient_search(bench: Bench, *, radius: float = 0.002, frequency: float = 1
         iterations += 1
         circle = np.repeat(center[None], n, axis=0)
         circle[:, :2] += radius * ring
-        p_ring = rec.scan(circle, rate)
+        x, p_ring = rec.scan(circle, rate)
         p_center = rec.move(center, read=max(n // 8, 1))
         if p_center <= 0 or np.any(p_ring <= 0):
             break   # no light to climb on: first light or an area scan has to come first
-        log_ring = np.log(p_ring)
-        harmonic = 2.0 * (ring * log_ring[:, None]).mean(axis=0)        # 2 r (x0 - c) / ρ²
-        drop = math.log(p_center) - log_ring.mean()                     # r² / ρ²
-        if drop > 0:
-            step = harmonic * radius / (2.0 * drop)
-        else:   # past the curvature (between peaks or noise-dominated): climb the gradient
-            step = harmonic / np.linalg.norm(harmonic) * radius if np.any(harmonic) else np.zeros(2)
+        step = _newton_step(np.vstack([x[:, :2] - center[:2], np.zeros(2)]),
+                            np.log(np.append(p_ring, p_center)), radius)
         length = float(np.linalg.norm(step))
         if length > max_step:
             step *= max_step / length
@@ -347,7 +347,7 @@ def gradient_search(bench: Bench, *, radius: float = 0.002, frequency: float = 1
     return rec.result(converged, center, final_power, iterations=iterations, steps_mm=np.array(steps))
 
 
-def angular_alignment(bench: Bench, *, span: float = 0.6, points: int = 5, axes=("rx", "ry"),
+def angular_alignment(bench: Bench, *, span: float = 0.6, points: int = 3, axes=("rx", "ry"),
                       recentre: dict | None = None) -> AlignmentResult:
     """Tilt about the pivot (the fibre tip), re-centring laterally at each angle.
 
@@ -372,7 +372,7 @@ def angular_alignment(bench: Bench, *, span: float = 0.6, points: int = 5, axes=
     for a in axes:
         if a not in index:
             raise ConfigError(f"tilt axes must be 'rx' or 'ry', got {a!r}")
-    opts = dict(tolerance=2e-5, max_iterations=6) | (recentre or {})
+    opts = dict(frequency=25.0, tolerance=2e-5, max_iterations=3) | (recentre or {})
     rec = _Record(bench, "angular_alignment")
     pose = bench.pose().copy()
     fits = {}
@@ -400,6 +400,24 @@ def angular_alignment(bench: Bench, *, span: float = 0.6, points: int = 5, axes=
     rec.move(pose)
     g = gradient_search(bench, **opts)
     return rec.result(g.found, g.final_pose, g.final_power, fits=fits)
+
+
+def _newton_step(dxy, log_p, radius) -> np.ndarray:
+    """Step to the peak of ``log p ≈ K + g·dx + h |dx|²`` fitted by least squares (mm)."""
+    A = np.column_stack([np.ones(len(log_p)), dxy, (dxy**2).sum(axis=1)])
+    (_, gx, gy, h), *_ = np.linalg.lstsq(A, log_p, rcond=None)
+    g = np.array([gx, gy])
+    if h < 0:
+        return -g / (2.0 * h)
+    norm = float(np.linalg.norm(g))   # past the curvature (between peaks, or noise): climb
+    return g / norm * radius if norm > 0 else np.zeros(2)
+
+
+def _with_lateral(pose, read_back) -> np.ndarray:
+    """``pose`` with its lateral coordinates (x, y) taken from a read-back pose."""
+    out = np.asarray(pose, dtype=float).copy()
+    out[:2] = read_back[:2]
+    return out
 
 
 def _gaussian_peak(xy, p, fallback) -> np.ndarray:
