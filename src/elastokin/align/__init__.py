@@ -14,10 +14,12 @@ Conventions and measured figures: ``docs/align.md``.
 from .bench import SimulatedBench, fibre_frames
 from .coupling import GaussianCoupling, axis_efficiency, to_db
 from .recipe import AlignReport, align, pivot_drift, report_json
+from .simulation import SimulatedAlignment, random_placement, simulate_alignment
 from .routines import AlignmentResult, Bench, angular_alignment, area_scan, gradient_search, spiral_search
 
 __all__ = [
     "GaussianCoupling", "axis_efficiency", "to_db", "SimulatedBench", "fibre_frames", "Bench",
     "AlignmentResult", "AlignReport", "spiral_search", "area_scan", "gradient_search",
-    "angular_alignment", "align", "pivot_drift", "report_json",
+    "angular_alignment", "align", "pivot_drift", "report_json", "SimulatedAlignment",
+    "simulate_alignment", "random_placement",
 ]

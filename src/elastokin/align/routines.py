@@ -118,6 +118,11 @@ class _Record:
         self.powers.append(np.array([p]))
         return p
 
+    def absorb(self, sub: "AlignmentResult") -> None:
+        """Take a nested routine's path and readings into this one's."""
+        self.path.append(sub.path)
+        self.powers.append(sub.powers)
+
     def result(self, found, final_pose, final_power, **detail) -> AlignmentResult:
         path = np.concatenate(self.path) if self.path else np.empty((0, 6))
         powers = np.concatenate(self.powers) if self.powers else np.empty(0)
@@ -191,11 +196,11 @@ def raster_path(center, width, height, line_spacing, speed, rate) -> np.ndarray:
 # Routines
 # -------------------------------------------------------------------------------------------
 def spiral_search(bench: Bench, *, threshold: float, pitch: float = 0.008, max_radius: float = 0.1,
-                  speed: float = 2.0, rate: float = 1000.0, turns_per_scan: int = 2) -> AlignmentResult:
+                  speed: float = 2.0, rate: float = 1000.0, turns_per_scan: int = 1) -> AlignmentResult:
     """First light: an Archimedean spiral in the lateral plane until the power crosses ``threshold``.
 
-    The spiral is streamed a few turns at a time; at the first reading over ``threshold`` the
-    search stops and moves to the best point seen.
+    The spiral is streamed ``turns_per_scan`` turns at a time; after the first reading over
+    ``threshold`` the search stops and moves to the best point seen.
 
     Parameters
     ----------
@@ -385,6 +390,7 @@ def angular_alignment(bench: Bench, *, span: float = 0.6, points: int = 3, axes=
             target[j] = angle
             rec.move(target)
             g = gradient_search(bench, **opts)
+            rec.absorb(g)
             best.append((g.final_pose, g.final_power))
         log_p = np.log([max(p, 1e-300) for _, p in best])
         c2, c1, _ = np.polyfit(angles - pose[j], log_p, 2)
@@ -399,6 +405,7 @@ def angular_alignment(bench: Bench, *, span: float = 0.6, points: int = 3, axes=
         fits[a] = dict(angles_deg=angles, log_power=log_p, optimum_deg=optimum)
     rec.move(pose)
     g = gradient_search(bench, **opts)
+    rec.absorb(g)
     return rec.result(g.found, g.final_pose, g.final_power, fits=fits)
 
 

@@ -1,0 +1,101 @@
+"""One simulated alignment end to end: machine, controller, bench, recipe.
+
+What ``elastokin align --sim`` runs, as a library call: a :class:`SimulatedPlatform` of the
+as-built platform, a :class:`Controller` of the platform the user believes in (a nominal
+or calibrated file) with its pivot at the fibre tip, a :class:`SimulatedBench` with the
+target at a seeded random (or given) placement, and :func:`align`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..platform import Platform
+from .bench import SimulatedBench, fibre_frames
+from .coupling import GaussianCoupling
+from .recipe import AlignReport, align
+
+__all__ = ["SimulatedAlignment", "simulate_alignment", "random_placement", "PLACEMENT_RANGE",
+           "NOMINAL_GAP"]
+
+#: Half-ranges of a random target placement: lateral x, y (mm), gap (mm), tilt rx, ry (deg).
+PLACEMENT_RANGE = (0.050, 0.050, 0.020, 0.5, 0.5)
+#: Gap between fibre tip and facet at the aligned pose, mm (the working distance).
+NOMINAL_GAP = 0.025
+#: Slider limits of the simulated machine: PILine-class piezo sliders at the issue's 5 mm/s.
+SLIDER_VELOCITY = 5.0          # mm/s
+SLIDER_ACCELERATION = 1000.0   # mm/s²
+
+
+@dataclass(frozen=True)
+class SimulatedAlignment:
+    """A finished simulated alignment: the recipe's report and the bench (for the truth)."""
+
+    report: AlignReport
+    bench: SimulatedBench
+    offset: np.ndarray
+
+
+def random_placement(seed) -> np.ndarray:
+    """A target placement relative to the aligned pose, uniform in :data:`PLACEMENT_RANGE`.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+        ``(x, y, z, rx, ry, rz)``, mm and degrees; ``z`` adds to :data:`NOMINAL_GAP`.
+    """
+    rng = np.random.default_rng(seed)
+    x, y, z, rx, ry = PLACEMENT_RANGE
+    return np.array([rng.uniform(-x, x), rng.uniform(-y, y), rng.uniform(-z, z),
+                     rng.uniform(-rx, rx), rng.uniform(-ry, ry), 0.0])
+
+
+def simulate_alignment(platform: Platform, *, as_built: Platform | None = None, model: str = "nonlinear",
+                       offset=None, seed=0, coupling: GaussianCoupling | None = None,
+                       power_noise: float = 1e-3, gap: float = NOMINAL_GAP,
+                       fibre=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0), **recipe) -> SimulatedAlignment:
+    """Align a fibre to a waveguide on a simulated compliant platform.
+
+    Parameters
+    ----------
+    platform : Platform
+        What the controller believes (nominal or calibrated).
+    as_built : Platform, optional
+        The simulated machine as it really is (default: ``platform`` — a perfect calibration).
+    model : {"nonlinear", "linear", "rigid"}
+        The controller's kinematic model.
+    offset : array_like, shape (6,), optional
+        Target placement relative to the aligned pose (mm, deg; ``z`` adds to ``gap``);
+        default :func:`random_placement` of ``seed``.
+    seed : int
+        Seeds the placement and the power-meter noise.
+    coupling : GaussianCoupling, optional
+        Default: SMF-28 (10.4 µm) on a 3 µm edge coupler at 1550 nm.
+    power_noise : float
+        Relative noise of a power reading.
+    gap : float
+        Working distance at the aligned pose, mm.
+    fibre : array_like, shape (6,)
+        The fibre tip's frame on the platform (z along the fibre), mm and degrees.
+    **recipe
+        Keyword arguments of :func:`align`.
+    """
+    from ..device import Controller, SimulatedPlatform
+
+    offset = random_placement(seed) if offset is None else np.asarray(offset, dtype=float)
+    if offset.shape != (6,) or not np.isfinite(offset).all():
+        raise ConfigError(f"offset must be 6 finite numbers (mm, deg), got {offset!r}")
+    if gap + offset[2] <= 0:
+        raise ConfigError(f"the target placement puts the facet {1e3 * (gap + offset[2]):.3g} µm from the "
+                          "fibre tip: the gap must stay positive")
+    axes = SimulatedPlatform(as_built or platform, actuator_velocity=SLIDER_VELOCITY,
+                             actuator_acceleration=SLIDER_ACCELERATION)
+    controller = Controller(platform, axes, model=model, frames=fibre_frames(fibre),
+                            velocity=SLIDER_VELOCITY, acceleration=500.0)
+    target = offset + np.array([0.0, 0.0, gap, 0.0, 0.0, 0.0])
+    bench = SimulatedBench(controller, coupling or GaussianCoupling(), target_pose=target,
+                           power_noise=power_noise, seed=seed)
+    return SimulatedAlignment(report=align(bench, **recipe), bench=bench, offset=offset)
