@@ -13,12 +13,10 @@ Units: poses mm and degrees; power W; time s (the simulated machine's clock).
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
-
 import numpy as np
 
 from ..errors import ConfigError, LimitError
-from ..motion import Frames, Transform, check
+from ..motion import Frames, Transform
 from .coupling import GaussianCoupling
 
 __all__ = ["SimulatedBench", "fibre_frames"]
@@ -117,15 +115,7 @@ class SimulatedBench:
         c = self.device
         if np.abs(path[0] - self.pose()).max() > 1e-9:
             self.move_to(path[0])                       # approach point to point, then stream
-        poses = path
-        times = np.arange(len(poses)) / rate
-        res = check(c.platform, poses, model=c.model, frames=c.frames, times=times,
-                    actuator_velocity=self.axes.max_velocity, allowable=c.allowable,
-                    safety_factor=c.safety_factor)
-        res.raise_if_violated("scan point")
-        q = np.asarray(res.poses, dtype=float)
-        q[0] = c._setpoint_pose()      # the same pose, to the controller's start tolerance
-        c.follow(SimpleNamespace(times=times, actuators=res.actuators, platform_poses=q))
+        c.stream(path, rate)
         powers = np.empty(len(path))
         positions = np.empty((len(path), 6))
         dt = 1.0 / rate
@@ -183,7 +173,7 @@ class SimulatedBench:
 
     def _read_back(self) -> np.ndarray:
         """The commanded-frame pose the controller computes from its encoders, mm and deg."""
-        q = self.device._platform_pose()
+        q = self.device.encoder_pose()
         R_H_P = _rotation(q[3:])
         R = self._R_W_H @ R_H_P @ self._R_P_F
         p = self._p_W_H + self._R_W_H @ (q[:3] + R_H_P @ self._p_P_F)

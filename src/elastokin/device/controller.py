@@ -17,6 +17,7 @@ never moves the platform.
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -191,6 +192,36 @@ class Controller:
                     allowable=self.allowable, safety_factor=self.safety_factor)
         res.raise_if_violated("trajectory sample")
         self._start(times, res.actuators, q)
+
+    def stream(self, poses, rate: float) -> None:
+        """Stream user poses (current frames) as setpoints at ``rate`` Hz, after checking them.
+
+        Parameters
+        ----------
+        poses : array_like, shape (n, 6)
+            mm and degrees; the first must be the current setpoint (to 1e-6 mm / deg) — a scan
+            approaches its start with :meth:`move` first.
+        rate : float
+            Setpoints per second, Hz.
+
+        Raises
+        ------
+        ConfigError, LimitError, UnreachablePoseError
+            As :meth:`follow`; nothing moves.
+        """
+        poses = np.asarray(poses, dtype=float)
+        if poses.ndim != 2 or poses.shape[1] != 6 or len(poses) == 0 or not np.isfinite(poses).all():
+            raise ConfigError(f"streamed poses must be finite and shaped (n, 6), got shape {poses.shape}")
+        rate = _positive(rate, "rate (Hz)")
+        q = np.array(self.frames.to_platform(poses), dtype=float)
+        if np.abs(q[0] - self._setpoint_pose()).max() <= 1e-6:
+            q[0] = self._setpoint_pose()    # the same pose, without the round trip through the frames
+        self.follow(SimpleNamespace(times=np.arange(len(q)) / rate, platform_poses=q))
+
+    def encoder_pose(self) -> np.ndarray:
+        """The platform pose from the encoder readings (forward kinematics), shape (6,): P from
+        home (mm) and rotations about P (deg), no frames — what :meth:`position` converts."""
+        return self._platform_pose().copy()
 
     def _start(self, times, s, q) -> None:
         """Begin streaming checked setpoints ``s`` (n, 6) mm for platform poses ``q`` at ``times`` s."""
