@@ -13,6 +13,7 @@ then z, about P); actuator inputs ``s1..s6`` in mm from home.
 
 from __future__ import annotations
 
+import enum
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
@@ -21,13 +22,68 @@ import numpy as np
 from ..errors import ConfigError, ConvergenceError, LimitError, UnreachablePoseError
 from ..platform import Platform
 
-#: Per-pose status codes, and the exception each maps to in ``inverse``/``forward``.
+
+class Status(enum.StrEnum):
+    """Outcome of one pose of a solve, shared by every model and the FEA adapter.
+
+    A ``StrEnum``: each member equals its string value (``Status.OK == "ok"``), so status
+    arrays compare with plain strings as well as with members.
+    """
+
+    OK = "ok"
+    #: A leg cannot assemble: the pose (or input set) is beyond the geometric workspace.
+    UNREACHABLE = "unreachable"
+    #: Solved, but an input is outside a slider's stroke.
+    STROKE = "stroke"
+    #: The iterative solve (or the FEA solver) did not reach its tolerance.
+    NOT_CONVERGED = "not-converged"
+    #: A Jacobian is singular: at or near a singular configuration.
+    SINGULAR = "singular"
+
+    @property
+    def solved(self) -> bool:
+        """The model found a solution (``ok``, or ``stroke``: solved but outside the stroke)."""
+        return self in (Status.OK, Status.STROKE)
+
+    @property
+    def error(self) -> type | None:
+        """The exception ``inverse`` / ``forward`` raise for this status (None for ``ok``)."""
+        return STATUS_ERRORS.get(self)
+
+
+#: The exception each failed status maps to in ``inverse`` / ``forward``.
 STATUS_ERRORS = {
-    "unreachable": UnreachablePoseError,
-    "stroke": LimitError,
-    "not-converged": ConvergenceError,
-    "singular": ConvergenceError,
+    Status.UNREACHABLE: UnreachablePoseError,
+    Status.STROKE: LimitError,
+    Status.NOT_CONVERGED: ConvergenceError,
+    Status.SINGULAR: ConvergenceError,
 }
+#: Statuses of a pose the model found no solution for (its values are not usable at all).
+UNSOLVED = frozenset({Status.UNREACHABLE, Status.NOT_CONVERGED, Status.SINGULAR})
+
+
+def status_array(n: int, status: Status = Status.OK) -> np.ndarray:
+    """A status array of ``n`` poses, all ``status`` (object dtype, members kept as members)."""
+    out = np.empty(n, dtype=object)
+    out[:] = status  # np.full would store the plain string
+    return out
+
+
+def status_mask(status, members) -> np.ndarray:
+    """Boolean mask of the entries of a status array that are in ``members``.
+
+    Parameters
+    ----------
+    status : ndarray of Status (or their strings), shape (...)
+    members : collection of Status
+
+    Returns
+    -------
+    ndarray of bool, shape (...)
+    """
+    status = np.asarray(status, dtype=object)
+    flat = status.reshape(-1)
+    return np.fromiter((s in members for s in flat), dtype=bool, count=flat.size).reshape(status.shape)
 
 
 @dataclass(frozen=True)
@@ -40,10 +96,11 @@ class _Result:
         mm and degrees.
     actuators : ndarray, shape (..., 6)
         mm.
-    status : ndarray of str, shape (...)
-        ``"ok"``, ``"unreachable"``, ``"stroke"``, ``"not-converged"`` or ``"singular"``.
+    status : ndarray of Status, shape (...)
+        :class:`Status` per pose (each equal to its string: ``"ok"``, ``"unreachable"``,
+        ``"stroke"``, ``"not-converged"`` or ``"singular"``).
     reason : ndarray of str, shape (...)
-        One human sentence per pose, empty when ``status == "ok"``.
+        One human sentence per pose, empty when ``status == Status.OK``.
     converged : ndarray of bool, shape (...)
         The numerical solve reached its tolerance (closed forms: always True
         where a solution exists).
@@ -66,19 +123,24 @@ class _Result:
     @property
     def ok(self) -> np.ndarray:
         """Boolean mask of poses solved within limits, shape (...)."""
-        return self.status == "ok"
+        return self.status == Status.OK
+
+    @property
+    def solved(self) -> np.ndarray:
+        """Boolean mask of poses the model found a solution for (``ok`` or ``stroke``), shape (...)."""
+        return ~status_mask(self.status, UNSOLVED)
 
     def raise_for_status(self, what: str) -> None:
         """Raise the error of the first failed pose, naming it (``what`` is 'pose' or 'actuators')."""
         flat = self.status.reshape(-1)
-        bad = np.flatnonzero(flat != "ok")
+        bad = np.flatnonzero(flat != Status.OK)
         if bad.size == 0:
             return
         k = int(bad[0])
         values = (self.poses if what == "pose" else self.actuators).reshape(-1, 6)[k]
         text = ", ".join(f"{v:.6g}" for v in values)
         more = f" ({bad.size} of {flat.size} failed)" if bad.size > 1 else ""
-        raise STATUS_ERRORS[flat[k]](f"{what} #{k} ({text}): {self.reason.reshape(-1)[k]}{more}")
+        raise Status(flat[k]).error(f"{what} #{k} ({text}): {self.reason.reshape(-1)[k]}{more}")
 
 
 class IKResult(_Result):
@@ -185,7 +247,7 @@ def closed_form_result(poses, actuators, status=None, reason=None, extras=None) 
     """Result fields for a closed-form solve (no iterations, zero residual where solved)."""
     n = poses.shape[0]
     if status is None:
-        status = np.full(n, "ok", dtype=object)
+        status = status_array(n)
     if reason is None:
         reason = np.full(n, "", dtype=object)
     return dict(
@@ -193,7 +255,7 @@ def closed_form_result(poses, actuators, status=None, reason=None, extras=None) 
         actuators=actuators,
         status=status,
         reason=reason,
-        converged=status == "ok",
+        converged=status == Status.OK,
         iterations=np.zeros(n, dtype=int),
         residual=np.zeros(n),
         extras=extras or {},
@@ -213,7 +275,7 @@ def _mark_stroke(out: dict, flat_actuators, strokes) -> dict:
     lo, hi = strokes[:, 0], strokes[:, 1]
     below = flat_actuators < lo
     above = flat_actuators > hi
-    hit = (below | above).any(axis=1) & (out["status"] == "ok")
+    hit = (below | above).any(axis=1) & (out["status"] == Status.OK)
     if not hit.any():
         return out
     status, reason = out["status"].copy(), out["reason"].copy()
@@ -221,7 +283,7 @@ def _mark_stroke(out: dict, flat_actuators, strokes) -> dict:
         leg = int(np.flatnonzero(below[k] | above[k])[0])
         s = flat_actuators[k, leg]
         bound = lo[leg] if below[k, leg] else hi[leg]
-        status[k] = "stroke"
+        status[k] = Status.STROKE
         reason[k] = (
             f"slider {leg + 1} would travel to {s:.6g} mm, beyond its stroke limit {bound:g} mm "
             f"by {abs(s - bound):.3g} mm"

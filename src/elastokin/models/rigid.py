@@ -20,7 +20,7 @@ from numba import njit
 from ..platform import Platform
 from ..transforms import euler_rate_matrix, rotation_matrix
 from ._kernels import lu_factor, lu_solve, rotation_from_angles
-from .base import KinematicModel, _as_batch, closed_form_result
+from .base import KinematicModel, Status, _as_batch, closed_form_result, status_array
 
 #: The Jacobian is called singular when its smallest LU pivot, relative to its largest entry,
 #: falls below this (a cheap reciprocal-condition estimate).
@@ -100,11 +100,11 @@ class RigidModel(KinematicModel):
         _inverse_kernel(poses, *self._geometry, self._branch, s, disc)
         reachable = disc >= 0.0
         n = poses.shape[0]
-        status = np.full(n, "ok", dtype=object)
+        status = status_array(n)
         reason = np.full(n, "", dtype=object)
         for k in np.flatnonzero(~reachable.all(axis=1)):
             leg = int(np.flatnonzero(~reachable[k])[0])
-            status[k] = "unreachable"
+            status[k] = Status.UNREACHABLE
             reason[k] = (
                 f"leg {leg + 1} is too short to reach its platform joint from its rail "
                 f"(short by {math.sqrt(-disc[k, leg]):.4g} mm in the rail's normal plane)"
@@ -120,7 +120,7 @@ class RigidModel(KinematicModel):
         residual = np.empty(n)
         _forward_kernel(actuators, *self._geometry, self._start, self.tolerance, self.max_iterations,
                         SINGULAR_PIVOT, q, code, iterations, residual)
-        status = np.array(["ok", "not-converged", "singular"], dtype=object)[code]
+        status = np.array([Status.OK, Status.NOT_CONVERGED, Status.SINGULAR], dtype=object)[code]
         reason = np.full(n, "", dtype=object)
         for k in np.flatnonzero(code):
             reason[k] = (
