@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ElastokinError
 from . import check, fea, kinematics, reproduce, stiffness, table2, trajectory, workspace
 

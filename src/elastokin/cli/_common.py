@@ -13,19 +13,13 @@ from pathlib import Path
 import numpy as np
 
 from .._json import json_default
+from ..conventions import QUANTITIES
 from ..errors import ConfigError
+from ..models import MODELS
 from ..platform import DEFAULT_PLATFORM, load_platform
 
-POSE_COLUMNS = ("x", "y", "z", "rx", "ry", "rz")
-ACTUATOR_COLUMNS = ("s1", "s2", "s3", "s4", "s5", "s6")
-POSE_UNITS = ("mm", "mm", "mm", "deg", "deg", "deg")
-#: Units of the model outputs in ``extras`` (``--json``).
-EXTRA_UNITS = {
-    "flexure_stress": "MPa, max von Mises per leg (lower, upper flexure)",
-    "rail_force": "N, force of each chain on its slider along the rail",
-    "platform_wrench": "N and N*mm, net wrench on the platform at P, base frame",
-    "substeps": "continuation sub-steps used (1 = plain Newton)",
-}
+#: Units of the model outputs in ``extras`` (``--json``): "unit, meaning".
+EXTRA_UNITS = {name: f"{unit}, {meaning}" if unit else meaning for name, (unit, meaning) in QUANTITIES.items()}
 
 
 def formatter():
@@ -42,8 +36,6 @@ def add_platform_arg(parser):
 
 
 def add_model_args(parser, default="linear"):
-    from .. import MODELS
-
     parser.add_argument(
         "--model", default=default, choices=sorted(MODELS), help=f"kinematic model (default: {default})"
     )
@@ -70,8 +62,6 @@ def load_platform_arg(args):
 
 def build_model(args, platform):
     """The model named by ``--model`` with the options it accepts from the command line."""
-    from .. import MODELS
-
     cls = MODELS[args.model]
     accepted = inspect.signature(cls).parameters
     options = {

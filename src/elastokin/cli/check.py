@@ -11,6 +11,7 @@ from ..errors import ConfigError, LimitError
 from ..motion import Frames, Transform, check
 from ..motion._model import default_model_name
 from ..motion.limits import CONSTRAINTS, DEFAULT_SAFETY_FACTOR, UNITS
+from ..conventions import POSE_AXES
 from . import _common as c
 
 EPILOG = """\
@@ -85,7 +86,7 @@ def run(args) -> int:
     if args.pose is not None:
         poses = np.array(args.pose, dtype=float)
     else:
-        poses = c.read_csv(args.poses, c.POSE_COLUMNS)
+        poses = c.read_csv(args.poses, POSE_AXES)
         if args.actuator_velocity is not None:
             times = c.read_csv(args.poses, ("t",))[:, 0]
     if args.actuator_velocity is not None and times is None:

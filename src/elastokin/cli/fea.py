@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..conventions import POSE_UNITS, actuator_labels, pose_labels
 from . import _common as c
 
 EPILOG = """\
@@ -44,7 +45,7 @@ def _common_args(p):
 
 
 def run_ik(args) -> int:
-    from .. import fea
+    from .. import fea  # the subpackage, imported when used
 
     platform = c.load_platform_arg(args)
     res = fea.inverse(platform, np.array(args.pose), solver=args.solver, nlgeom=not args.linear, keep=args.keep)
@@ -52,7 +53,7 @@ def run_ik(args) -> int:
 
 
 def run_fk(args) -> int:
-    from .. import fea
+    from .. import fea  # the subpackage, imported when used
 
     platform = c.load_platform_arg(args)
     res = fea.forward(platform, np.array(args.actuators), solver=args.solver, nlgeom=not args.linear,
@@ -67,7 +68,7 @@ def _report(args, platform, res, analysis) -> int:
             "analysis": analysis,
             "platform": platform.name,
             "solver_version": res.solver_version,
-            "units": {"pose": list(c.POSE_UNITS), "actuators": "mm", "rail_forces": "N", "max_von_mises": "MPa"},
+            "units": {"pose": list(POSE_UNITS), "actuators": "mm", "rail_forces": "N", "max_von_mises": "MPa"},
             "pose": [c.json_number(v) for v in res.poses],
             "actuators": [c.json_number(v) for v in res.actuators],
             "rail_forces": res.rail_forces.tolist(),
@@ -84,7 +85,7 @@ def _report(args, platform, res, analysis) -> int:
         return 0
     print(f"FEA {analysis} kinematics · {res.model} ({res.solver_version}) · platform {platform.name} · "
           f"{res.wall_time:.1f} s")
-    headers = [f"{n} [{u}]" for n, u in zip(c.POSE_COLUMNS, c.POSE_UNITS)] + [f"{n} [mm]" for n in c.ACTUATOR_COLUMNS]
+    headers = pose_labels() + actuator_labels()
     print(c.table([list(res.poses) + list(res.actuators)], headers))
     print("actuator (rail-direction) forces [N]: " + "  ".join(f"{v:.6f}" for v in res.actuator_forces))
     if analysis == "forward":

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..conventions import ACTUATORS, POSE_AXES, POSE_UNITS, actuator_labels, pose_labels
 from . import _common as c
 
 EPILOG = """\
@@ -51,7 +52,7 @@ def _common_args(p):
 
 
 def run_ik(args) -> int:
-    poses = np.array([args.pose]) if args.pose is not None else c.read_csv(args.poses, c.POSE_COLUMNS)
+    poses = np.array([args.pose]) if args.pose is not None else c.read_csv(args.poses, POSE_AXES)
     return _run(args, poses, inverse=True, single=args.pose is not None)
 
 
@@ -59,7 +60,7 @@ def run_fk(args) -> int:
     if args.actuators is not None:
         actuators, single = np.array([args.actuators]), True
     else:
-        actuators, single = c.read_csv(args.actuator_file, c.ACTUATOR_COLUMNS), False
+        actuators, single = c.read_csv(args.actuator_file, ACTUATORS), False
     return _run(args, actuators, inverse=False, single=single)
 
 
@@ -69,17 +70,17 @@ def _run(args, values, inverse, single) -> int:
     solve = model.solve_inverse if inverse else model.solve_forward
     res = solve(values, check_limits=args.check_limits)
     if args.output:
-        c.write_csv(args.output, c.POSE_COLUMNS + c.ACTUATOR_COLUMNS,
+        c.write_csv(args.output, POSE_AXES + ACTUATORS,
                     np.hstack([res.poses, res.actuators]), extra={"status": list(res.status)})
     if args.json:
         records = [_record(res, k) for k in range(len(values))]
-        units = {"pose": list(c.POSE_UNITS), "actuators": "mm", "residual": "mm"}
+        units = {"pose": list(POSE_UNITS), "actuators": "mm", "residual": "mm"}
         units.update({k: u for k, u in c.EXTRA_UNITS.items() if k in res.extras})
         head = {"model": model.name, "platform": platform.name, "units": units}
         c.print_json({**head, **records[0]} if single else {**head, "results": records})
     elif not args.output or single:
         print(f"{'inverse' if inverse else 'forward'} kinematics · model {model.name} · platform {platform.name}")
-        headers = [f"{n} [{u}]" for n, u in zip(c.POSE_COLUMNS, c.POSE_UNITS)] + [f"{n} [mm]" for n in c.ACTUATOR_COLUMNS]
+        headers = pose_labels() + actuator_labels()
         rows = [list(res.poses[k]) + list(res.actuators[k]) for k in range(len(values))]
         print(c.table(rows, headers))
     what = "pose" if inverse else "actuators"

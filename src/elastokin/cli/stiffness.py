@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..conventions import POSE_AXES as LABELS
 from ..models.linear import LinearModel
 from . import _common as c
-
-LABELS = ("x", "y", "z", "rx", "ry", "rz")
 
 
 def register(sub):

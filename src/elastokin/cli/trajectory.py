@@ -12,6 +12,7 @@ import numpy as np
 
 from ..motion import MotionLimits, arc, line, plan, raster, spiral, waypoints
 from ..motion.trajectory import CSV_HEADER, DEFAULT_RATE
+from ..conventions import POSE_AXES
 from . import _common as c
 from .check import add_frames_args, add_limit_args, add_motion_model_args, frames_from_args
 
@@ -73,7 +74,7 @@ def register(sub):
     src.add_argument("--pose", nargs=6, type=float, action="append", metavar=POSE6,
                      help="a waypoint (mm, deg); repeat, at least twice")
     src.add_argument("--file", metavar="FILE.csv", help="waypoints with header x,y,z,rx,ry,rz")
-    s.set_defaults(build=lambda a, ref: waypoints(np.array(a.pose) if a.pose else c.read_csv(a.file, c.POSE_COLUMNS)))
+    s.set_defaults(build=lambda a, ref: waypoints(np.array(a.pose) if a.pose else c.read_csv(a.file, POSE_AXES)))
 
 
 def _shape(shapes, name, help_text):

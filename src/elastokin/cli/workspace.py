@@ -6,8 +6,9 @@ import time
 
 import numpy as np
 
+from ..conventions import AXIS_UNITS, POSE_AXES
 from ..errors import ConfigError
-from ..motion.workspace import AXES, AXIS_UNITS, max_travel, workspace
+from ..motion.workspace import max_travel, workspace
 from . import _common as c
 from .check import add_frames_args, add_limit_args, add_motion_model_args, frames_from_args
 
@@ -69,8 +70,8 @@ def _grid(args):
         raise ConfigError(f"give --grid exactly twice (two varied coordinates), got {len(grids)}")
     axes, ranges, shape = [], [], []
     for name, lo, hi, n in grids:
-        if name not in AXES:
-            raise ConfigError(f"--grid axis {name!r} is not one of {', '.join(AXES)}")
+        if name not in POSE_AXES:
+            raise ConfigError(f"--grid axis {name!r} is not one of {', '.join(POSE_AXES)}")
         try:
             ranges.append((float(lo), float(hi)))
             shape.append(int(n))
@@ -93,7 +94,7 @@ def run_slice(args) -> int:
     if args.output:
         names = [n for n in ws.check.checked if n != "solvable"]
         rows = np.hstack([ws.poses.reshape(-1, 6)] + [ws.check.margins[n].reshape(-1, 1) for n in names])
-        header = list(c.POSE_COLUMNS) + [f"{n}_margin" for n in names]
+        header = list(POSE_AXES) + [f"{n}_margin" for n in names]
         c.write_csv(args.output, header, rows, extra={
             "reachable": [int(v) for v in ws.feasible.reshape(-1)],
             "limiting": list(ws.limiting.reshape(-1)),
@@ -123,10 +124,10 @@ def _directions(args) -> np.ndarray:
     for spec in args.axis or []:
         sign = -1.0 if spec.startswith("-") else 1.0
         name = spec.lstrip("+-")
-        if name not in AXES:
-            raise ConfigError(f"--axis {spec!r}: expected one of {', '.join(AXES)}, optionally with a sign")
+        if name not in POSE_AXES:
+            raise ConfigError(f"--axis {spec!r}: expected one of {', '.join(POSE_AXES)}, optionally with a sign")
         d = [0.0] * 6
-        d[AXES.index(name)] = sign
+        d[POSE_AXES.index(name)] = sign
         dirs.append(d)
     if not dirs:
         raise ConfigError("give at least one --direction or --axis")

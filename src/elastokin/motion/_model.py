@@ -3,21 +3,17 @@
 from __future__ import annotations
 
 from ..errors import ConfigError
-from ..models.base import KinematicModel
+from ..models import MODELS, KinematicModel
 from ..platform import Platform
 
 
 def default_model_name() -> str:
-    """``"nonlinear"`` when that model is available in ``elastokin.MODELS``, else ``"linear"``."""
-    from .. import MODELS
-
+    """``"nonlinear"`` when that model is in the registry (``elastokin.models.MODELS``), else ``"linear"``."""
     return "nonlinear" if "nonlinear" in MODELS else "linear"
 
 
 def resolve_model(platform: Platform, model) -> KinematicModel:
     """A model instance for ``platform``: an instance (checked), a name in MODELS, or None (default)."""
-    from .. import MODELS
-
     if not isinstance(platform, Platform):
         raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")
     if model is None:

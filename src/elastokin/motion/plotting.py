@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..conventions import ACTUATORS, ACTUATOR_UNIT, AXIS_UNITS, POSE_AXES, TIME, TIME_UNIT
 from ..errors import ConfigError
 
 #: Colour of each limiting constraint in workspace plots ("" = reachable).
@@ -34,16 +35,14 @@ def plot_trajectory(traj, path, title=None) -> None:
     plt = _pyplot()
     fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     t = traj.times
-    for j, name in enumerate(("x", "y", "z")):
-        axs[0].plot(t, traj.poses[:, j], label=name)
-    for j, name in enumerate(("rx", "ry", "rz")):
-        axs[1].plot(t, traj.poses[:, 3 + j], label=name)
-    for j in range(6):
-        axs[2].plot(t, traj.actuators[:, j], label=f"s{j + 1}")
-    axs[0].set_ylabel("translation [mm]")
-    axs[1].set_ylabel("rotation [deg]")
-    axs[2].set_ylabel("slider [mm]")
-    axs[2].set_xlabel("t [s]")
+    for j, name in enumerate(POSE_AXES):
+        axs[j // 3].plot(t, traj.poses[:, j], label=name)
+    for j, name in enumerate(ACTUATORS):
+        axs[2].plot(t, traj.actuators[:, j], label=name)
+    axs[0].set_ylabel(f"translation [{AXIS_UNITS['x']}]")
+    axs[1].set_ylabel(f"rotation [{AXIS_UNITS['rx']}]")
+    axs[2].set_ylabel(f"slider [{ACTUATOR_UNIT}]")
+    axs[2].set_xlabel(f"{TIME} [{TIME_UNIT}]")
     for ax in axs:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize="small", ncol=6)
@@ -68,15 +67,13 @@ def plot_workspace(ws, path, title=None) -> None:
     ax.pcolormesh(v1, v2, codes.T, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5, shading="nearest")
     if ws.feasible.any() and not ws.feasible.all():
         ax.contour(v1, v2, ws.feasible.T.astype(float), levels=[0.5], colors="k", linewidths=0.8)
-    from .workspace import AXIS_UNITS
-
     ax.set_xlabel(f"{ws.axes[0]} [{AXIS_UNITS[ws.axes[0]]}]")
     ax.set_ylabel(f"{ws.axes[1]} [{AXIS_UNITS[ws.axes[1]]}]")
     ax.set_aspect("equal" if AXIS_UNITS[ws.axes[0]] == AXIS_UNITS[ws.axes[1]] else "auto")
     present = [n for n in names if (codes == names.index(n)).any()]
     ax.legend(handles=[Patch(color=CONSTRAINT_COLOURS[n], label=_LABELS[n]) for n in present],
               loc="upper right", fontsize="small")
-    held = ", ".join(f"{a}={v:g}" for a, v in zip(("x", "y", "z", "rx", "ry", "rz"), ws.at) if a not in ws.axes)
+    held = ", ".join(f"{a}={v:g}" for a, v in zip(POSE_AXES, ws.at) if a not in ws.axes)
     ax.set_title(title or f"reachable set · model {ws.check.model} · {held}", fontsize="medium")
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -15,6 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ..conventions import AXIS_UNITS, POSE_AXES, axis_index
 from ..errors import ConfigError
 from ..platform import Platform
 from ._model import resolve_model
@@ -23,14 +24,8 @@ from .limits import DEFAULT_SAFETY_FACTOR, CheckResult, check
 
 __all__ = ["Workspace", "Travel", "workspace", "max_travel", "AXES", "AXIS_UNITS"]
 
-AXES = ("x", "y", "z", "rx", "ry", "rz")
-AXIS_UNITS = {"x": "mm", "y": "mm", "z": "mm", "rx": "deg", "ry": "deg", "rz": "deg"}
-
-
-def _axis_index(name) -> int:
-    if name not in AXES:
-        raise ConfigError(f"unknown axis {name!r}; use one of {', '.join(AXES)}")
-    return AXES.index(name)
+#: Pose coordinate names and units (from :mod:`elastokin.conventions`).
+AXES = POSE_AXES
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -134,7 +129,7 @@ def workspace(
     """
     if len(axes) != 2 or axes[0] == axes[1]:
         raise ConfigError(f"axes must be two different pose coordinates, got {axes!r}")
-    idx = [_axis_index(a) for a in axes]
+    idx = [axis_index(a) for a in axes]
     try:
         (a0, a1), (b0, b1) = ranges
         n1, n2 = (int(v) for v in shape)
