@@ -31,11 +31,12 @@ from functools import cached_property
 import numpy as np
 
 from ..errors import ConfigError, LimitError
+from ..models.base import UNSOLVED, status_mask
 from ..platform import Platform
 from ._model import resolve_model
 from .frames import Frames
 
-__all__ = ["CONSTRAINTS", "UNITS", "Violation", "CheckResult", "check", "flexure_allowables"]
+__all__ = ["CONSTRAINTS", "UNITS", "MotionLimits", "Violation", "CheckResult", "check", "flexure_allowables"]
 
 #: Constraints in the order they are reported.
 CONSTRAINTS = ("solvable", "stroke", "actuator_velocity", "stress")
@@ -47,6 +48,36 @@ STRESS_KEY = "flexure_stress"
 DEFAULT_SAFETY_FACTOR = 1.5
 _ALLOWABLES = {"yield": "yield_strength", "fatigue": "fatigue_strength"}
 _FLEXURE_END = ("lower", "upper")
+
+
+@dataclass(frozen=True)
+class MotionLimits:
+    """Per-axis and per-slider limits of a trajectory.
+
+    Parameters
+    ----------
+    velocity : float or array_like, shape (6,)
+        ``|dq_i/dt|`` bound per user axis: mm/s for x, y, z and deg/s for rx, ry, rz
+        (a scalar applies to all six).  ``inf`` leaves an axis unlimited.
+    acceleration : float or array_like, shape (6,)
+        ``|d²q_i/dt²|`` bound per axis: mm/s² and deg/s².
+    actuator_velocity : float or array_like, shape (6,), or None
+        ``|ds_j/dt|`` bound per slider, mm/s; None: not limited.
+    """
+
+    velocity: tuple = (5.0, 5.0, 5.0, 5.0, 5.0, 5.0)
+    acceleration: tuple = (50.0, 50.0, 50.0, 50.0, 50.0, 50.0)
+    actuator_velocity: tuple | None = None
+
+    def __post_init__(self):
+        for name in ("velocity", "acceleration", "actuator_velocity"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            a = np.broadcast_to(np.asarray(value, dtype=float), (6,)) if np.ndim(value) == 0 else np.asarray(value, dtype=float)
+            if a.shape != (6,) or not np.all(a > 0) or np.isnan(a).any():
+                raise ConfigError(f"MotionLimits.{name} must be a positive number or 6 positive numbers, got {value!r}")
+            object.__setattr__(self, name, tuple(float(v) for v in a))
 
 
 @dataclass(frozen=True)
@@ -101,8 +132,10 @@ class CheckResult:
         Platform poses checked (P from home, mm; degrees about P).
     actuators : ndarray, shape (..., 6)
         Slider travel from the model, mm (NaN where unsolved).
-    status, reason : ndarray of str, shape (...)
-        The model's per-pose status and reason (stroke not marked: see ``margins``).
+    status : ndarray of Status, shape (...)
+        The model's per-pose :class:`~elastokin.models.Status` (stroke not marked: see ``margins``).
+    reason : ndarray of str, shape (...)
+        The model's reason where the status is not ``ok``.
     margins : dict of str -> ndarray, shape (...)
         Signed distance to each evaluated limit, in :data:`UNITS`; NaN where not evaluated.
     values, limits : dict of str -> ndarray, shape (...)
@@ -154,7 +187,7 @@ class CheckResult:
         out = {}
         for name in self.checked:
             if name == "solvable":
-                out[name] = np.isin(self.status, ("unreachable", "not-converged", "singular"))
+                out[name] = status_mask(self.status, UNSOLVED)
             else:
                 out[name] = self.margins[name] < 0.0
         return out
@@ -383,7 +416,7 @@ def check(
 
     res = mdl.solve_inverse(flat, check_limits=False)
     s = np.asarray(res.actuators, dtype=float)
-    solved = ~np.isin(res.status, ("unreachable", "not-converged", "singular"))
+    solved = res.solved
     s = np.where(solved[:, None], s, np.nan)
 
     margins, values, limits, critical, scales = {}, {}, {}, {}, {}

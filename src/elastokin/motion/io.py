@@ -1,0 +1,60 @@
+"""Trajectory files: the setpoints CSV ``t,x,y,z,rx,ry,rz,s1..s6`` (s, mm, deg, mm).
+
+Numbers are written as their shortest round-trip ``repr``, so a file reads back exactly.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path as FilePath
+
+import numpy as np
+
+from ..conventions import TRAJECTORY_HEADER
+from ..errors import ConfigError
+
+__all__ = ["CSV_HEADER", "TrajectoryTable", "write_trajectory_csv", "read_trajectory_csv"]
+
+#: CSV columns: s, mm, mm, mm, deg, deg, deg, mm × 6 (:data:`elastokin.conventions.TRAJECTORY_HEADER`).
+CSV_HEADER = TRAJECTORY_HEADER
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class TrajectoryTable:
+    """What a trajectory CSV holds: ``times (n,)`` s, ``poses (n, 6)`` mm/deg, ``actuators (n, 6)`` mm."""
+
+    times: np.ndarray
+    poses: np.ndarray
+    actuators: np.ndarray
+
+    def __repr__(self) -> str:
+        return f"TrajectoryTable(samples={len(self.times)})"
+
+
+def write_trajectory_csv(path, times, poses, actuators) -> None:
+    """Write a trajectory CSV (header :data:`CSV_HEADER`); numbers as exact shortest repr."""
+    rows = np.column_stack([times, poses, actuators])
+    text = ",".join(CSV_HEADER) + "\n" + "".join(",".join(map(repr, r)) + "\n" for r in rows.tolist())
+    if str(path) == "-":
+        sys.stdout.write(text)
+    else:
+        FilePath(path).write_text(text, encoding="utf-8")
+
+
+def read_trajectory_csv(path) -> TrajectoryTable:
+    """Read a CSV written by :meth:`Trajectory.to_csv` (header :data:`CSV_HEADER` first)."""
+    p = FilePath(path)
+    if not p.is_file():
+        raise ConfigError(f"trajectory file {p} does not exist")
+    lines = p.read_text(encoding="utf-8").splitlines()
+    if not lines or tuple(h.strip() for h in lines[0].split(",")) != CSV_HEADER:
+        got = lines[0] if lines else "<empty file>"
+        raise ConfigError(f"{p}: expected the header {','.join(CSV_HEADER)}, got {got!r}")
+    try:
+        data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:] if ln.strip()])
+    except ValueError:
+        raise ConfigError(f"{p}: a row holds something that is not a number") from None
+    if data.ndim != 2 or data.shape[1] != len(CSV_HEADER):
+        raise ConfigError(f"{p}: every row needs {len(CSV_HEADER)} numbers")
+    return TrajectoryTable(data[:, 0], data[:, 1:7], data[:, 7:13])
