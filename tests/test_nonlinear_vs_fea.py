@@ -124,12 +124,12 @@ DEAD_WRENCH = np.array([5.0, -3.0, -20.0, 150.0, -100.0, 50.0])
 
 def test_loaded_equilibrium_ik_through_opensees_forward(platform):
     """Loads: equilibrium IK under a dead wrench at P, fed to the OpenSees forward analysis
-    with the same wrench (``payload``), returns the pose (home, and x = 6 mm)."""
+    with the same dead wrench (``wrench``), returns the pose (home, and x = 6 mm)."""
     _need("opensees")
     poses = np.array([np.zeros(6), REPRESENTATIVE[0]])
     loaded = ek.NonlinearModel(platform, wrench=DEAD_WRENCH)
     s = loaded.inverse(poses, check_limits=False)
-    got = fea.forward(platform, s, solver="opensees", nlgeom=True, mesh=REFERENCE_MESH, payload=DEAD_WRENCH,
+    got = fea.forward(platform, s, solver="opensees", nlgeom=True, mesh=REFERENCE_MESH, wrench=DEAD_WRENCH,
                       **BATCH).poses
     np.testing.assert_allclose(got[:, :3], poses[:, :3], atol=OPENSEES_POSE)
     np.testing.assert_allclose(got[:, 3:] * math.pi / 180, poses[:, 3:] * math.pi / 180, atol=OPENSEES_ROT)
