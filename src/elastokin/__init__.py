@@ -4,13 +4,25 @@ Quick start::
 
     import elastokin as ek
     platform = ek.load_platform("hou-6pss")        # or a path to a .toml
-    model = ek.LinearModel(platform)               # or ek.RigidModel(platform)
+    model = ek.NonlinearModel(platform)            # or ek.LinearModel, ek.RigidModel
     s = model.inverse([6, 0, 0, 0, 0, 0])          # pose (mm, deg) -> actuators (mm)
     q = model.forward(s)                           # actuators (mm) -> pose (mm, deg)
+    ek.check(platform, [[6, 0, 0, 0, 0, 0]])       # every limit at once
+    ek.fea.FEAModel(platform, solver="calculix")   # the same interface through CalculiX
+
+The top level holds what a user starts from: platform loading, the models and their result
+vocabulary, limit checks and trajectory planning, the errors, and the :mod:`elastokin.fea`
+subpackage (imported on first use).  Everything else lives in its subpackage:
+:mod:`elastokin.models`, :mod:`elastokin.motion`, :mod:`elastokin.fea`,
+:mod:`elastokin.conventions` (names and units), :mod:`elastokin.transforms`.
 
 Conventions: ``docs/conventions.md``.
 """
 
+import importlib
+import warnings
+
+from ._version import __version__
 from .errors import (
     ConfigError,
     ConvergenceError,
@@ -20,16 +32,19 @@ from .errors import (
     UnreachablePoseError,
 )
 from .models import (
-    FKResult, IKResult, KinematicModel, LinearModel, NonlinearModel, PlatformStiffness, RigidModel, Tracker,
+    MODELS,
+    FKResult,
+    IKResult,
+    KinematicModel,
+    LinearModel,
+    NonlinearModel,
+    RigidModel,
+    Status,
 )
 from .motion import (
-    CheckResult,
     Frames,
     MotionLimits,
-    Trajectory,
     Transform,
-    Travel,
-    Workspace,
     arc,
     check,
     circle,
@@ -39,7 +54,6 @@ from .motion import (
     raster,
     read_trajectory_csv,
     spiral,
-    time_parametrize,
     waypoints,
 )
 from .motion.workspace import workspace
@@ -54,25 +68,46 @@ from .platform import (
     platform_from_dict,
 )
 
-__version__ = "0.1.0"
-
-MODELS = {cls.name: cls for cls in (RigidModel, LinearModel, NonlinearModel)}
-
 __all__ = [
-    "ConfigError", "ConvergenceError", "ElastokinError", "LimitError", "SolverError",
-    "UnreachablePoseError", "FKResult", "IKResult", "KinematicModel", "LinearModel", "NonlinearModel",
-    "PlatformStiffness", "RigidModel", "Tracker", "DEFAULT_PLATFORM", "Leg", "Material", "Platform",
-    "Segment", "builtin_platforms", "load_platform", "platform_from_dict", "MODELS",
-    "CheckResult", "Frames", "MotionLimits", "Trajectory", "Transform", "Travel", "Workspace",
-    "arc", "check", "circle", "line", "max_travel", "plan", "raster", "read_trajectory_csv", "spiral",
-    "time_parametrize", "waypoints", "workspace",
+    # platform descriptions and loading
+    "Platform", "Leg", "Segment", "Material", "DEFAULT_PLATFORM", "builtin_platforms", "load_platform",
+    "platform_from_dict",
+    # the models and their results
+    "KinematicModel", "RigidModel", "LinearModel", "NonlinearModel", "MODELS", "IKResult", "FKResult", "Status",
+    # limits, trajectories, workspace
+    "check", "plan", "MotionLimits", "Frames", "Transform", "line", "circle", "arc", "spiral", "raster",
+    "waypoints", "read_trajectory_csv", "workspace", "max_travel",
+    # errors
+    "ElastokinError", "ConfigError", "UnreachablePoseError", "LimitError", "ConvergenceError", "SolverError",
+    # subpackages imported on first use
+    "fea",
+    "__version__",
 ]
+
+#: Subpackages imported on first attribute access (``ek.fea``): heavier, optional pieces.
+_LAZY_SUBPACKAGES = ("fea",)
+#: Names the top level exported before the API was trimmed → where they live now.  They still
+#: resolve (with a DeprecationWarning) so that existing code keeps working.
+_MOVED = {
+    "Tracker": "elastokin.models",
+    "PlatformStiffness": "elastokin.models",
+    "CheckResult": "elastokin.motion",
+    "Trajectory": "elastokin.motion",
+    "Travel": "elastokin.motion",
+    "Workspace": "elastokin.motion",
+    "time_parametrize": "elastokin.motion",
+}
 
 
 def __getattr__(name):
-    # ``ek.fea`` is imported on first use (it is heavier and optional).
-    if name == "fea":
-        import importlib
-
-        return importlib.import_module("elastokin.fea")
+    if name in _LAZY_SUBPACKAGES:
+        return importlib.import_module(f"{__name__}.{name}")
+    if name in _MOVED:
+        warnings.warn(f"elastokin.{name} moved to {_MOVED[name]}.{name}; import it from there",
+                      DeprecationWarning, stacklevel=2)
+        return getattr(importlib.import_module(_MOVED[name]), name)
     raise AttributeError(f"module 'elastokin' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
