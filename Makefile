@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup ccx demo test bench clean
+.PHONY: setup ccx demo lint test docs bench clean
 
 setup: $(STAMP) ccx
 
@@ -18,14 +18,22 @@ ccx:
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[plot,fea,test]'
+	$(PY) -m pip install --quiet -e '.[plot,fea,test,docs]'
 	touch $(STAMP)
 
 demo: setup
 	$(VENV)/bin/elastokin reproduce --out out/reproduce
 
-test: setup
+# lint (ruff, rules in pyproject.toml) before the tests: a lint error fails `make test`
+lint: setup
+	$(VENV)/bin/ruff check src tests examples
+
+test: lint
 	$(PY) -m pytest -q
+
+# the API reference from the docstrings (Sphinx autodoc + napoleon), every warning an error
+docs: setup
+	$(VENV)/bin/sphinx-build -E -q -W --keep-going -b html docs/api build/docs
 
 bench: setup
 	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 NUMBA_NUM_THREADS=1 \

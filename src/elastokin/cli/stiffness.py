@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 
 from ..conventions import POSE_AXES as LABELS
 from ..models.linear import LinearModel

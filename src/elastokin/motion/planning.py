@@ -16,7 +16,7 @@ from ..errors import LimitError
 from ..platform import Platform
 from ._model import resolve_model
 from .frames import Frames
-from .io import CSV_HEADER, write_trajectory_csv
+from .io import write_trajectory_csv
 from .limits import DEFAULT_SAFETY_FACTOR, CheckResult, MotionLimits, check
 from .paths import Path
 from .timing import DEFAULT_RATE, TimedPath, time_parametrize
