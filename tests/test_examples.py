@@ -1,0 +1,59 @@
+"""Every script in examples/ runs, and what it prints is right (examples are tests)."""
+
+import runpy
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import elastokin as ek
+from elastokin.models import Status
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run(name, *args):
+    """Load the example as a script (not as ``__main__``, so it does not run itself), call ``main(*args)``."""
+    return runpy.run_path(str(EXAMPLES / name))["main"](*args)
+
+
+def test_every_example_is_exercised():
+    tested = {"ik_fk.py", "trajectory.py", "check_limits.py", "fea_comparison.py"}
+    assert {p.name for p in EXAMPLES.glob("*.py")} == tested
+
+
+def test_ik_fk(capsys):
+    out = run("ik_fk.py")
+    for name in ("rigid", "linear", "nonlinear"):
+        s, back = out[name]
+        # the linear model is exact linear algebra; rigid and nonlinear solve to 1e-10 mm / 1e-9
+        np.testing.assert_allclose(back, [6, 0, 0, 0, 0, 0], atol=1e-8)
+    assert list(out["batch"].status) == ["ok", "ok"]
+    assert "forward error" in capsys.readouterr().out
+
+
+def test_trajectory(tmp_path):
+    traj = run("trajectory.py", str(tmp_path / "circle.csv"))
+    table = ek.read_trajectory_csv(tmp_path / "circle.csv")
+    np.testing.assert_array_equal(table.actuators, traj.actuators)  # written exactly
+    # the path is a circle of 6 mm about home in xy
+    np.testing.assert_allclose(np.hypot(table.poses[:, 0], table.poses[:, 1]), 6.0, atol=1e-12)
+    assert traj.check.passed
+
+
+def test_check_limits():
+    res = run("check_limits.py")
+    # lifting P shortens the legs' reach: solved low, refused high (stroke or solvability)
+    assert res.ok[0] and not res.ok[-1]
+    assert res.status[0] == Status.OK
+
+
+@pytest.mark.fea
+def test_fea_comparison():
+    from elastokin import fea
+
+    if not fea.opensees.available():
+        pytest.skip("OpenSeesPy is not installed")
+    rods, res = run("fea_comparison.py", "opensees")
+    # default FEA mesh: ≤ 0.22 µm (README, Models table; tests/test_nonlinear_vs_fea.py)
+    assert np.abs(rods.actuators - res.actuators).max() <= 0.25e-3
