@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..conventions import POSE_AXES
 from ..errors import ConfigError, LimitError
 from ..motion import Frames, Transform, check
 from ..motion._model import default_model_name
 from ..motion.limits import CONSTRAINTS, DEFAULT_SAFETY_FACTOR, UNITS
-from ..conventions import POSE_AXES
 from . import _common as c
 
 EPILOG = """\

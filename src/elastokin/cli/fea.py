@@ -45,7 +45,7 @@ def _common_args(p):
 
 
 def run_ik(args) -> int:
-    from .. import fea  # the subpackage, imported when used
+    from .. import fea
 
     platform = c.load_platform_arg(args)
     res = fea.inverse(platform, np.array(args.pose), solver=args.solver, nlgeom=not args.linear, keep=args.keep)
@@ -53,7 +53,7 @@ def run_ik(args) -> int:
 
 
 def run_fk(args) -> int:
-    from .. import fea  # the subpackage, imported when used
+    from .. import fea
 
     platform = c.load_platform_arg(args)
     res = fea.forward(platform, np.array(args.actuators), solver=args.solver, nlgeom=not args.linear,

@@ -10,9 +10,9 @@ import sys
 
 import numpy as np
 
+from ..conventions import POSE_AXES
 from ..motion import MotionLimits, arc, line, plan, raster, spiral, waypoints
 from ..motion.trajectory import CSV_HEADER, DEFAULT_RATE
-from ..conventions import POSE_AXES
 from . import _common as c
 from .check import add_frames_args, add_limit_args, add_motion_model_args, frames_from_args
 

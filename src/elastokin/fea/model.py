@@ -32,7 +32,7 @@ from ..errors import ConfigError, SolverError
 from ..models.base import KinematicModel, Status, status_array
 from ..platform import Platform
 from . import calculix, opensees, runner
-from .analysis import SOLVERS, _analyse, _check
+from .analysis import _analyse, _check
 from .mesh import MeshSpec
 from .results import fit_pose
 
@@ -85,12 +85,10 @@ class FEAModel(KinematicModel):
                  mesh: MeshSpec | None = None, gravity: bool = False, wrench=None, workers: int = 1,
                  timeout: float = 600.0, **solver_options):
         super().__init__(platform)
-        if solver not in SOLVERS:
-            raise ConfigError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
+        self.mesh = MeshSpec() if mesh is None else mesh
+        _check(platform, solver, self.mesh)  # the solver name and the mesh spec
         self.solver = solver
         self.nlgeom = bool(nlgeom)
-        self.mesh = MeshSpec() if mesh is None else mesh
-        self._mesh = _check(platform, solver, self.mesh)  # validates the mesh spec
         self.gravity = bool(gravity)
         if wrench is not None:
             wrench = np.asarray(wrench, dtype=float)
