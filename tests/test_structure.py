@@ -102,12 +102,23 @@ def test_no_upward_imports_into_the_package_root():
 
 
 def test_every_module_imports_on_its_own():
-    """Each module imported first, in a fresh interpreter state (one subprocess for all of them)."""
+    """Each module imported first, as in a fresh interpreter (one subprocess for all of them).
+
+    Importing any ``elastokin.X`` first runs the package root, which imports the same modules
+    every time; so each module X starts from the state right after ``import elastokin``, with
+    every other module (and its attribute on its parent package) removed — what a fresh
+    interpreter's ``import elastokin.X`` sees, without paying for the root each time.
+    """
     code = f"""
 import importlib, json, sys, traceback
+import elastokin
+base = {{k for k in sys.modules if k.startswith("elastokin.")}} | {{"elastokin"}}
 failed = {{}}
 for name in {sorted(set(MODULES) - SCRIPTS)!r}:
-    for key in [k for k in sys.modules if k == "elastokin" or k.startswith("elastokin.")]:
+    for key in [k for k in sys.modules if k.startswith("elastokin.") and k not in base]:
+        parent, _, child = key.rpartition(".")
+        if parent in sys.modules and getattr(sys.modules[parent], child, None) is sys.modules[key]:
+            delattr(sys.modules[parent], child)
         del sys.modules[key]
     try:
         importlib.import_module(name)
