@@ -52,3 +52,28 @@ def test_same_names_and_units_for_the_same_quantity(platform):
 def test_fea_forward_payload_keyword_is_the_deprecated_wrench(platform):
     with pytest.raises(ek.ConfigError, match="wrench= only"):
         ek.fea.forward(platform, np.zeros(6), wrench=np.zeros(6), payload=np.zeros(6))
+
+
+def test_model_registry_lives_in_models():
+    from elastokin.models import MODELS, register_model
+
+    assert ek.MODELS is MODELS and set(MODELS) == {"rigid", "linear", "nonlinear"}
+    assert register_model(ek.LinearModel) is ek.LinearModel  # re-registering the same class is a no-op
+
+    class Clash(ek.LinearModel):
+        name = "linear"
+
+    with pytest.raises(ValueError, match="already registered"):
+        register_model(Clash)
+    with pytest.raises(ValueError, match="KinematicModel subclass"):
+        register_model(dict)
+
+
+def test_conventions_name_axes_once():
+    from elastokin import conventions as c
+    from elastokin.motion.io import CSV_HEADER
+
+    assert CSV_HEADER == ("t",) + c.POSE_AXES + c.ACTUATORS
+    assert c.pose_labels()[3] == "rx [deg]" and c.axis_index("rz") == 5
+    with pytest.raises(ek.ConfigError, match="unknown pose axis 'w'"):
+        c.axis_index("w")
