@@ -1,7 +1,7 @@
 """ek.fea.FEAModel: the FEA solvers behind the model interface, checked against independent references.
 
 * Linear OpenSees through the adapter vs the paper's linear model (free sliders, c_s = ∞) —
-  the inverse, and the forward against linear theory of the free platform.
+  the inverse, the forward against linear theory of the free platform, and ``ek.plan``.
 * CalculiX NLGEOM through ``ek.check`` vs the NonlinearModel (free sliders).
 """
 
@@ -73,6 +73,16 @@ def test_linear_opensees_adapter_matches_the_linear_model(platform):
     # rail_force means what it means in the models: the chain's force on its slider
     assert np.abs(fk.extras["rail_force"][0] - rail).max() <= LINEAR_FORCE
     np.testing.assert_array_equal(model.forward(s), fk.poses[0])  # shape of the input
+
+
+def test_plan_through_the_fea(platform):
+    """A trajectory planned with the FEA as the model: every sample checked and solved by OpenSees."""
+    _need("opensees")
+    model = fea.FEAModel(platform, solver="opensees", nlgeom=False)
+    traj = ek.plan(ek.line([0] * 6, [1, 0, 0, 0, 0, 0]), platform, model=model, rate=50.0)
+    assert traj.model == "opensees-linear" and len(traj.times) > 10 and "stress" in traj.check.checked
+    linear = ek.LinearModel(platform, actuator_compliance=math.inf)
+    assert np.abs(traj.actuators - linear.inverse(traj.platform_poses)).max() <= LINEAR_S
 
 
 def test_check_through_calculix(platform):
