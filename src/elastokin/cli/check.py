@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..conventions import POSE_AXES
 from ..errors import ConfigError, LimitError
 from ..motion import Frames, Transform, check
 from ..motion._model import default_model_name
@@ -85,7 +86,7 @@ def run(args) -> int:
     if args.pose is not None:
         poses = np.array(args.pose, dtype=float)
     else:
-        poses = c.read_csv(args.poses, c.POSE_COLUMNS)
+        poses = c.read_csv(args.poses, POSE_AXES)
         if args.actuator_velocity is not None:
             times = c.read_csv(args.poses, ("t",))[:, 0]
     if args.actuator_velocity is not None and times is None:
