@@ -53,6 +53,7 @@ from .platform import (
     load_platform,
     platform_from_dict,
 )
+from .view import view  # the function; the package is elastokin.view
 
 __version__ = "0.1.0"
 
@@ -65,7 +66,7 @@ __all__ = [
     "Segment", "builtin_platforms", "load_platform", "platform_from_dict", "MODELS",
     "CheckResult", "Frames", "MotionLimits", "Trajectory", "Transform", "Travel", "Workspace",
     "arc", "check", "circle", "line", "max_travel", "plan", "raster", "read_trajectory_csv", "spiral",
-    "time_parametrize", "waypoints", "workspace",
+    "time_parametrize", "waypoints", "workspace", "view",
 ]
 
 

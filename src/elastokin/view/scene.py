@@ -1,0 +1,346 @@
+"""The 3-D scene as data: a JSON-ready ``dict`` the viewer template draws, nothing else.
+
+Everything is in the base frame B (z up, mm) unless a name says otherwise.  A scene has a
+list of *states* (one for a pose, a key frame each for a trajectory); a state holds the
+platform transform ``T_base_platform``, the slider positions, the deformed leg centrelines
+and the flexure stresses.  The viewer only places and colours what it is given; every
+number it shows comes from here.
+
+Legs are the deformed centrelines of the nonlinear model
+(:meth:`elastokin.NonlinearModel.centerlines`), with their *bending magnified*: each point
+``r`` moves to ``c + k (r − c)``, where ``c`` is the point at the same arc-length fraction on
+the chord from the slider to the upper joint and ``k`` the ``magnify`` factor; both ends
+stay where the model puts them (``k = 1`` is the true shape).  Each flexure is coloured by
+its maximum von Mises stress from the model (``IKResult.extras["flexure_stress"]`` through
+:func:`elastokin.check`, MPa); the colour bar marks the allowable stress the limit check
+uses (material strength / safety factor).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ConfigError, ConvergenceError, UnreachablePoseError
+from ..motion import Frames, check
+from ..motion.limits import CONSTRAINTS, DEFAULT_SAFETY_FACTOR
+from ..platform import Platform
+from ..transforms import rotation_matrix
+
+__all__ = ["FORMAT", "COLORMAP", "LIMIT_COLORS", "magnify_bending", "pose_scene", "trajectory_scene",
+           "workspace_scene"]
+
+#: Identifies the JSON layout the template reads.
+FORMAT = "elastokin-view/1"
+#: Stress colour map (inferno-like), stops evenly spaced from the scale's 0 to its maximum: RGB 0–255.
+COLORMAP = ((0, 0, 4), (31, 12, 72), (85, 15, 109), (136, 34, 106), (186, 54, 85),
+            (227, 89, 51), (249, 140, 10), (249, 201, 50), (252, 255, 164))
+#: Workspace point colours by limiting constraint ("" = reachable).
+LIMIT_COLORS = {"": "#2e9e44", "solvable": "#7a7a7a", "stroke": "#f08a24", "actuator_velocity": "#8e6cc4",
+                "stress": "#d43d51"}
+#: Centreline points per leg segment (lower flexure, rod, upper flexure) drawn.
+POINTS_PER_SEGMENT = 9
+#: Coordinates in the JSON are rounded to this many decimals of a mm (0.1 µm).
+DECIMALS = 4
+
+
+def magnify_bending(curves, factor: float) -> np.ndarray:
+    """Magnify each curve's deviation from its chord, keeping both end points.
+
+    Parameters
+    ----------
+    curves : array_like, shape (..., m, 3)
+        Polylines, mm.
+    factor : float
+        ``k``: a point ``r`` goes to ``c + k (r − c)``, ``c`` the point at the same
+        arc-length fraction of the chord from the first to the last point.
+
+    Returns
+    -------
+    ndarray, shape (..., m, 3), mm
+    """
+    r = np.asarray(curves, dtype=float)
+    a, b = r[..., :1, :], r[..., -1:, :]
+    s = np.concatenate([np.zeros(r.shape[:-2] + (1,)),
+                        np.cumsum(np.linalg.norm(np.diff(r, axis=-2), axis=-1), axis=-1)], axis=-1)
+    t = (s / s[..., -1:])[..., None]
+    chord = a + t * (b - a)
+    return chord + factor * (r - chord)
+
+
+def _check_magnify(magnify) -> float:
+    try:
+        k = float(magnify)
+    except (TypeError, ValueError):
+        raise ConfigError(f"magnify must be a number (bending magnification, 1 = true shape), got {magnify!r}") from None
+    if not (np.isfinite(k) and k > 0):
+        raise ConfigError(f"magnify must be a positive finite number (1 = true shape), got {magnify!r}")
+    return k
+
+
+def _model_with_centerlines(platform, model):
+    from ..motion._model import resolve_model
+
+    mdl = resolve_model(platform, model)
+    if not hasattr(mdl, "centerlines"):
+        raise ConfigError(f"model {mdl.name!r} has no deformed leg centrelines to draw; use model 'nonlinear'")
+    return mdl
+
+
+def _transform_rows(T) -> list:
+    """A Transform (or stack) as rows of 12 numbers: R row-major, then t (mm)."""
+    R = np.asarray(T.rotation).reshape(-1, 9)
+    t = np.asarray(T.translation).reshape(-1, 3)
+    return np.round(np.hstack([R, t]), 9).tolist()
+
+
+def _static(platform: Platform, frames: Frames) -> dict:
+    """What does not move: base layout, rails, platform outline, work/tool frames, pivot."""
+    flex = [leg.lower_flexure.diameter for leg in platform.legs]
+    return {
+        "name": platform.name,
+        "source": platform.source,
+        "home": list(platform.home_position),
+        "base_joints": platform.base_joints.tolist(),
+        "directions": platform.directions.tolist(),
+        "strokes": platform.strokes.tolist(),
+        "platform_joints": platform.platform_joints.tolist(),
+        "flexure_diameter": float(max(flex)),
+        "rod_diameter": float(max(leg.rod.diameter for leg in platform.legs)),
+        "frames": {
+            "work": _transform_rows(frames.work)[0],
+            "tool": _transform_rows(frames.tool)[0],
+            "pivot": list(frames.pivot),
+            "default": frames.is_default,
+        },
+    }
+
+
+def _stress_scale(result, stress) -> dict:
+    allow = result.allowable
+    finite = allow[np.isfinite(allow)] if allow is not None else np.array([])
+    allowable = float(finite.min()) if finite.size else None
+    top = float(np.nanmax(stress)) if np.isfinite(stress).any() else 0.0
+    return {
+        "label": "max von Mises stress per flexure",
+        "unit": "MPa",
+        "min": 0.0,
+        # Head-room above the allowable (or the largest stress) so its mark is not at the edge.
+        "max": 1.1 * max(top, allowable or 0.0) or 1.0,
+        "allowable": allowable,
+        "colormap": [list(c) for c in COLORMAP],
+    }
+
+
+def _states(platform, mdl, user_poses, frames, magnify, allowable, safety_factor, points):
+    """Solve and draw every pose: the model's actuators, centrelines and stresses (limits reported, not raised)."""
+    result = check(platform, user_poses, model=mdl, frames=frames, allowable=allowable, safety_factor=safety_factor)
+    status = np.asarray(result.status).reshape(-1)
+    for k, st in enumerate(status):
+        if st in ("unreachable",):
+            raise UnreachablePoseError(f"pose #{k} {list(user_poses[k])} cannot be assembled: {result.reason.reshape(-1)[k]}")
+        if st in ("not-converged", "singular"):
+            raise ConvergenceError(f"pose #{k} {list(user_poses[k])}: the {mdl.name} model did not solve it "
+                                   f"({result.reason.reshape(-1)[k]})")
+    q = frames.to_platform(user_poses)
+    s = np.asarray(result.actuators).reshape(-1, 6)
+    stress = np.asarray(result.stress).reshape(-1, 6, 2)
+    legs = np.stack([magnify_bending(mdl.centerlines(q[k], s[k], points=points).reshape(6, 3, points, 3), magnify)
+                     for k in range(len(q))])
+    R = rotation_matrix(q[:, 3:])
+    t = platform.home_position + q[:, :3]
+    sliders = platform.base_joints + s[:, :, None] * platform.directions
+    states = {
+        "pose": np.round(user_poses, 9).tolist(),
+        "platform_pose": np.round(q, 9).tolist(),
+        "actuators": np.round(s, 9).tolist(),
+        "T_base_platform": np.round(np.hstack([R.reshape(-1, 9), t]), 9).tolist(),
+        "sliders": np.round(sliders, DECIMALS).tolist(),
+        "legs": np.round(legs, DECIMALS).tolist(),
+        "flexure_stress": np.round(stress, 3).tolist(),
+    }
+    notes = list(result.notes)
+    for name in ("stroke", "stress"):
+        m = result.margins.get(name)
+        if m is not None and np.nanmin(m) < 0:
+            notes.append(f"{name} limit exceeded (margin {np.nanmin(m):.4g} {'mm' if name == 'stroke' else 'MPa'})")
+    return states, _stress_scale(result, stress), notes
+
+
+def _scene(mode, platform, mdl, frames, magnify, title, states, scale, notes, **extra) -> dict:
+    return {
+        "format": FORMAT,
+        "mode": mode,
+        "title": title,
+        "model": mdl.name,
+        "magnify": magnify,
+        "units": {"length": "mm", "angle": "deg", "stress": "MPa", "time": "s"},
+        "points_per_segment": int(len(states["legs"][0][0][0])),
+        "platform": _static(platform, frames),
+        "stress": scale,
+        "states": states,
+        "notes": notes,
+        **extra,
+    }
+
+
+def pose_scene(platform: Platform, pose, *, model="nonlinear", magnify: float = 10.0, frames: Frames | None = None,
+               allowable: str = "yield", safety_factor: float = DEFAULT_SAFETY_FACTOR,
+               points: int = POINTS_PER_SEGMENT, title: str | None = None) -> dict:
+    """Scene of one pose.
+
+    Parameters
+    ----------
+    platform : Platform
+    pose : array_like, shape (6,)
+        User pose (mm, degrees; a platform pose with the default ``frames``).
+    model : NonlinearModel or "nonlinear"
+        A model with :meth:`centerlines`.
+    magnify : float
+        Bending magnification of the drawn legs (1 = true shape).
+    frames : Frames, optional
+        Work frame, tool frame and pivot of ``pose`` (drawn).
+    allowable, safety_factor :
+        Stress limit marked on the colour bar, as :func:`elastokin.check` uses it.
+    points : int
+        Centreline points per leg segment.
+
+    Returns
+    -------
+    dict
+        JSON-ready scene (``FORMAT``).
+
+    Raises
+    ------
+    ConfigError, UnreachablePoseError, ConvergenceError
+    """
+    pose = np.asarray(pose, dtype=float)
+    if pose.shape != (6,) or not np.all(np.isfinite(pose)):
+        raise ConfigError(f"pose must be 6 finite numbers x y z rx ry rz (mm, deg), got {pose.tolist()}")
+    frames = frames or Frames()
+    mdl = _model_with_centerlines(platform, model)
+    k = _check_magnify(magnify)
+    states, scale, notes = _states(platform, mdl, pose[None], frames, k, allowable, safety_factor, points)
+    title = title or f"{platform.name} at pose " + " ".join(f"{v:g}" for v in pose)
+    return _scene("pose", platform, mdl, frames, k, title, states, scale, notes)
+
+
+def key_frames(n: int, max_frames: int) -> np.ndarray:
+    """Indices of at most ``max_frames`` samples spread evenly over ``n``, first and last included."""
+    if n <= max_frames:
+        return np.arange(n)
+    return np.unique(np.round(np.linspace(0, n - 1, max_frames)).astype(int))
+
+
+def trajectory_scene(platform: Platform, times, poses, actuators=None, *, model="nonlinear", magnify: float = 10.0,
+                     frames: Frames | None = None, allowable: str = "yield",
+                     safety_factor: float = DEFAULT_SAFETY_FACTOR, max_frames: int = 200,
+                     points: int = POINTS_PER_SEGMENT, title: str | None = None) -> dict:
+    """Scene of a timed trajectory: an animation over key frames and the path of P.
+
+    Parameters
+    ----------
+    times : array_like, shape (n,)
+        s, increasing.
+    poses : array_like, shape (n, 6)
+        User poses, mm and degrees.
+    actuators : array_like, shape (n, 6), optional
+        Slider setpoints from the trajectory file, mm, shown as text; the legs are drawn
+        for the model's own inputs, and a difference over 1 µm is noted on screen.
+    max_frames : int
+        Key frames solved and drawn (evenly spread samples, first and last included).
+
+    Other parameters as :func:`pose_scene`.
+    """
+    t = np.asarray(times, dtype=float).reshape(-1)
+    q = np.asarray(poses, dtype=float)
+    if q.ndim != 2 or q.shape[1] != 6 or len(t) != len(q) or len(t) == 0:
+        raise ConfigError(f"a trajectory needs times (n,) and poses (n, 6); got {t.shape} and {q.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
+        raise ConfigError("the trajectory holds NaN or infinite times or poses")
+    if np.any(np.diff(t) < 0):
+        raise ConfigError("trajectory times must not decrease; sort the rows by t")
+    if not (isinstance(max_frames, (int, np.integer)) and max_frames >= 2):
+        raise ConfigError(f"max_frames must be an integer >= 2, got {max_frames!r}")
+    frames = frames or Frames()
+    mdl = _model_with_centerlines(platform, model)
+    k = _check_magnify(magnify)
+    idx = key_frames(len(t), int(max_frames))
+    states, scale, notes = _states(platform, mdl, q[idx], frames, k, allowable, safety_factor, points)
+    states["t"] = np.round(t[idx], 9).tolist()
+    states["sample"] = idx.tolist()
+    if actuators is not None:
+        s_file = np.asarray(actuators, dtype=float)[idx]
+        states["actuators_file"] = np.round(s_file, 9).tolist()
+        diff = float(np.nanmax(np.abs(s_file - np.asarray(states["actuators"]))))
+        if diff > 1e-3:
+            notes.append(f"the file's slider inputs differ from the {mdl.name} model's by up to {diff:.4g} mm "
+                         f"(written with another model or frames?); legs are drawn for the model's")
+    P = frames.to_platform(q)[:, :3] + platform.home_position
+    path_idx = key_frames(len(t), 2000)
+    title = title or f"{platform.name}: trajectory of {len(t)} samples, {t[-1] - t[0]:.4g} s"
+    return _scene("trajectory", platform, mdl, frames, k, title, states, scale, notes,
+                  path=np.round(P[path_idx], DECIMALS).tolist(), samples=int(len(t)),
+                  duration=float(t[-1] - t[0]))
+
+
+_TRANSLATIONS = ("x", "y", "z")
+
+
+def workspace_scene(platform: Platform, poses, reachable, limiting, *, model="nonlinear", magnify: float = 10.0,
+                    frames: Frames | None = None, allowable: str = "yield",
+                    safety_factor: float = DEFAULT_SAFETY_FACTOR, points: int = POINTS_PER_SEGMENT,
+                    title: str | None = None) -> dict:
+    """Scene of a workspace slice: every grid pose as a point coloured by its limiting constraint.
+
+    Parameters
+    ----------
+    poses : array_like, shape (n, 6)
+        Grid user poses (mm, degrees); the two varied coordinates must be translations.
+    reachable : array_like of bool, shape (n,)
+    limiting : sequence of str, shape (n,)
+        The constraint most beyond its limit ("" where reachable), as ``elastokin workspace
+        slice -o`` writes it.
+
+    The platform is drawn at the held pose (the varied coordinates at their grid centre).
+    Other parameters as :func:`pose_scene`.
+    """
+    q = np.asarray(poses, dtype=float)
+    reach = np.asarray(reachable, dtype=bool).reshape(-1)
+    lim = [str(v) for v in limiting]
+    if q.ndim != 2 or q.shape[1] != 6 or len(q) == 0 or len(reach) != len(q) or len(lim) != len(q):
+        raise ConfigError(f"a workspace slice needs poses (n, 6), reachable (n,), limiting (n,); got {q.shape}, "
+                          f"{reach.shape}, {len(lim)}")
+    unknown = sorted(set(lim) - set(LIMIT_COLORS))
+    if unknown:
+        raise ConfigError(f"unknown limiting constraint {unknown[0]!r}; expected one of {', '.join(CONSTRAINTS)} or empty")
+    varied = [a for j, a in enumerate(("x", "y", "z", "rx", "ry", "rz")) if np.ptp(q[:, j]) > 0]
+    if len(varied) > 2 or any(a not in _TRANSLATIONS for a in varied):
+        raise ConfigError(f"the 3-D view draws slices over translations (x, y, z); this one varies "
+                          f"{', '.join(varied)}: plot it with `elastokin workspace slice --plot`")
+    frames = frames or Frames()
+    mdl = _model_with_centerlines(platform, model)
+    k = _check_magnify(magnify)
+    held = q.mean(axis=0)
+    for j, a in enumerate(("x", "y", "z", "rx", "ry", "rz")):
+        if a not in varied:
+            held[j] = q[0, j]
+    states, scale, notes = _states(platform, mdl, held[None], frames, k, allowable, safety_factor, points)
+    # Where the command point (origin of C) is, base frame, for each grid pose.
+    P = frames.to_platform(q)
+    from ..motion import Transform
+
+    T_B_C = Transform.from_translation(platform.home_position) @ Transform.from_pose(P) @ frames.T_P_C
+    points_xyz = np.asarray(T_B_C.translation)
+    names = list(LIMIT_COLORS)
+    codes = [names.index(v) for v in lim]
+    counts = {n or "reachable": codes.count(i) for i, n in enumerate(names) if codes.count(i)}
+    title = title or f"{platform.name}: workspace slice {'-'.join(varied)}, {100 * reach.mean():.1f} % reachable"
+    return _scene("workspace", platform, mdl, frames, k, title, states, scale, notes, workspace={
+        "axes": varied,
+        "points": np.round(points_xyz, DECIMALS).tolist(),
+        "limiting": codes,
+        "categories": [n or "reachable" for n in names],
+        "colors": list(LIMIT_COLORS.values()),
+        "counts": counts,
+        "reachable_fraction": float(reach.mean()),
+    })
