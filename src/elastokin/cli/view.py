@@ -33,8 +33,8 @@ def register(sub):
                    help="model whose deformed legs are drawn (default: nonlinear)")
     p.add_argument("--magnify", type=float, default=10.0,
                    help="bending magnification of the drawn legs, 1 = true shape (default 10)")
-    p.add_argument("--max-frames", type=int, default=200,
-                   help="trajectory: key frames solved and animated, spread evenly (default 200)")
+    p.add_argument("--max-frames", type=int, default=60,
+                   help="trajectory: key frames solved and animated, spread evenly (default 60)")
     p.add_argument("--title", help="page title (default: platform and what is shown)")
     p.add_argument("-o", "--output", default="view.html", metavar="FILE.html",
                    help="where to write the page (default view.html)")

@@ -66,7 +66,7 @@ def read_workspace_csv(path):
 
 def view(platform: Platform | str = DEFAULT_PLATFORM, *, pose=None, trajectory=None, workspace=None,
          model="nonlinear", magnify: float = 10.0, output=None, frames: Frames | None = None,
-         allowable: str = "yield", safety_factor: float = DEFAULT_SAFETY_FACTOR, max_frames: int = 200,
+         allowable: str = "yield", safety_factor: float = DEFAULT_SAFETY_FACTOR, max_frames: int = 60,
          title: str | None = None) -> str:
     """The 3-D view of one pose, a trajectory or a workspace slice, as one HTML page.
 

@@ -144,7 +144,8 @@ def _states(platform, mdl, user_poses, frames, magnify, allowable, safety_factor
     q = frames.to_platform(user_poses)
     s = np.asarray(result.actuators).reshape(-1, 6)
     stress = np.asarray(result.stress).reshape(-1, 6, 2)
-    legs = np.stack([magnify_bending(mdl.centerlines(q[k], s[k], points=points).reshape(6, 3, points, 3), magnify)
+    # Whole legs are magnified (chord slider -> upper joint), then split into their three segments.
+    legs = np.stack([magnify_bending(mdl.centerlines(q[k], s[k], points=points), magnify).reshape(6, 3, points, 3)
                      for k in range(len(q))])
     R = rotation_matrix(q[:, 3:])
     t = platform.home_position + q[:, :3]
@@ -233,7 +234,7 @@ def key_frames(n: int, max_frames: int) -> np.ndarray:
 
 def trajectory_scene(platform: Platform, times, poses, actuators=None, *, model="nonlinear", magnify: float = 10.0,
                      frames: Frames | None = None, allowable: str = "yield",
-                     safety_factor: float = DEFAULT_SAFETY_FACTOR, max_frames: int = 200,
+                     safety_factor: float = DEFAULT_SAFETY_FACTOR, max_frames: int = 60,
                      points: int = POINTS_PER_SEGMENT, title: str | None = None) -> dict:
     """Scene of a timed trajectory: an animation over key frames and the path of P.
 
