@@ -1,0 +1,243 @@
+"""The viewer page in a real browser: headless Chromium (Debian package) driven by Playwright.
+
+Each page is opened from disk; the tests read the WebGL canvas's pixels and the page's own
+projection of base-frame points (``window.elastokinView.project``) to know where the platform
+and the legs must be.  Screenshots go to ``out/`` (CI artefact).  The file-size test needs no
+browser.
+"""
+
+import base64
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import elastokin as ek
+from elastokin.cli import main
+from elastokin.view.scene import COLORMAP, LIMIT_COLORS
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+OUT = Path(__file__).resolve().parents[1] / "out"
+ARGS = ["--use-gl=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox"]
+VIEWPORT = {"width": 1280, "height": 800}
+X6 = [6.0, 0, 0, 0, 0, 0]
+
+
+@pytest.fixture(scope="module")
+def model(platform):
+    return ek.NonlinearModel(platform)
+
+
+@pytest.fixture(scope="module")
+def track_html(tmp_path_factory, model):
+    """A 1,000-sample trajectory (6 mm circle, the CLI's CSV) viewed with the default settings."""
+    folder = tmp_path_factory.mktemp("track")
+    csv = folder / "track.csv"
+    assert main(["trajectory", "circle", "--radius", "6", "--plane", "xy", "--rate", "131", "-o", str(csv)]) == 0
+    html = folder / "track.html"
+    ek.view(model.platform, trajectory=csv, model=model, output=html)
+    return csv, html
+
+
+def test_1000_sample_trajectory_file_is_at_most_3_mb(track_html):
+    csv, html = track_html
+    assert len(csv.read_text().splitlines()) - 1 >= 1000
+    assert html.stat().st_size <= 3_000_000
+
+
+# -- the browser --------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def browser():
+    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed (pip install playwright)")
+    if not Path(CHROMIUM).is_file():
+        pytest.skip(f"Chromium not found at {CHROMIUM} (apt-get install chromium)")
+    with sync_api.sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
+
+
+class Page:
+    """A viewer page opened from disk, with every console error and request recorded."""
+
+    def __init__(self, browser, path):
+        self.page = browser.new_page(viewport=VIEWPORT)
+        self.errors, self.requests = [], []
+        self.page.on("console", lambda m: m.type == "error" and self.errors.append(m.text))
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+        self.page.on("request", lambda r: self.requests.append(r.url))
+        self.page.goto(Path(path).resolve().as_uri())
+        self.page.wait_for_selector("body[data-ready=true]", timeout=60_000)
+
+    def pixels(self) -> np.ndarray:
+        """The WebGL canvas only (no HTML overlay), shape (h, w, 3), uint8."""
+        w, h, b64 = self.page.evaluate("""() => {
+            const c = document.getElementById('view'), g = document.createElement('canvas');
+            g.width = c.width; g.height = c.height;
+            const ctx = g.getContext('2d'); ctx.drawImage(c, 0, 0);
+            const d = ctx.getImageData(0, 0, g.width, g.height).data;
+            let s = ''; for (let i = 0; i < d.length; i += 0x8000) s += String.fromCharCode(...d.subarray(i, i + 0x8000));
+            return [g.width, g.height, btoa(s)];
+        }""")
+        return np.frombuffer(base64.b64decode(b64), np.uint8).reshape(h, w, 4)[..., :3]
+
+    def project(self, points) -> np.ndarray:
+        """Canvas pixel (x, y) of base-frame points (mm), shape (n, 2)."""
+        scale = self.page.evaluate("() => document.getElementById('view').width / document.getElementById('view').clientWidth")
+        xy = self.page.evaluate("(pts) => pts.map((p) => window.elastokinView.project(p))", np.asarray(points).tolist())
+        return np.asarray(xy) * scale
+
+    def screenshot(self, name):
+        OUT.mkdir(exist_ok=True)
+        self.page.screenshot(path=str(OUT / name))
+
+    def assert_clean(self):
+        assert self.errors == []
+        # Only the file itself and the Blob URLs the page makes from its own inlined modules.
+        foreign = [u for u in self.requests if not (u.startswith("file://") or u.startswith("blob:null/"))]
+        assert foreign == [], f"network requests: {foreign}"
+        assert any(u.startswith("file://") for u in self.requests)
+
+
+BACKGROUND = np.array([0xEE, 0xF0, 0xF3])
+
+
+def heat_of(px) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest point on the colour map (0..1) of each pixel and its RGB distance to it."""
+    stops = np.array(COLORMAP, float)
+    u = np.linspace(0, 1, 401)
+    curve = np.array([np.interp(u * (len(stops) - 1), np.arange(len(stops)), stops[:, j]) for j in range(3)]).T
+    colours, inverse = np.unique(px.reshape(-1, 3), axis=0, return_inverse=True)
+    heat, dist = np.empty(len(colours)), np.empty(len(colours))
+    for a in range(0, len(colours), 4096):                                  # bounded memory
+        d = np.linalg.norm(colours[a:a + 4096, None, :].astype(float) - curve[None], axis=-1)
+        k = d.argmin(axis=1)
+        heat[a:a + 4096], dist[a:a + 4096] = u[k], d[np.arange(len(k)), k]
+    inverse = inverse.reshape(-1)
+    return heat[inverse].reshape(px.shape[:2]), dist[inverse].reshape(px.shape[:2])
+
+
+@pytest.fixture(scope="module")
+def x6_page(browser, model, tmp_path_factory):
+    path = tmp_path_factory.mktemp("x6") / "view-x6.html"
+    ek.view(model.platform, pose=X6, model=model, output=path)
+    page = Page(browser, path)
+    yield page
+    page.page.close()
+
+
+def test_x6_opens_from_disk_without_errors_or_network(x6_page):
+    x6_page.assert_clean()
+    x6_page.screenshot("view-x6.png")
+    assert "× 10" in x6_page.page.inner_text("#info")           # magnification on screen
+    assert "allowable" in x6_page.page.inner_text("#colorbar")
+
+
+def test_x6_canvas_shows_platform_and_legs(x6_page, platform):
+    px = x6_page.pixels()
+    h, w = px.shape[:2]
+    drawn = np.abs(px.astype(int) - BACKGROUND).sum(axis=-1) > 12
+    assert 0.2 < drawn.mean() < 0.9                                      # not blank, not a solid fill
+    sc = x6_page.page.evaluate("() => window.elastokinView.data")
+    legs = np.array(sc["states"]["legs"][0])                               # (6, 3, m, 3)
+    T = np.array(sc["states"]["T_base_platform"][0])
+    centre = T[9:] + np.array([0, 0, -3.0])                               # inside the plate
+    where = {"platform": [centre]} | {f"rod {i + 1}": [legs[i, 1, len(legs[0, 1]) // 2]] for i in range(6)}
+    for name, pts in where.items():
+        x, y = np.round(x6_page.project(pts)[0]).astype(int)
+        assert 0 <= x < w and 0 <= y < h, name
+        patch = px[y - 3:y + 4, x - 3:x + 4].astype(int)
+        assert (np.abs(patch - BACKGROUND).sum(axis=-1) > 12).all(), f"nothing drawn where the {name} is"
+
+
+def test_x6_two_most_loaded_legs_are_the_hottest_in_the_picture(x6_page, model):
+    stress = model.solve_inverse(np.array([X6])).extras["flexure_stress"][0].max(axis=1)   # MPa per leg
+    loaded = set(np.argsort(stress)[-2:])
+    assert loaded == {1, 4}                                               # legs 2 and 5
+    px = x6_page.pixels()
+    heat, dist = heat_of(px)
+    on_map = dist < 8                  # unlit flexures: exact map colours; edges blend, so keep the close ones
+    sc = x6_page.page.evaluate("() => window.elastokinView.data")
+    legs = np.array(sc["states"]["legs"][0])
+    h, w = heat.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    near_leg = np.full((6, h, w), False)
+    for i in range(6):
+        for seg in (0, 2):                                                 # lower and upper flexure
+            for x, y in x6_page.project(legs[i, seg]):
+                near_leg[i] |= (xx - x) ** 2 + (yy - y) ** 2 <= 5 ** 2
+    leg_heat = np.array([heat[near_leg[i] & on_map].max(initial=0.0) for i in range(6)])
+    assert set(np.argsort(leg_heat)[-2:]) == loaded
+    # The colour read back is the model's stress on the bar's scale (to one bar step, ~2 %).
+    expected = stress / sc["stress"]["max"]
+    np.testing.assert_allclose(leg_heat[sorted(loaded)], expected[sorted(loaded)], atol=0.03)
+    # Nothing else in the picture is as hot: the hottest map-coloured pixels lie on legs 2 and 5.
+    hot = on_map & (heat >= leg_heat[sorted(loaded)].min() - 0.03)
+    assert hot.sum() > 20
+    assert (hot & (near_leg[1] | near_leg[4])).sum() >= 0.95 * hot.sum()
+
+
+def test_orbit_then_reset_view_restores_the_picture(x6_page):
+    before = x6_page.pixels()
+    mouse = x6_page.page.mouse
+    mouse.move(640, 600)
+    mouse.down()
+    mouse.move(800, 560, steps=8)
+    mouse.up()
+    mouse.wheel(0, -400)
+    x6_page.page.wait_for_timeout(200)
+    changed = lambda a: (np.abs(a.astype(int) - before).sum(axis=-1) > 30).mean()  # noqa: E731
+    assert changed(x6_page.pixels()) > 0.05
+    x6_page.page.click("#reset")
+    x6_page.page.wait_for_timeout(200)
+    # The same camera again; round-off in the camera's rebuilt orientation may flip a few edge pixels.
+    assert changed(x6_page.pixels()) < 0.002
+
+
+def test_trajectory_play_advances_the_animation(browser, track_html):
+    page = Page(browser, track_html[1])
+    try:
+        page.assert_clean()
+        first = page.page.inner_text("#time-text")
+        pixels0 = page.pixels()
+        page.page.click("#play")
+        page.page.wait_for_function("() => window.elastokinView.state() >= 5", timeout=30_000)
+        assert page.page.inner_text("#play") == "Pause"
+        page.page.click("#play")                                          # pause
+        k = page.page.evaluate("() => window.elastokinView.state()")
+        page.page.wait_for_timeout(500)
+        assert page.page.evaluate("() => window.elastokinView.state()") == k
+        assert page.page.inner_text("#time-text") != first
+        assert page.page.inner_text("#time-text").startswith("t = ")
+        # The legs moved: the picture changed.
+        assert np.abs(page.pixels().astype(int) - pixels0).sum(axis=-1).astype(bool).mean() > 0.001
+        # The time slider jumps to a key frame and shows its time.
+        page.page.eval_on_selector("#time", "(el) => { el.value = el.max; el.dispatchEvent(new Event('input')); }")
+        sc = page.page.evaluate("() => window.elastokinView.data")
+        assert page.page.inner_text("#time-text").startswith(f"t = {sc['states']['t'][-1]:.4f} s")
+        page.screenshot("view-circle.png")
+    finally:
+        page.page.close()
+
+
+def test_workspace_slice_points_coloured_by_limit(browser, model, tmp_path):
+    csv = tmp_path / "ws.csv"
+    assert main(["workspace", "slice", "--grid", "x", "-15", "15", "16", "--grid", "y", "-15", "15", "16",
+                 "-o", str(csv)]) == 0
+    html = tmp_path / "ws.html"
+    ek.view(model.platform, workspace=csv, model=model, output=html)
+    page = Page(browser, html)
+    try:
+        page.assert_clean()
+        page.screenshot("view-workspace.png")
+        legend = page.page.inner_text("#legend")
+        sc = page.page.evaluate("() => window.elastokinView.data")
+        for name, count in sc["workspace"]["counts"].items():
+            assert f"{name}: {count}" in legend
+        px = page.pixels().astype(int)
+        for name in ("reachable", "stress"):
+            rgb = np.array([int(LIMIT_COLORS["" if name == "reachable" else name][k:k + 2], 16) for k in (1, 3, 5)])
+            assert (np.abs(px - rgb).sum(axis=-1) < 30).sum() > 10, f"no {name} points drawn"
+    finally:
+        page.page.close()
