@@ -217,3 +217,17 @@ def test_cli_view_refuses_a_rotation_slice(tmp_path, capsys):
                  "-o", str(ws)]) == 0
     assert main(["view", "--workspace", str(ws), "-o", str(tmp_path / "v.html")]) == 2
     assert "translations" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_report_views_x6_and_circle(platform, model, tmp_path):
+    from elastokin.view import write_report_views
+
+    paths = write_report_views(tmp_path / "views", platform, model=model)
+    assert set(paths) == {"pose_x6", "circle"}
+    x6 = scene_of(paths["pose_x6"].read_text(encoding="utf-8"))
+    assert x6["mode"] == "pose" and x6["states"]["pose"][0] == X6
+    circle = scene_of(paths["circle"].read_text(encoding="utf-8"))
+    P = np.array(circle["path"]) - platform.home_position
+    np.testing.assert_allclose(np.hypot(P[:, 0], P[:, 1]).max(), 6.0, atol=1e-6)   # on the 6 mm circle
+    assert circle["mode"] == "trajectory" and len(circle["states"]["t"]) == 60

@@ -77,14 +77,16 @@ class Page:
             g.width = c.width; g.height = c.height;
             const ctx = g.getContext('2d'); ctx.drawImage(c, 0, 0);
             const d = ctx.getImageData(0, 0, g.width, g.height).data;
-            let s = ''; for (let i = 0; i < d.length; i += 0x8000) s += String.fromCharCode(...d.subarray(i, i + 0x8000));
+            let s = '';
+            for (let i = 0; i < d.length; i += 0x8000) s += String.fromCharCode(...d.subarray(i, i + 0x8000));
             return [g.width, g.height, btoa(s)];
         }""")
         return np.frombuffer(base64.b64decode(b64), np.uint8).reshape(h, w, 4)[..., :3]
 
     def project(self, points) -> np.ndarray:
         """Canvas pixel (x, y) of base-frame points (mm), shape (n, 2)."""
-        scale = self.page.evaluate("() => document.getElementById('view').width / document.getElementById('view').clientWidth")
+        scale = self.page.evaluate("() => { const c = document.getElementById('view'); "
+                                   "return c.width / c.clientWidth; }")
         xy = self.page.evaluate("(pts) => pts.map((p) => window.elastokinView.project(p))", np.asarray(points).tolist())
         return np.asarray(xy) * scale
 
@@ -95,7 +97,7 @@ class Page:
     def assert_clean(self):
         assert self.errors == []
         # Only the file itself and the Blob URLs the page makes from its own inlined modules.
-        foreign = [u for u in self.requests if not (u.startswith("file://") or u.startswith("blob:null/"))]
+        foreign = [u for u in self.requests if not u.startswith(("file://", "blob:null/"))]
         assert foreign == [], f"network requests: {foreign}"
         assert any(u.startswith("file://") for u in self.requests)
 
@@ -187,7 +189,10 @@ def test_orbit_then_reset_view_restores_the_picture(x6_page):
     mouse.up()
     mouse.wheel(0, -400)
     x6_page.page.wait_for_timeout(200)
-    changed = lambda a: (np.abs(a.astype(int) - before).sum(axis=-1) > 30).mean()  # noqa: E731
+
+    def changed(after):
+        return (np.abs(after.astype(int) - before).sum(axis=-1) > 30).mean()
+
     assert changed(x6_page.pixels()) > 0.05
     x6_page.page.click("#reset")
     x6_page.page.wait_for_timeout(200)

@@ -71,7 +71,8 @@ def _check_magnify(magnify) -> float:
     try:
         k = float(magnify)
     except (TypeError, ValueError):
-        raise ConfigError(f"magnify must be a number (bending magnification, 1 = true shape), got {magnify!r}") from None
+        raise ConfigError(f"magnify must be a number (bending magnification, 1 = true shape), "
+                          f"got {magnify!r}") from None
     if not (np.isfinite(k) and k > 0):
         raise ConfigError(f"magnify must be a positive finite number (1 = true shape), got {magnify!r}")
     return k
@@ -136,8 +137,9 @@ def _states(platform, mdl, user_poses, frames, magnify, allowable, safety_factor
     result = check(platform, user_poses, model=mdl, frames=frames, allowable=allowable, safety_factor=safety_factor)
     status = np.asarray(result.status).reshape(-1)
     for k, st in enumerate(status):
-        if st in ("unreachable",):
-            raise UnreachablePoseError(f"pose #{k} {list(user_poses[k])} cannot be assembled: {result.reason.reshape(-1)[k]}")
+        if st == "unreachable":
+            raise UnreachablePoseError(f"pose #{k} {list(user_poses[k])} cannot be assembled: "
+                                       f"{result.reason.reshape(-1)[k]}")
         if st in ("not-converged", "singular"):
             raise ConvergenceError(f"pose #{k} {list(user_poses[k])}: the {mdl.name} model did not solve it "
                                    f"({result.reason.reshape(-1)[k]})")
@@ -175,7 +177,7 @@ def _scene(mode, platform, mdl, frames, magnify, title, states, scale, notes, **
         "model": mdl.name,
         "magnify": magnify,
         "units": {"length": "mm", "angle": "deg", "stress": "MPa", "time": "s"},
-        "points_per_segment": int(len(states["legs"][0][0][0])),
+        "points_per_segment": len(states["legs"][0][0][0]),
         "platform": _static(platform, frames),
         "stress": scale,
         "states": states,
@@ -280,7 +282,7 @@ def trajectory_scene(platform: Platform, times, poses, actuators=None, *, model=
     path_idx = key_frames(len(t), 2000)
     title = title or f"{platform.name}: trajectory of {len(t)} samples, {t[-1] - t[0]:.4g} s"
     return _scene("trajectory", platform, mdl, frames, k, title, states, scale, notes,
-                  path=np.round(P[path_idx], DECIMALS).tolist(), samples=int(len(t)),
+                  path=np.round(P[path_idx], DECIMALS).tolist(), samples=len(t),
                   duration=float(t[-1] - t[0]))
 
 
@@ -313,7 +315,8 @@ def workspace_scene(platform: Platform, poses, reachable, limiting, *, model="no
                           f"{reach.shape}, {len(lim)}")
     unknown = sorted(set(lim) - set(LIMIT_COLORS))
     if unknown:
-        raise ConfigError(f"unknown limiting constraint {unknown[0]!r}; expected one of {', '.join(CONSTRAINTS)} or empty")
+        raise ConfigError(f"unknown limiting constraint {unknown[0]!r}; "
+                          f"expected one of {', '.join(CONSTRAINTS)} or empty")
     varied = [a for j, a in enumerate(("x", "y", "z", "rx", "ry", "rz")) if np.ptp(q[:, j]) > 0]
     if len(varied) > 2 or any(a not in _TRANSLATIONS for a in varied):
         raise ConfigError(f"the 3-D view draws slices over translations (x, y, z); this one varies "
