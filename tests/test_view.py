@@ -123,6 +123,13 @@ def test_page_is_self_contained_and_carries_the_scene(platform, model, tmp_path)
     assert re.search(r"three\.js authors", html, re.I)               # three's MIT header is kept
 
 
+def test_ek_view_is_the_callable_viewer_package():
+    import elastokin.view.scene as scene_module
+
+    assert callable(ek.view) and ek.view.view.__name__ == "view"
+    assert ek.view.write_report_views and scene_module.FORMAT == "elastokin-view/1"
+
+
 def test_write_atomic_replaces_and_refuses_a_missing_folder(tmp_path):
     p = tmp_path / "a.html"
     write_atomic(p, "one")

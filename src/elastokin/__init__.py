@@ -53,7 +53,7 @@ from .platform import (
     load_platform,
     platform_from_dict,
 )
-from .view import view  # the function; the package is elastokin.view
+from . import view  # the viewer package; calling it is elastokin.view.view(...)
 
 __version__ = "0.1.0"
 

@@ -11,12 +11,15 @@ platform, P, the work/tool frames and the pivot.  The scene is data
 from __future__ import annotations
 
 import csv
+import sys
+import types
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError
-from ..motion import Frames, read_trajectory_csv
+from ..motion import Frames, circle, plan, read_trajectory_csv
+from ..motion._model import resolve_model
 from ..motion.limits import DEFAULT_SAFETY_FACTOR
 from ..platform import DEFAULT_PLATFORM, Platform, load_platform
 from .html import THREE_VERSION, render_html, write_atomic
@@ -107,8 +110,8 @@ def view(platform: Platform | str = DEFAULT_PLATFORM, *, pose=None, trajectory=N
                           + (f" ({', '.join(given)})" if given else ""))
     if not isinstance(platform, Platform):
         platform = load_platform(platform)
-    common = dict(model=model, magnify=magnify, frames=frames, allowable=allowable, safety_factor=safety_factor,
-                  title=title)
+    common = {"model": model, "magnify": magnify, "frames": frames, "allowable": allowable,
+              "safety_factor": safety_factor, "title": title}
     if pose is not None:
         scene = pose_scene(platform, pose, **common)
     elif trajectory is not None:
@@ -119,8 +122,8 @@ def view(platform: Platform | str = DEFAULT_PLATFORM, *, pose=None, trajectory=N
         if isinstance(workspace, (str, Path)):
             poses, reach, lim = read_workspace_csv(workspace)
         else:
-            poses, reach, lim = workspace.poses.reshape(-1, 6), workspace.feasible.reshape(-1), \
-                list(workspace.limiting.reshape(-1))
+            poses = workspace.poses.reshape(-1, 6)
+            reach, lim = workspace.feasible.reshape(-1), list(workspace.limiting.reshape(-1))
         scene = workspace_scene(platform, poses, reach, lim, **common)
     text = render_html(scene)
     if output is not None:
@@ -142,14 +145,10 @@ def write_report_views(out_dir, platform: Platform | str = DEFAULT_PLATFORM, *, 
     dict of str -> Path
         ``{"pose_x6": ..., "circle": ...}``.
     """
-    from ..motion import circle, plan
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if not isinstance(platform, Platform):
         platform = load_platform(platform)
-    from ..motion._model import resolve_model
-
     mdl = resolve_model(platform, model)
     paths = {"pose_x6": out / "view-x6.html", "circle": out / "view-circle.html"}
     view(platform, pose=[6, 0, 0, 0, 0, 0], model=mdl, magnify=magnify, output=paths["pose_x6"],
@@ -158,3 +157,14 @@ def write_report_views(out_dir, platform: Platform | str = DEFAULT_PLATFORM, *, 
     view(platform, trajectory=traj, model=mdl, magnify=magnify, output=paths["circle"],
          title=f"{platform.name}: circle of radius 6 mm in the xy-plane")
     return paths
+
+
+class _CallableModule(types.ModuleType):
+    """``elastokin.view`` is this package and, called, :func:`view`: ``ek.view(platform, pose=...)``
+    draws, ``ek.view.write_report_views(...)`` and ``import elastokin.view.scene`` work as usual."""
+
+    def __call__(self, *args, **kwargs) -> str:
+        return view(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -21,7 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConfigError, ConvergenceError, UnreachablePoseError
-from ..motion import Frames, check
+from ..motion import Frames, Transform, check
+from ..motion._model import resolve_model
 from ..motion.limits import CONSTRAINTS, DEFAULT_SAFETY_FACTOR
 from ..platform import Platform
 from ..transforms import rotation_matrix
@@ -79,8 +80,6 @@ def _check_magnify(magnify) -> float:
 
 
 def _model_with_centerlines(platform, model):
-    from ..motion._model import resolve_model
-
     mdl = resolve_model(platform, model)
     if not hasattr(mdl, "centerlines"):
         raise ConfigError(f"model {mdl.name!r} has no deformed leg centrelines to draw; use model 'nonlinear'")
@@ -331,8 +330,6 @@ def workspace_scene(platform: Platform, poses, reachable, limiting, *, model="no
     states, scale, notes = _states(platform, mdl, held[None], frames, k, allowable, safety_factor, points)
     # Where the command point (origin of C) is, base frame, for each grid pose.
     P = frames.to_platform(q)
-    from ..motion import Transform
-
     T_B_C = Transform.from_translation(platform.home_position) @ Transform.from_pose(P) @ frames.T_P_C
     points_xyz = np.asarray(T_B_C.translation)
     names = list(LIMIT_COLORS)
