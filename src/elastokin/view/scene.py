@@ -95,7 +95,7 @@ def _transform_rows(T) -> list:
 
 def _static(platform: Platform, frames: Frames) -> dict:
     """What does not move: base layout, rails, platform outline, work/tool frames, pivot."""
-    flex = [leg.lower_flexure.diameter for leg in platform.legs]
+    flex = [seg.diameter for leg in platform.legs for seg in (leg.lower_flexure, leg.upper_flexure)]
     return {
         "name": platform.name,
         "source": platform.source,
