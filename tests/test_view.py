@@ -236,5 +236,6 @@ def test_report_views_x6_and_circle(platform, model, tmp_path):
     assert x6["mode"] == "pose" and x6["states"]["pose"][0] == X6
     circle = scene_of(paths["circle"].read_text(encoding="utf-8"))
     P = np.array(circle["path"]) - platform.home_position
-    np.testing.assert_allclose(np.hypot(P[:, 0], P[:, 1]).max(), 6.0, atol=1e-6)   # on the 6 mm circle
+    # On the 6 mm circle; 1e-4 mm: the JSON rounds each coordinate to 1e-4 mm (radius error <= 7e-5).
+    np.testing.assert_allclose(np.hypot(P[:, 0], P[:, 1]).max(), 6.0, atol=1e-4)
     assert circle["mode"] == "trajectory" and len(circle["states"]["t"]) == 60
