@@ -80,12 +80,12 @@ __all__ = [
     # errors
     "ElastokinError", "ConfigError", "UnreachablePoseError", "LimitError", "ConvergenceError", "SolverError",
     # subpackages imported on first use
-    "fea",
+    "fea", "view", "align", "device",
     "__version__",
 ]
 
 #: Subpackages imported on first attribute access (``ek.fea``): heavier, optional pieces.
-_LAZY_SUBPACKAGES = ("fea",)
+_LAZY_SUBPACKAGES = ("fea", "view", "align", "device")
 #: Names the top level exported before the API was trimmed → where they live now.  They still
 #: resolve (with a DeprecationWarning) so that existing code keeps working.
 _MOVED = {

@@ -14,10 +14,10 @@ import sys
 
 from .._version import __version__
 from ..errors import ElastokinError
-from . import align, check, fea, kinematics, reproduce, serve, stiffness, table2, trajectory, workspace
+from . import align, check, fea, kinematics, reproduce, serve, stiffness, table2, trajectory, view, workspace
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = [kinematics, stiffness, check, trajectory, workspace, fea, reproduce, table2, serve, align]
+COMMANDS = [kinematics, stiffness, check, trajectory, workspace, view, fea, reproduce, table2, serve, align]
 
 CONVENTIONS = """\
 conventions:
