@@ -29,7 +29,7 @@ def register(subparsers):
                    help=f"platform the controller believes in (default: {DEFAULT_PLATFORM})")
     p.add_argument("--as-built", default=None, metavar="NAME|FILE",
                    help="platform the simulated machine really is (default: --platform)")
-    from .. import MODELS
+    from ..models import MODELS
 
     p.add_argument("--model", default="nonlinear", choices=sorted(MODELS),
                    help="controller model for setpoints and encoder poses (default: nonlinear)")

@@ -295,7 +295,7 @@ class Controller:
 
 def _model(platform, model):
     """A model instance for ``platform``: a name in ``elastokin.MODELS`` or an instance built for it."""
-    from .. import MODELS
+    from ..models import MODELS
 
     if not isinstance(platform, Platform):
         raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ConfigError, ElastokinError
 from ..motion import max_travel
 from .controller import Controller
