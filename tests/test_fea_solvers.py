@@ -83,9 +83,9 @@ def test_large_deflection_solvers_agree_x6(x6_nlgeom):
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_free_sliders_carry_no_rail_force(solver, x6_nlgeom):
     res = x6_nlgeom[solver]
-    # sliders free along their rails: the along-rail reaction is round-off of forces ~1 N
-    assert np.abs(res.actuator_forces).max() < 1e-4
-    assert np.abs(res.rail_forces).max() > 0.1  # but the rails do hold them sideways
+    # sliders free along their rails: the along-rail force is round-off of forces ~1 N
+    assert np.abs(res.rail_force).max() < 1e-4
+    assert np.abs(res.slider_force).max() > 0.1  # but the rails do hold them sideways
 
 
 def test_rotated_pose_joints_follow_rigid_motion():
@@ -101,9 +101,9 @@ def test_forward_linear_solvers_and_equilibrium(solver, linear_ik):
     s = linear_ik["calculix"].actuators[:2]
     fk = ek.fea.forward(PLATFORM, s, solver=solver, nlgeom=False)
     assert fk.poses.shape == (2, 6) and fk.max_von_mises.shape == (2, 6, 2)
-    # platform free and unloaded: the rail reactions balance (no gravity); 1e-4 N: the .dat's
-    # 7 digits of forces ≈ 5 N
-    assert np.abs(fk.rail_forces.sum(axis=1)).max() < 1e-4
+    # platform free and unloaded: the chains' forces on the sliders balance (no gravity); 1e-4 N:
+    # the .dat's 7 digits of forces ≈ 5 N
+    assert np.abs(fk.slider_force.sum(axis=1)).max() < 1e-4
     assert fk.fit_residual.max() < 1e-5  # mm: upper joints move rigidly
     np.testing.assert_allclose(fk.actuators, s, atol=1e-6)  # mm: 7-digit output, stiff actuator beam
     # an unloaded platform relaxes from the held IK pose: x = 5.9961 mm (paper's FEA: 5.9957)

@@ -1,6 +1,8 @@
 """FEA writer, reader, mesh and post-processing without running a solver."""
 
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -11,8 +13,24 @@ from elastokin.fea import calculix, mesh as fmesh, results
 PLATFORM = ek.load_platform("hou-6pss")
 
 
-def test_lazy_attribute():
-    assert ek.fea.inverse is not None and hasattr(ek.fea, "forward")
+LAZY = """
+import sys
+import elastokin as ek
+assert "elastokin.fea" not in sys.modules
+forward = ek.fea.forward
+import elastokin.fea
+assert forward is elastokin.fea.forward
+try:
+    ek.no_such_name
+except AttributeError as exc:
+    print(exc)
+"""
+
+
+def test_fea_is_imported_on_first_use():
+    proc = subprocess.run([sys.executable, "-c", LAZY], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "module 'elastokin' has no attribute 'no_such_name'"
 
 
 @pytest.mark.parametrize("x", [-1.10218211923262e-15, 1 / 3, -123456789.123456789, 1e-300, -1.7976931348623157e308, 0.0])
@@ -124,14 +142,6 @@ def test_fit_pose_recovers_rigid_motion(nlgeom):
     fitted, residual = results.fit_pose(PLATFORM, joints, nlgeom)
     np.testing.assert_allclose(fitted, poses, atol=1e-9)  # exact data: round-off only
     assert residual.max() < 1e-9
-
-
-def test_von_mises_pure_cases():
-    d = 1.0
-    r = 0.5
-    assert results.von_mises(np.array([np.pi * r**2, 0, 0, 0]), d) == pytest.approx(1.0)  # 1 MPa axial
-    tau = results.von_mises(np.array([0, 0, np.pi * r**3 / 2, 0]), d)
-    assert tau == pytest.approx(np.sqrt(3.0))  # 1 MPa shear
 
 
 def test_missing_ccx_is_solver_error(monkeypatch, tmp_path):

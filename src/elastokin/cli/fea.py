@@ -10,6 +10,8 @@ EPILOG = """\
 pose: x y z (mm) rx ry rz (deg, fixed axes x then y then z, about P); actuators s1..s6 (mm).
 ik: P held at the pose, sliders free along their rails (the paper's Table II FEA definition).
 fk: sliders held at the given travel, platform free and unloaded.
+rail force: the force each leg exerts on its slider along the rail, N, positive along the rail
+direction (what the actuator holds; the models' rail_force).
 --keep DIR keeps the solver deck and output (CalculiX: DIR/elastokin.inp, open it in cgx).
 exit codes: 0 ok, 1 solver missing / failed / not converged, 2 malformed input.
 """
@@ -67,11 +69,12 @@ def _report(args, platform, res, analysis) -> int:
             "analysis": analysis,
             "platform": platform.name,
             "solver_version": res.solver_version,
-            "units": {"pose": list(c.POSE_UNITS), "actuators": "mm", "rail_forces": "N", "max_von_mises": "MPa"},
+            "units": {"pose": list(c.POSE_UNITS), "actuators": "mm", "rail_force": "N", "slider_force": "N",
+                      "max_von_mises": "MPa"},
             "pose": [c.json_number(v) for v in res.poses],
             "actuators": [c.json_number(v) for v in res.actuators],
-            "rail_forces": res.rail_forces.tolist(),
-            "actuator_forces": res.actuator_forces.tolist(),
+            "rail_force": [c.json_number(v) for v in res.rail_force],
+            "slider_force": res.slider_force.tolist(),
             "mesh": {"flexure_elements": res.mesh.spec.flexure_elements, "nodes": res.mesh.n_nodes,
                      "elements": res.mesh.n_elements},
             "wall_time": res.wall_time,
@@ -86,7 +89,8 @@ def _report(args, platform, res, analysis) -> int:
           f"{res.wall_time:.1f} s")
     headers = [f"{n} [{u}]" for n, u in zip(c.POSE_COLUMNS, c.POSE_UNITS)] + [f"{n} [mm]" for n in c.ACTUATOR_COLUMNS]
     print(c.table([list(res.poses) + list(res.actuators)], headers))
-    print("actuator (rail-direction) forces [N]: " + "  ".join(f"{v:.6f}" for v in res.actuator_forces))
+    print("rail force, chain on slider along the rail (+ along its direction) [N]: "
+          + "  ".join(f"{v:.6f}" for v in res.rail_force))
     if analysis == "forward":
         print("max von Mises per leg, lower/upper flexure [MPa]: "
               + "  ".join(f"{a:.1f}/{b:.1f}" for a, b in res.max_von_mises))

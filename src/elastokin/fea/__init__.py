@@ -158,7 +158,7 @@ def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool
     Returns
     -------
     FEAInverseResult
-        ``actuators`` shape ``(..., 6)`` mm, ``rail_forces`` ``(..., 6, 3)`` N, ...
+        ``actuators`` shape ``(..., 6)`` mm, ``rail_force`` ``(..., 6)`` N (chain on slider, along the rail), ...
 
     Raises
     ------
@@ -221,10 +221,12 @@ def forward(platform: Platform, actuators, *, solver: str = "calculix", nlgeom: 
 
 
 def _finish(cls, lead, t0, raw, solver, nlgeom, mesh, platform, **arrays):
-    rf = raw["rail_forces"]
-    arrays["rail_forces"] = rf
-    arrays["actuator_forces"] = np.einsum("nia,ia->ni", rf, platform.directions)
-    n = rf.shape[0]
+    # the backends read the support reaction on each slider node; the slider is massless, so the
+    # chain exerts the opposite force on it (the models' sign, docs/conventions.md)
+    slider_force = -raw["slider_reactions"]
+    arrays["slider_force"] = slider_force
+    arrays["rail_force"] = np.einsum("nia,ia->ni", slider_force, platform.directions)
+    n = slider_force.shape[0]
     shaped = {k: np.asarray(v).reshape(lead + np.asarray(v).shape[1:]) for k, v in arrays.items()}
     for v in shaped.values():
         v.setflags(write=False)

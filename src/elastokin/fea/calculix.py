@@ -295,8 +295,9 @@ def solve(platform, mesh: PlatformMesh, analysis: str, values: np.ndarray, nlgeo
     Returns
     -------
     dict
-        ``nodes_u`` (n, N, 3) displacements of the mesh nodes, mm; ``rail_forces``
-        (n, 6, 3) N; ``flexure_forces`` (n, 6, 2, 2, 4); ``max_von_mises`` (n, 6, 2);
+        ``nodes_u`` (n, N, 3) displacements of the mesh nodes, mm; ``slider_reactions``
+        (n, 6, 3) support reaction on each slider node, N; ``flexure_forces`` (n, 6, 2, 2, 4);
+        ``max_von_mises`` (n, 6, 2);
         ``solver_version``; ``wall_time`` s; ``workdir`` (kept) or None.
 
     Raises
@@ -328,7 +329,7 @@ def solve(platform, mesh: PlatformMesh, analysis: str, values: np.ndarray, nlgeo
     N = mesh.n_nodes
     U = np.stack([_gather(b, np.arange(1, N + 1)) for b in nodes_u])
     RF = np.stack([_gather(b, mesh.sliders + 1) for b in forces])
-    out = dict(nodes_u=U, rail_forces=RF, solver_version=version, wall_time=time.perf_counter() - t0,
+    out = dict(nodes_u=U, slider_reactions=RF, solver_version=version, wall_time=time.perf_counter() - t0,
                workdir=None if keep is None else wd)
     if stresses:
         if len(frd) < n:

@@ -242,7 +242,7 @@ def main(argv=None) -> int:
                 # once more from home with 4× smaller load steps
                 outs.append(_solve_one(*args, 4 * job["steps"], job["tolerance"], job["max_iterations"]))
         U, RF, forces, vm = (np.stack(x) for x in zip(*outs))
-        np.savez(out_path, nodes_u=U, rail_forces=RF, flexure_forces=forces, max_von_mises=vm)
+        np.savez(out_path, nodes_u=U, slider_reactions=RF, flexure_forces=forces, max_von_mises=vm)
         return 0
     except Exception as exc:  # reported to the parent through error.txt
         (job_path.parent / "error.txt").write_text(f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")

@@ -32,11 +32,15 @@ class _FEAResult:
         Slider travel s1..s6 along the rails, mm.
     upper_joints : ndarray, shape (..., 6, 3)
         Deformed upper joints P_i, base frame, mm.
-    rail_forces : ndarray, shape (..., 6, 3)
-        Force the rail and actuator exert on each slider, base frame, N.
-    actuator_forces : ndarray, shape (..., 6)
-        Component of ``rail_forces`` along each rail, N (≈ 0 in an inverse
-        analysis, where the sliders are free along their rails).
+    slider_force : ndarray, shape (..., 6, 3)
+        Force each chain (leg) exerts on its slider, base frame, N: minus the
+        solver's support reaction (rail and actuator) on the slider node.
+    rail_force : ndarray, shape (..., 6)
+        ``slider_force`` along each rail ``direction``, N: the force the chain
+        exerts on its slider along the rail, positive along ``direction`` — what
+        the actuator has to hold.  The same quantity, name and sign as the
+        models' ``extras["rail_force"]`` (docs/conventions.md, "Signs of loads");
+        ≈ 0 in an inverse analysis, where the sliders are free along their rails.
     solver : str
         ``"calculix"`` or ``"opensees"``.
     solver_version : str
@@ -54,8 +58,8 @@ class _FEAResult:
     poses: np.ndarray
     actuators: np.ndarray
     upper_joints: np.ndarray
-    rail_forces: np.ndarray
-    actuator_forces: np.ndarray
+    slider_force: np.ndarray
+    rail_force: np.ndarray
     solver: str
     solver_version: str
     nlgeom: bool
