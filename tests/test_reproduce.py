@@ -53,17 +53,30 @@ def test_circle_errors_recomputed(results, platform):
     err = 1e3 * (reached[:, :2] - poses[:, :2])
     assert c["max_error_um"]["linear"]["x"] == pytest.approx(np.abs(err[:, 0]).max(), abs=1e-6)
     assert c["max_error_um"]["linear"]["y"] == pytest.approx(np.abs(err[:, 1]).max(), abs=1e-6)
-    assert set(c["max_error_um"]) == {"linear", "nonlinear"}
-    assert c["max_error_um"]["nonlinear"]["x"] < 1e-3  # µm: own IK through own FK
+    # the nonlinear model's own IK through its own FK is reported only as a solver tolerance
+    assert set(c["max_error_um"]) == {"linear"} and c["calculix_nlgeom"] is None
+    own = plant.forward(plant.inverse(poses, check_limits=False), check_limits=False)
+    assert max(c["ik_fk_residual_um"].values()) == pytest.approx(1e3 * np.abs(own[:, :2] - poses[:, :2]).max(),
+                                                                  abs=1e-6)
+    assert c["evidence"]["ik_fk_residual_um"] == "self-consistency"
 
 
-def test_experiment_readings(results, platform):
+def test_experiment_readings_and_hypotheses(results, platform):
     exp = results["experiment"]
-    assert [(e["axis"], e["commanded"]) for e in exp] == [("x", 1.0), ("x", 6.0), ("y", 1.0), ("y", 6.0)]
-    assert [e["paper_measured"] for e in exp] == [0.998437, 6.019799, 1.003296, 6.010391]
+    moves = exp["moves"]
+    assert [(e["axis"], e["commanded"]) for e in moves] == [("x", 1.0), ("x", 6.0), ("y", 1.0), ("y", 6.0)]
+    assert [e["paper_measured"] for e in moves] == [0.998437, 6.019799, 1.003296, 6.010391]
     plant = ek.NonlinearModel(platform)
     s = ek.LinearModel(platform).inverse([6.0, 0, 0, 0, 0, 0])
-    assert exp[1]["readings_mm"]["linear"] == pytest.approx(plant.forward(s, check_limits=False)[0], abs=1e-9)
+    x6 = plant.forward(s, check_limits=False)[0]
+    assert moves[1]["readings_mm"]["linear"] == pytest.approx(x6, abs=1e-9)
+    # the disagreement the report discusses: linear inputs miss x = 6 mm by ≈ 430 µm on the nominal
+    # platform, the paper measured +19.8 µm
+    assert moves[1]["error_um"]["linear"] == pytest.approx(1e3 * (x6 - 6.0), abs=1e-6)
+    assert abs(moves[1]["error_um"]["linear"]) > 10 * abs(moves[1]["paper_error_um"])
+    rms = {n: np.sqrt(np.mean([(m["error_um"][n] - m["paper_error_um"]) ** 2 for m in moves])) for n in exp["hypotheses"]}
+    assert exp["rms_misfit_um"] == pytest.approx(rms, rel=1e-12)
+    assert exp["closest"] == min(rms, key=rms.get)
 
 
 def test_stiffness_and_stresses(results, platform):
@@ -71,6 +84,7 @@ def test_stiffness_and_stresses(results, platform):
     vm = np.array(results["stresses"]["max_von_mises_MPa"])
     assert vm.shape == (len(results["circle"]["angle_deg"]), 6, 2)
     assert math.isclose(results["stresses"]["peak_MPa"], vm.max())
+    assert results["stresses"]["calculix_nlgeom"] is None  # --quick, no cache: nothing to compare with
 
 
 def test_html_is_complete_and_self_contained(report_dir):
@@ -86,3 +100,18 @@ def test_html_is_complete_and_self_contained(report_dir):
         assert (report_dir / f"{name}.png").stat().st_size > 1000
         assert (report_dir / f"{name}.svg").is_file()
     assert (report_dir / "table2.csv").read_text().startswith("x_mm,y_mm,z_mm,rx_deg,ry_deg,rz_deg,column,s1_mm")
+
+
+def test_quick_without_cache_says_no_fea(results, report_dir):
+    assert {col["source"] for col in results["fea"].values()} == {"not run"}
+    text = (report_dir / "report.html").read_text()
+    assert "none of the CalculiX columns are in this report (--quick and nothing cached)" in text
+    assert "read from the cache" not in text and "computed in this run" not in text
+
+
+def test_every_caption_states_its_evidence(report_dir):
+    text = (report_dir / "report.html").read_text()
+    captions = re.findall(r"<figcaption>(.*?)</figcaption>", text, flags=re.S)
+    kinds = ("[independent]", "[model-vs-model]", "[self-consistency]", "[model result]")
+    missing = [c[:60] for c in captions[:-1] if not any(k in c for k in kinds)]  # the last: the drawing
+    assert not missing, missing

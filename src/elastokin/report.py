@@ -56,10 +56,17 @@ def _plt():
 # -------------------------------------------------------------------------------------------
 # figures (each returns (name, figure, caption))
 # -------------------------------------------------------------------------------------------
+def _table2_reference(rows) -> tuple[str, str]:
+    """The large-deflection reference column of Table II and its evidence."""
+    if "calculix_nlgeom" in rows[0]:
+        return "calculix_nlgeom", "independent"
+    return "nonlinear_free_sliders", "model-vs-model"
+
+
 def figure_table2(results):
     plt = _plt()
     rows = results["table2"]
-    ref_name = "calculix_nlgeom" if "calculix_nlgeom" in rows[0] else "nonlinear_free_sliders"
+    ref_name, evidence = _table2_reference(rows)
     cols = [c for c in COLUMN_LABELS if c in rows[0] and c != ref_name]
     fig, ax = plt.subplots(figsize=(9, 5))
     width = 0.8 / len(cols)
@@ -73,21 +80,30 @@ def figure_table2(results):
     ax.set_xlabel("Table II pose")
     fig.tight_layout(rect=(0, 0.16, 1, 1))
     fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=3, fontsize=7, frameon=False)
-    caption = (f"Table II: largest deviation of each model's six actuator inputs from the large-deflection "
-               f"reference ({COLUMN_LABELS[ref_name]}), µm, log scale; dashed line {HIGHLIGHT_UM:g} µm.")
+    caption = (f"[{evidence}] Table II: largest deviation of each column's six actuator inputs from the "
+               f"large-deflection reference ({COLUMN_LABELS[ref_name]}), µm, log scale; dashed line "
+               f"{HIGHLIGHT_UM:g} µm." + ("" if evidence == "independent" else
+                                          " No CalculiX results in this run: the reference is one of our models."))
     return "table2_deviation", fig, caption
 
 
 def figure_forward_check(results):
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    own = []
     for ax, entry in zip(axes, results["forward_check"]):
         throughs = list(entry["error_um"])
         names = list(entry["inputs"])
         width = 0.8 / len(throughs)
         for j, t in enumerate(throughs):
+            x = np.arange(len(names)) + (j - len(throughs) / 2 + 0.5) * width
+            kinds = [entry["evidence"][t][n] for n in names]
             vals = [max(entry["error_um"][t][n], 1e-4) for n in names]
-            ax.bar(np.arange(len(names)) + (j - len(throughs) / 2 + 0.5) * width, vals, width, label=t.replace("_", " "))
+            keep = [k for k, kind in enumerate(kinds) if kind != "self-consistency"]
+            own += [entry["error_um"][t][n] for n, kind in zip(names, kinds) if kind == "self-consistency"]
+            hatch = "" if t.startswith("calculix") else "//"
+            ax.bar(x[keep], np.take(vals, keep), width, hatch=hatch, color=f"C{j}",
+                   label=f"through {t.replace('_', ' ')} ({'independent' if not hatch else 'model-vs-model'})")
         ax.set_yscale("log")
         ax.set_xticks(range(len(names)), [SHORT_LABELS[n] for n in names], fontsize=7, rotation=20)
         ax.set_xlabel("inputs from")
@@ -97,7 +113,10 @@ def figure_forward_check(results):
     fig.tight_layout()
     caption = ("Forward check (paper Figs. 6–7): the inputs each model computes for x = 6 mm and y = 6 mm, "
                "driven through a forward analysis (sliders held, platform free); bars: distance of the "
-               "reached P from the commanded one, µm, log scale.")
+               "reached P from the commanded one, µm, log scale. [independent] solid bars: through CalculiX. "
+               "[model-vs-model] hatched bars: through the nonlinear model. The nonlinear model's own inputs "
+               "through itself are not drawn: that is its solver tolerance [self-consistency], "
+               f"≤ {max(own, default=0.0):.1e} µm.")
     return "forward_check", fig, caption
 
 
@@ -108,18 +127,26 @@ def figure_circle_track(results):
     fig, ax = plt.subplots(figsize=(5.5, 5.5))
     ax.plot(cmd[:, 0], cmd[:, 1], "k-", lw=1, label="commanded (r = 6 mm)")
     scale = 100.0
+    err = np.array(c["reached"]["linear"]) - cmd
+    mag = cmd + scale * err
+    ax.plot(*np.vstack([mag, mag[:1]]).T, color="C3", lw=1.2, ls="--",
+            label=f"linear inputs through the nonlinear model, ×{scale:g} [model-vs-model]")
     for name, colour in (("linear", "C3"), ("nonlinear", "C0")):
-        err = np.array(c["reached"][name]) - cmd
-        mag = cmd + scale * err
-        ax.plot(*np.vstack([mag, mag[:1]]).T, color=colour, lw=1.2,
-                label=f"{name} inputs, error ×{scale:g}")
+        fea = (c.get("calculix_nlgeom") or {}).get(name)
+        if fea:
+            a = np.radians(fea["angle_deg"])
+            r = c["radius_mm"]
+            pts = np.c_[r * np.cos(a), r * np.sin(a)] + scale * 1e-3 * np.c_[fea["x_um"], fea["y_um"]]
+            ax.plot(*pts.T, "o", color=colour, mfc="none",
+                    label=f"{name} inputs, CalculiX NLGEOM, ×{scale:g} [independent]")
     ax.set_aspect("equal")
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=6, loc="upper right")
     fig.tight_layout()
-    caption = (f"Circular track (paper Fig. 8): {len(cmd)} points on a 6 mm circle; the track the nonlinear "
-               f"platform model reaches with each model's inputs, errors magnified ×{scale:g}.")
+    caption = (f"Circular track (paper Fig. 8): {len(cmd)} points on a 6 mm circle, errors magnified ×{scale:g}. "
+               "[independent] circles: CalculiX NLGEOM forward analysis with each model's inputs (where run). "
+               "[model-vs-model] dashed: the linear model's inputs through the nonlinear forward model.")
     return "circle_track", fig, caption
 
 
@@ -129,43 +156,54 @@ def figure_circle_errors(results):
     angle = np.array(c["angle_deg"])
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for ax, axis in zip(axes, "xy"):
+        e = np.array(c["error_um"]["linear"][axis])
+        ax.plot(angle, e, color="C3", ls="--",
+                label=f"linear inputs, nonlinear model (max {np.abs(e).max():.3g} µm) [model-vs-model]")
         for name, colour in (("linear", "C3"), ("nonlinear", "C0")):
-            e = np.array(c["error_um"][name][axis])
-            ax.plot(angle, e, color=colour, label=f"{name} inputs (max {np.abs(e).max():.3g} µm)")
             fea = (c.get("calculix_nlgeom") or {}).get(name)
             if fea:
                 ax.plot(fea["angle_deg"], fea[f"{axis}_um"], "o", color=colour, mfc="none",
-                        label=f"{name} inputs, CalculiX NLGEOM (max {fea['max_error_um'][axis]:.3g} µm)")
+                        label=f"{name} inputs, CalculiX NLGEOM (max {fea['max_error_um'][axis]:.3g} µm) [independent]")
         paper_max = c["paper_max_error_um"]["elastokinematic"][axis]
-        ax.axhspan(-paper_max, paper_max, color="0.9", zorder=0, label=f"paper's max ±{paper_max} µm")
+        ax.axhspan(-paper_max, paper_max, color="0.9", zorder=0, label=f"paper's max ±{paper_max} µm [independent]")
+        ax.set_yscale("symlog", linthresh=1.0)
         ax.set_ylabel(f"{axis} track error [µm]")
         ax.legend(fontsize=7)
     axes[1].set_xlabel("angle on the circle [deg]")
     fig.tight_layout()
-    caption = ("Track errors in x and y (paper Fig. 9) against the angle on the circle, µm: the linear and the "
-               "nonlinear model's inputs driven through the nonlinear forward model (lines) and CalculiX NLGEOM "
-               "(circles, where run); shaded, the paper's reported maxima for its model.")
+    caption = ("Track errors in x and y (paper Fig. 9) against the angle on the circle, µm (symmetric log "
+               "scale). [independent] circles: CalculiX NLGEOM with the linear and the nonlinear model's "
+               "inputs; shaded: the paper's reported maxima for its model. [model-vs-model] dashed: the "
+               "linear inputs through the nonlinear forward model. The nonlinear inputs through the "
+               "nonlinear model are not drawn (solver tolerance, "
+               f"{max(c['ik_fk_residual_um'].values()):.1e} µm [self-consistency]).")
     return "circle_errors", fig, caption
 
 
 def figure_experiment(results):
     plt = _plt()
-    rows = results["experiment"]
-    names = list(rows[0]["error_um"])
+    exp = results["experiment"]
+    rows = exp["moves"]
+    names = [n for n in exp["hypotheses"] if n != "nonlinear_equilibrium"]
     fig, ax = plt.subplots(figsize=(9, 4))
     width = 0.8 / (len(names) + 1)
     x = np.arange(len(rows))
-    ax.bar(x - 0.4 + width / 2, [r["paper_error_um"] for r in rows], width, color="k", label="paper, measured")
+    ax.bar(x - 0.4 + width / 2, [r["paper_error_um"] for r in rows], width, color="k",
+           label="paper, laser interferometer [independent]")
     for j, n in enumerate(names):
-        ax.bar(x - 0.4 + (j + 1.5) * width, [r["error_um"][n] for r in rows], width, label=COLUMN_LABELS[n])
+        ax.bar(x - 0.4 + (j + 1.5) * width, [r["error_um"][n] for r in rows], width, hatch="//",
+               label=f"predicted with {COLUMN_LABELS[n]} inputs [model-vs-model]")
     ax.axhline(0, color="k", lw=0.5)
+    ax.set_yscale("symlog", linthresh=1.0)
     ax.set_xticks(x, [f"{r['axis']} = {r['commanded']:g} mm" for r in rows])
-    ax.set_ylabel("interferometer reading − commanded [µm]")
+    ax.set_ylabel("reading − commanded [µm]")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    caption = ("Experiment (paper Figs. 13–16): commanded moves along x and y; the displacement along the "
-               "commanded axis that each model's inputs produce on the nonlinear platform, minus the command "
-               "(µm), beside the paper's laser-interferometer measurements.")
+    caption = ("Experiment (paper Figs. 13–16): commanded moves along x and y. [independent] black: the paper's "
+               "laser-interferometer readings minus the command. [model-vs-model] hatched: what the nominal "
+               "platform (the nonlinear model) predicts for each hypothesis about the inputs used, µm "
+               "(symmetric log scale). Inputs from the nonlinear model itself would read 0 by construction "
+               "[self-consistency] and are not drawn.")
     return "experiment", fig, caption
 
 
@@ -174,16 +212,25 @@ def figure_stresses(results):
     st = results["stresses"]
     angle = np.array(st["angle_deg"])
     vm = np.array(st["max_von_mises_MPa"])
+    ref = st.get("calculix_nlgeom")
     fig, ax = plt.subplots(figsize=(8, 4))
     for i in range(6):
         ax.plot(angle, vm[:, i, 0], color=LEG_COLOURS[i], label=f"leg {i + 1} lower")
         ax.plot(angle, vm[:, i, 1], color=LEG_COLOURS[i], ls="--", label=f"leg {i + 1} upper")
+        if ref:
+            fvm = np.array(ref["max_von_mises_MPa"])
+            ax.plot(ref["angle_deg"], fvm[:, i, 0], "o", color=LEG_COLOURS[i], mfc="none", ms=4)
+            ax.plot(ref["angle_deg"], fvm[:, i, 1], "s", color=LEG_COLOURS[i], mfc="none", ms=4)
     ax.set_xlabel("angle on the circle [deg]")
     ax.set_ylabel("max von Mises stress [MPa]")
     ax.legend(fontsize=6, ncol=3)
     fig.tight_layout()
     caption = ("Flexure stresses along the 6 mm circle with the nonlinear model's inputs: the largest von Mises "
-               "stress on each flexure's surface (axial + bending normal stress with torsion shear), MPa.")
+               "stress on each flexure's surface (axial + bending normal stress with torsion shear), MPa; "
+               "lines: the nonlinear model [model result]"
+               + (f"; markers (○ lower, □ upper): CalculiX NLGEOM at the same inputs [independent], largest "
+                  f"difference {ref['max_abs_diff_MPa']:.2f} MPa ({100 * ref['max_rel_diff']:.2f} %)." if ref else
+                  "; no CalculiX stresses in this run."))
     return "stresses", fig, caption
 
 
@@ -271,31 +318,41 @@ def _h(x) -> str:
     return html.escape(str(x))
 
 
+def _tag(kind) -> str:
+    return f'<span class="ev">[{_h(kind)}]</span>'
+
+
 def _table2_html(results) -> str:
     rows = results["table2"]
     cols = [c for c in COLUMN_LABELS if c in rows[0]]
-    refs = [("paper_fea", "vs the paper's FEA column")]
-    refs.append(("calculix_nlgeom", "vs CalculiX NLGEOM") if "calculix_nlgeom" in rows[0]
-                else ("nonlinear_free_sliders", "vs NonlinearModel free-sliders (no FEA in --quick)"))
-    parts = []
+    ref_name, evidence = _table2_reference(rows)
+    refs = [("paper_fea", "vs the paper's FEA column", "independent"),
+            (ref_name, "vs CalculiX NLGEOM" if evidence == "independent"
+             else "vs NonlinearModel free-sliders (no CalculiX in this run)", evidence)]
+    parts = [f"<p>Deviation columns: {_tag('independent')} against the paper's FEA column (ANSYS, small "
+             f"deflection) and, where run, CalculiX NLGEOM; {_tag('model-vs-model')} against our nonlinear "
+             "model when CalculiX did not run.</p>"]
     for k, r in enumerate(rows):
         pose = ", ".join(f"{v:g}" for v in r["pose"])
         parts.append(f"<h3>pose ({pose}) mm, deg</h3><table><tr><th>column</th>"
                      + "".join(f"<th>s{i} [mm]</th>" for i in range(1, 7))
-                     + "".join(f"<th>max |Δ| {_h(t)} [µm]</th>" for _, t in refs) + "</tr>")
+                     + "".join(f"<th>max |Δ| {_h(t)} [µm] {_tag(ev)}</th>" for _, t, ev in refs) + "</tr>")
         for c in cols:
             cells = "".join(f"<td>{v:.5f}</td>" for v in r[c])
-            for ref, _ in refs:
+            for ref, _, _ in refs:
                 dev = 1e3 * float(np.abs(np.subtract(r[c], r[ref])).max())
                 cls = ' class="hi"' if dev > HIGHLIGHT_UM else ""
-                cells += f"<td{cls}>{dev:.3f}</td>"
+                cells += f"<td{cls}>{'—' if ref == c else f'{dev:.3f}'}</td>"
             parts.append(f"<tr><td>{_h(COLUMN_LABELS[c])}</td>{cells}</tr>")
         parts.append("</table>")
     return "\n".join(parts)
 
 
 def _forward_html(results) -> str:
-    parts = []
+    parts = [f"<p>Each cell is tagged: through CalculiX {_tag('independent')}; other models' inputs through the "
+             f"nonlinear model {_tag('model-vs-model')}; the nonlinear model's equilibrium inputs through its own "
+             f"forward model {_tag('self-consistency')} (its solver tolerance, not an accuracy). The paper's "
+             f"numbers in each heading are {_tag('independent')}.</p>"]
     for e in results["forward_check"]:
         throughs = list(e["reached"])
         parts.append(f"<h3>commanded {e['axis']} = 6 mm — paper: FEA inputs reach {e['paper']['fea_inputs']} mm, "
@@ -308,20 +365,114 @@ def _forward_html(results) -> str:
             for t in throughs:
                 err = e["error_um"][t][n]
                 cls = ' class="hi"' if err > HIGHLIGHT_UM else ""
-                cells += f"<td>{e['reached'][t][n][k]:.6f}</td><td{cls}>{err:.3f}</td>"
+                cells += f"<td>{e['reached'][t][n][k]:.6f}</td><td{cls}>{err:.3g} {_tag(e['evidence'][t][n])}</td>"
             parts.append(f"<tr><td>{_h(COLUMN_LABELS[n])}</td>{cells}</tr>")
         parts.append("</table>")
     return "\n".join(parts)
 
 
+def _circle_html(results) -> str:
+    c = results["circle"]
+    paper_mx = c["paper_max_error_um"]["elastokinematic"]
+    fea = c.get("calculix_nlgeom") or {}
+    parts = []
+    if "nonlinear" in fea:
+        m = fea["nonlinear"]["max_error_um"]
+        parts.append(f"Track error with the nonlinear model's inputs, CalculiX NLGEOM at "
+                     f"{len(fea['nonlinear']['angle_deg'])} points: max x {m['x']:.3g} µm, y {m['y']:.3g} µm "
+                     f"{_tag('independent')}.")
+    else:
+        parts.append(f"No CalculiX results in this run: the nonlinear model's track error has no independent "
+                     f"figure here (see docs/fea.md and the test suite) {_tag('independent')}.")
+    if "linear" in fea:
+        m = fea["linear"]["max_error_um"]
+        parts.append(f"With the linear model's inputs, CalculiX NLGEOM: max x {m['x']:.4g} µm, y {m['y']:.4g} µm "
+                     f"{_tag('independent')}.")
+    mx = c["max_error_um"]["linear"]
+    parts.append(f"The linear inputs through the nonlinear forward model at all {len(c['angle_deg'])} points: max "
+                 f"x {mx['x']:.4g} µm, y {mx['y']:.4g} µm {_tag('model-vs-model')}.")
+    parts.append(f"The paper reports {paper_mx['x']} µm (x) and {paper_mx['y']} µm (y) for its model "
+                 f"{_tag('independent')}.")
+    own = c["ik_fk_residual_um"]
+    parts.append(f"The nonlinear model's inputs through its own forward model return the circle to "
+                 f"{max(own.values()):.1e} µm: its solver tolerance, not a track error {_tag('self-consistency')}.")
+    return "<p>" + " ".join(parts) + "</p>"
+
+
 def _experiment_html(results) -> str:
-    rows = results["experiment"]
-    names = list(rows[0]["readings_mm"])
-    head = "<tr><th>move</th><th>paper measured [mm]</th>" + "".join(f"<th>{_h(COLUMN_LABELS[n])} [mm]</th>" for n in names) + "</tr>"
+    exp = results["experiment"]
+    rows = exp["moves"]
+    names = list(exp["hypotheses"])
+    head = ("<tr><th>move</th><th>paper measured [mm] " + _tag("independent") + "</th>"
+            + "".join(f"<th>{_h(COLUMN_LABELS[n])} inputs [mm] "
+                      f"{_tag('self-consistency' if n == 'nonlinear_equilibrium' else 'model-vs-model')}</th>"
+                      for n in names) + "</tr>")
     body = "".join(
         f"<tr><td>{r['axis']} = {r['commanded']:g} mm</td><td>{r['paper_measured']:.6f}</td>"
         + "".join(f"<td>{r['readings_mm'][n]:.6f}</td>" for n in names) + "</tr>" for r in rows)
-    return f"<table>{head}{body}</table>"
+    return f"<table>{head}{body}</table>" + _experiment_discussion(exp)
+
+
+def _experiment_discussion(exp) -> str:
+    """The disagreement between the linear inputs' predicted error and the measured one, per hypothesis."""
+    moves = {(m["axis"], m["commanded"]): m for m in exp["moves"]}
+    x6 = moves[("x", 6.0)]
+    lin, meas = x6["error_um"]["linear"], x6["paper_error_um"]
+    items = "".join(
+        f"<li><b>{_h(COLUMN_LABELS[n])}</b> — {_h(text)}: predicts "
+        + ", ".join(f"{m['axis']} = {m['commanded']:g} mm: {m['error_um'][n]:+.3g} µm" for m in exp["moves"])
+        + f"; RMS misfit to the measurements {exp['rms_misfit_um'][n]:.3g} µm.</li>"
+        for n, text in exp["hypotheses"].items())
+    return (
+        "<p><b>Which inputs did the experiment use?</b> Section V says the inputs \"were given by the "
+        "elastokinematic model\", i.e. the linear model of eqs. (1)–(24). On the nominal platform with "
+        f"large-deflection legs those inputs would miss x = 6 mm by {lin:+.0f} µm {_tag('model-vs-model')}, "
+        f"while the paper measured {meas:+.1f} µm {_tag('independent')}: {abs(lin / meas):.0f}× larger"
+        f"{' and of the opposite sign' if lin * meas < 0 else ''}. What each hypothesis about the inputs "
+        f"predicts for the four moves (reading − command):</p><ul>{items}</ul>"
+        f"<p>The measurements fit <b>{_h(COLUMN_LABELS[exp['closest']])}</b> inputs best. If the paper's linear "
+        "inputs were used, the prototype must be far less nonlinear than the nominal platform — whose joint "
+        "layout is a fit to Table II (docs/geometry-fit.md), not a measurement of the prototype — or the "
+        "half-closed-loop control must have corrected the slider travel; if inputs exact for the platform "
+        "were used (the best fit), the measured 10–20 µm are the prototype's own deviations from the nominal "
+        "model (assembly, flexure dimensions, sensor alignment), which no model here predicts. The paper does "
+        "not give enough to decide; the predictions above are the nonlinear model's "
+        f"{_tag('model-vs-model')}, the measurements the only {_tag('independent')} numbers.</p>")
+
+
+def _stress_html(results) -> str:
+    st = results["stresses"]
+    ref = st.get("calculix_nlgeom")
+    text = f"Peak von Mises stress along the circle, nonlinear model: {st['peak_MPa']:.1f} MPa [model result]."
+    if ref:
+        text += (f" CalculiX NLGEOM at {len(ref['angle_deg'])} points with the same inputs: peak "
+                 f"{ref['peak_MPa']:.1f} MPa; per-flexure maxima agree to {ref['max_abs_diff_MPa']:.2f} MPa "
+                 f"({100 * ref['max_rel_diff']:.2f} %), rail forces to {ref['rail_force_max_abs_diff_N']:.3g} N "
+                 f"{_tag('independent')}.")
+    else:
+        text += (" No CalculiX stresses in this run; the model's stresses are verified against CalculiX NLGEOM "
+                 "and OpenSees in the test suite (docs/fea.md, \"Stresses and rail forces\").")
+    return f"<p>{text}</p>"
+
+
+def _seconds(value) -> str:
+    return "—" if value is None else f"{value:.2f}"
+
+
+def _fea_html(results) -> str:
+    """Where each report column's CalculiX numbers came from (computed now, or cached and when)."""
+    fea = results.get("fea") or {}
+    if not any(col["source"] != "not run" for col in fea.values()):
+        why = "--quick and nothing cached" if results.get("quick") else "no FEA requested"
+        return f"<p>FEA: none of the CalculiX columns are in this report ({_h(why)}).</p>"
+    rows = "".join(
+        f"<tr><td>{_h(name)}</td><td>{_h(col['source'])}</td><td>{_h(', '.join(col['computed_at']) or '—')}</td>"
+        f"<td>{_h(', '.join(col['solver_version']) or '—')}</td><td>{_seconds(col['seconds_per_pose'])}</td></tr>"
+        for name, col in fea.items())
+    return ("<p>FEA (CalculiX, default mesh): where each column's numbers come from. A cached entry is used "
+            "only for the same inputs, platform, mesh, solver settings, elastokin version and FEA source; "
+            "<code>--no-cache</code> recomputes all.</p><table><tr><th>column</th><th>source</th>"
+            "<th>computed at (UTC)</th><th>solver</th><th>s per pose (one core)</th></tr>" + rows + "</table>")
 
 
 def _stiffness_html(results) -> str:
@@ -331,7 +482,8 @@ def _stiffness_html(results) -> str:
     body = "".join(f"<tr><th>{labels[i]}</th>" + "".join(f"<td>{v:.4e}</td>" for v in K[i]) + "</tr>" for i in range(6))
     legs = ", ".join(f"{a:.1f}" for a in results["stiffness"]["leg_axial_N_per_mm"])
     return (f"<table>{head}{body}</table><p>Units: {_h(results['stiffness']['units'])}. Sliders locked, at home, "
-            f"linear model. Leg axial stiffness: {legs} N/mm.</p>")
+            f"linear model [model result; its compliances are checked against CalculiX and OpenSees cantilevers "
+            f"and linear FEA in the test suite]. Leg axial stiffness: {legs} N/mm.</p>")
 
 
 def _img(embedded, name) -> str:
@@ -340,36 +492,29 @@ def _img(embedded, name) -> str:
             f"<figcaption>{_h(caption)}</figcaption></figure>")
 
 
+def _evidence_html(results) -> str:
+    items = "".join(f"<li>{_tag(kind)} {_h(text)}</li>" for kind, text in results["evidence"].items())
+    return f"<p>Every number below is tagged with what it rests on:</p><ul>{items}</ul>"
+
+
 def _html(results, embedded) -> str:
-    c = results["circle"]
-    fea = results.get("fea")
-    if fea:
-        times = ", ".join(f"{k}: {v:.2f} s" for k, v in (fea.get("seconds_per_pose") or {}).items())
-        fea_note = (f"FEA: {_h(fea.get('solver_version', ''))}{' (cached results)' if fea.get('cached') else ''}"
-                    f"{'; seconds per pose on one core — ' + _h(times) if times else ''}.")
-    else:
-        fea_note = "FEA: not run (--quick, no cached results); CalculiX columns are absent."
-    mx = c["max_error_um"]
-    paper_mx = c["paper_max_error_um"]["elastokinematic"]
     style = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em;color:#222}"
              "table{border-collapse:collapse;margin:0.5em 0;font-size:12px}td,th{border:1px solid #bbb;"
              "padding:2px 6px;text-align:right}th{background:#eee}td.hi{background:#fdd;font-weight:bold}"
-             "figure{margin:1em 0}img{max-width:100%}figcaption{font-size:13px;color:#444}")
+             "figure{margin:1em 0}img{max-width:100%}figcaption{font-size:13px;color:#444}"
+             ".ev{font-size:10px;color:#555;font-weight:normal}")
     sections = [
         f"<h1>elastokin — reproduction of Hou, Luo &amp; Zhang on platform {_h(results['platform'])}</h1>",
-        f"<p>{fea_note} Units: mm, degrees, µm for deviations, MPa. Deviations above {HIGHLIGHT_UM:g} µm are "
+        _evidence_html(results), _fea_html(results),
+        f"<p>Units: mm, degrees, µm for deviations, MPa. Deviations above {HIGHLIGHT_UM:g} µm are "
         "highlighted. The paper's linear model is exact for its small-deflection FEA; the large-deflection "
         "references show where it stops holding.</p>",
         "<h2>1. Table II — inverse kinematics</h2>", _table2_html(results), _img(embedded, "table2_deviation"),
         "<h2>2. Forward check (Figs. 6–7)</h2>", _forward_html(results), _img(embedded, "forward_check"),
-        "<h2>3. Circular track (Figs. 8–9)</h2>",
-        f"<p>Max track error through the nonlinear forward model: linear inputs x {mx['linear']['x']:.3f} µm, "
-        f"y {mx['linear']['y']:.3f} µm; nonlinear inputs x {mx['nonlinear']['x']:.2e} µm, y {mx['nonlinear']['y']:.2e} µm. "
-        f"The paper reports {paper_mx['x']} µm (x) and {paper_mx['y']} µm (y) for its model.</p>",
+        "<h2>3. Circular track (Figs. 8–9)</h2>", _circle_html(results),
         _img(embedded, "circle_track"), _img(embedded, "circle_errors"),
         "<h2>4. Experiment (Figs. 13–16)</h2>", _experiment_html(results), _img(embedded, "experiment"),
-        "<h2>5. Flexure stresses and stiffness</h2>",
-        f"<p>Peak von Mises stress along the circle: {results['stresses']['peak_MPa']:.1f} MPa.</p>",
+        "<h2>5. Flexure stresses and stiffness</h2>", _stress_html(results),
         _img(embedded, "stresses"), _stiffness_html(results),
         "<h2>6. The platform</h2>", _img(embedded, "platform"),
     ]

@@ -22,7 +22,10 @@ def register(sub):
     c.add_platform_arg(p)
     p.add_argument("--out", default="out/reproduce", metavar="DIR", help="output directory (default out/reproduce)")
     p.add_argument("--quick", action="store_true",
-                   help="skip FEA: use CalculiX results cached in DIR by an earlier run, else model-only")
+                   help="run no FEA: use CalculiX results cached in DIR/fea_cache.json for the same inputs, "
+                   "platform, mesh, solver settings and code, else leave those columns out")
+    p.add_argument("--no-cache", action="store_true",
+                   help="ignore DIR/fea_cache.json and rerun every CalculiX batch (the cache is rewritten)")
     p.set_defaults(handler=run)
 
 
@@ -58,18 +61,53 @@ def run(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     progress = Progress(total_hint=6 if args.quick else 16)
-    results = reproduce(platform, quick=args.quick, cache_dir=out, progress=progress)
+    results = reproduce(platform, quick=args.quick, use_cache=not args.no_cache, cache_dir=out, progress=progress)
     progress("writing report")
     path = write_report(results, out, platform)
     progress.close()
-    t2 = results["table2"]
-    lin = max(abs(a - b) for r in t2 for a, b in zip(r["linear"], r["paper_elastokinematic"])) * 1e3
-    print(f"Table II: LinearModel vs paper elastokinematic column, max {lin:.3f} µm")
-    if "calculix_nlgeom" in t2[0]:
-        nl = max(abs(a - b) for r in t2 for a, b in zip(r["nonlinear_free_sliders"], r["calculix_nlgeom"])) * 1e3
-        print(f"Table II: NonlinearModel (free sliders) vs CalculiX NLGEOM, max {nl:.3f} µm")
-    mx = results["circle"]["max_error_um"]
-    print(f"circle r = 6 mm: track error with linear inputs x {mx['linear']['x']:.2f} µm, y {mx['linear']['y']:.2f} µm; "
-          f"with nonlinear inputs x {mx['nonlinear']['x']:.1e} µm, y {mx['nonlinear']['y']:.1e} µm")
+    for line in summary_lines(results):
+        print(line)
     print(f"report: {path.resolve()}")
     return 0
+
+
+def summary_lines(results) -> list[str]:
+    """The closing summary: the independent figures first, each tagged with its evidence."""
+    lines = []
+    t2 = results["table2"]
+    um = 1e3
+    lin = max(abs(a - b) for r in t2 for a, b in zip(r["linear"], r["paper_elastokinematic"])) * um
+    lines.append(f"Table II: LinearModel vs the paper's elastokinematic column, max {lin:.3f} µm [independent]")
+    if "calculix_nlgeom" in t2[0]:
+        nl = max(abs(a - b) for r in t2 for a, b in zip(r["nonlinear_free_sliders"], r["calculix_nlgeom"])) * um
+        lines.append(f"Table II: NonlinearModel (free sliders) vs CalculiX NLGEOM, max {nl:.3f} µm [independent]")
+    circle = results["circle"]
+    fea = circle.get("calculix_nlgeom") or {}
+    for name in ("nonlinear", "linear"):
+        if name in fea:
+            m = fea[name]["max_error_um"]
+            lines.append(f"circle r = 6 mm, {name} inputs, CalculiX NLGEOM at {len(fea[name]['angle_deg'])} points: "
+                         f"max track error x {m['x']:.3g} µm, y {m['y']:.3g} µm [independent]")
+    paper = circle["paper_max_error_um"]["elastokinematic"]
+    lines.append(f"circle: the paper reports x {paper['x']} µm, y {paper['y']} µm for its model [independent]")
+    if not fea:
+        m = circle["max_error_um"]["linear"]
+        lines.append(f"circle: linear inputs through the nonlinear model, x {m['x']:.3g} µm, y {m['y']:.3g} µm "
+                     "[model-vs-model; no CalculiX in this run]")
+    own = max(circle["ik_fk_residual_um"].values())
+    lines.append(f"circle: nonlinear IK through its own FK to {own:.1e} µm (solver tolerance) [self-consistency]")
+    exp = results["experiment"]
+    x6 = next(m for m in exp["moves"] if m["axis"] == "x" and m["commanded"] == 6.0)
+    lines.append(f"experiment x = 6 mm: measured {x6['paper_error_um']:+.1f} µm [independent]; the linear model's "
+                 f"inputs predict {x6['error_um']['linear']:+.0f} µm on the nominal platform [model-vs-model]")
+    st = results["stresses"].get("calculix_nlgeom")
+    if st:
+        lines.append(f"flexure stresses along the circle vs CalculiX NLGEOM: {st['max_abs_diff_MPa']:.2f} MPa "
+                     f"({100 * st['max_rel_diff']:.2f} %) [independent]")
+    sources = {}
+    for col in (results.get("fea") or {}).values():
+        sources[col["source"]] = sources.get(col["source"], 0) + 1
+    if sources:
+        lines.append("FEA columns: " + "; ".join(f"{n} {s}" for s, n in sources.items())
+                     + " (per column and when computed: the report's header)")
+    return lines

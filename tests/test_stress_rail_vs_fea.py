@@ -1,0 +1,200 @@
+"""Flexure stresses and rail forces of the models against the FEA at the same equilibrium.
+
+The nonlinear model's equilibrium IK gives slider inputs for x = 6 mm, z = 6 mm and
+(3°, 3°, 3°); the model's forward solution at those inputs (sliders held, platform free,
+unloaded — or under a dead payload wrench) is compared with the large-deflection FEA forward
+analysis of the same inputs: CalculiX NLGEOM (B32R beams expanded into bricks) and OpenSees
+(corotational Euler–Bernoulli beams).  The linear model is compared with the linear FEA at the
+FEA's own equilibrium (the same pose and sliders, like for like).
+
+Measured numbers and the mesh-convergence study behind the tolerances: docs/fea.md,
+"Stresses and rail forces".
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import elastokin as ek
+from elastokin import fea
+from elastokin.fea.results import von_mises
+from elastokin.transforms import rotation_matrix
+
+pytestmark = pytest.mark.fea
+
+POSES = np.array([[6.0, 0, 0, 0, 0, 0], [0, 0, 6.0, 0, 0, 0], [0, 0, 0, 3.0, 3.0, 3.0]])
+#: The dead wrench of tests/test_nonlinear_vs_fea.py (N, N·mm, base frame, at P): about a
+#: 0.5 kg payload 30 mm off P, with side loads.
+PAYLOAD = np.array([5.0, -3.0, -20.0, 150.0, -100.0, 50.0])
+
+#: Stress tolerance, relative to each pose's peak stress.  Mesh convergence (docs/fea.md) puts
+#: the default CalculiX mesh's flexure stresses within 0.4 % of the 2× refined mesh, OpenSees's
+#: within 0.01 %; the models' own discretisation error is below 1e-6.  1.5 %: the mesh error of
+#: the brick expansion with a margin for its end effect (stresses are taken at the flexure ends,
+#: where the 3-D solution departs from beam theory).
+STRESS_RTOL = 0.015
+#: Rail force tolerance, N: 1 % of the largest rail force of these poses (≈ 3 N), the same
+#: mesh-convergence reasoning.
+RAIL_ATOL = 0.03
+#: Pose agreement of the nonlinear model with CalculiX NLGEOM, mm (1 µm, issue 4's bound; the
+#: bricks are ≈ 0.5 % softer in the flexure-elastic part of the nonlinearity).
+CALCULIX_POSE = 1e-3
+
+
+def fea_end_stresses(platform, res) -> np.ndarray:
+    """von Mises at both ends of each flexure from the FEA section forces, (n, 6, 2, 2) MPa."""
+    d = np.array([[leg.lower_flexure.section.diameter, leg.upper_flexure.section.diameter] for leg in platform.legs])
+    return von_mises(res.flexure_forces, d[None, :, :, None])
+
+
+def model_clamp_stresses(platform, model, pose, s) -> np.ndarray:
+    """von Mises of the nonlinear model at the two clamps of each leg, (6, 2) MPa: the bottom of
+    the lower flexure (at the slider, section normal the leg axis) and the top of the upper
+    flexure (at P_i, normal the leg axis turned with the platform), from the chain's base wrench
+    ``(n, m0)`` and ``m(r) = m0 + n × (r − r0)``."""
+    R = rotation_matrix(np.asarray(pose)[3:])
+    home = platform.home_position
+    out = np.zeros((6, 2))
+    for i, leg in enumerate(platform.legs):
+        joint = home + pose[:3] + R @ platform.platform_joints[i]
+        sol = model.solve_chain(i, s[i], joint, R)
+        n, m0 = sol.base_wrench[:3], sol.base_wrench[3:]
+        r0 = platform.base_joints[i] + s[i] * platform.directions[i]
+        for k, (r, axis, seg) in enumerate(((r0, platform.leg_axes[i], leg.lower_flexure),
+                                            (joint, R @ platform.leg_axes[i], leg.upper_flexure))):
+            m = m0 + np.cross(n, r - r0)
+            N, T = n @ axis, m @ axis
+            Mb = np.linalg.norm(m - T * axis)
+            out[i, k] = von_mises(np.array([N, 0.0, T, Mb]), seg.section.diameter)
+    return out
+
+
+def peak_location(stress_max, end_stress) -> tuple:
+    """(leg, flexure, end) of the largest stress; flexure 0 lower / 1 upper, end 0 bottom / 1 top."""
+    leg, flex = np.unravel_index(np.argmax(stress_max), stress_max.shape)
+    return int(leg), int(flex), int(np.argmax(end_stress[leg, flex]))
+
+
+@pytest.fixture(scope="module")
+def model(platform):
+    return ek.NonlinearModel(platform)
+
+
+@pytest.fixture(scope="module")
+def inputs(model):
+    return model.inverse(POSES, check_limits=False)
+
+
+@pytest.fixture(scope="module")
+def own(model, inputs):
+    return model.solve_forward(inputs, check_limits=False)
+
+
+@pytest.fixture(scope="module")
+def opensees(platform, inputs):
+    return fea.forward(platform, inputs, solver="opensees", nlgeom=True)
+
+
+def _compare_stresses(platform, model, own, ref, rows):
+    for k, row in enumerate(rows):
+        got, want = own.extras["flexure_stress"][k], ref.max_von_mises[row]
+        peak = want.max()
+        assert np.abs(got - want).max() <= STRESS_RTOL * peak, (k, np.abs(got - want).max() / peak)
+        # the peak: the same flexure, and the same end of it
+        ends = fea_end_stresses(platform, ref)[row]
+        clamps = model_clamp_stresses(platform, model, own.poses[k], own.actuators[k])
+        leg, flex, end = peak_location(want, ends)
+        assert peak_location(got, ends)[:2] == (leg, flex), k
+        clamp_end = 0 if flex == 0 else 1
+        model_end = clamp_end if math.isclose(clamps[leg, flex], got[leg, flex], rel_tol=1e-6) else 1 - clamp_end
+        assert model_end == end, (k, leg, flex, clamps[leg, flex], got[leg, flex])
+        # and the stress at every clamp (an exactly located section)
+        fea_clamps = np.stack([ends[:, 0, 0], ends[:, 1, 1]], axis=-1)
+        assert np.abs(clamps - fea_clamps).max() <= STRESS_RTOL * peak, k
+
+
+def test_nonlinear_stresses_vs_opensees(platform, model, own, opensees):
+    _compare_stresses(platform, model, own, opensees, range(len(POSES)))
+
+
+def test_nonlinear_rail_forces_vs_opensees(own, opensees):
+    got, want = own.extras["rail_force"], opensees.rail_force
+    assert np.abs(got - want).max() <= RAIL_ATOL
+    big = np.abs(want) > 10 * RAIL_ATOL
+    assert big.sum() >= 6 and np.array_equal(np.sign(got[big]), np.sign(want[big]))  # the same sign
+
+
+def test_loaded_rail_forces_and_the_payload_they_carry(platform):
+    loaded = ek.NonlinearModel(platform, wrench=PAYLOAD)
+    s = loaded.inverse(POSES[0], check_limits=False)
+    res = loaded.solve_forward(s, check_limits=False)
+    ref = fea.forward(platform, s, solver="opensees", nlgeom=True, payload=PAYLOAD)
+    np.testing.assert_allclose(res.extras["rail_force"], ref.rail_force, atol=RAIL_ATOL)
+    # the chains carry the payload's force down to the sliders: Σ slider_force = +F (the
+    # reaction sign would give −F); 1e-6 N: the solver's equilibrium
+    np.testing.assert_allclose(ref.slider_force.sum(axis=0), PAYLOAD[:3], atol=1e-6)
+    unloaded = ek.NonlinearModel(platform).solve_forward(s, check_limits=False).extras["rail_force"]
+    assert np.abs(unloaded - ref.rail_force).max() > 10 * RAIL_ATOL  # the payload matters here
+
+
+def test_nonlinear_vs_calculix_nlgeom_x6(platform, model, own, inputs):
+    """The default suite's nonlinear-vs-CalculiX NLGEOM case: pose, stresses and rail forces at
+    x = 6 mm from one forward analysis."""
+    ref = fea.forward(platform, inputs[:1], solver="calculix", nlgeom=True)
+    np.testing.assert_allclose(ref.poses[0, :3], POSES[0, :3], atol=CALCULIX_POSE)
+    _compare_stresses(platform, model, own, ref, [0])
+    np.testing.assert_allclose(own.extras["rail_force"][0], ref.rail_force[0], atol=RAIL_ATOL)
+
+
+@pytest.mark.slow
+def test_nonlinear_vs_calculix_nlgeom_all(platform, model, own, inputs):
+    ref = fea.forward(platform, inputs, solver="calculix", nlgeom=True, workers=2, timeout=3600)
+    np.testing.assert_allclose(ref.poses[:, :3], POSES[:, :3], atol=CALCULIX_POSE)
+    _compare_stresses(platform, model, own, ref, range(len(POSES)))
+    np.testing.assert_allclose(own.extras["rail_force"], ref.rail_force, atol=RAIL_ATOL)
+
+
+@pytest.mark.slow
+def test_loaded_rail_forces_vs_calculix(platform):
+    loaded = ek.NonlinearModel(platform, wrench=PAYLOAD)
+    s = loaded.inverse(POSES[0], check_limits=False)
+    ref = fea.forward(platform, s, solver="calculix", nlgeom=True, payload=PAYLOAD, timeout=3600)
+    res = loaded.solve_forward(s, check_limits=False)
+    np.testing.assert_allclose(res.extras["rail_force"], ref.rail_force, atol=RAIL_ATOL)
+    np.testing.assert_allclose(ref.slider_force.sum(axis=0), PAYLOAD[:3], atol=1e-4)  # 7-digit .dat
+
+
+def test_linear_model_vs_linear_fea(platform):
+    """Like for like in linear theory: the linear model's chain loads at the linear FEA's own
+    equilibrium (its pose and slider travel) against the FEA's stresses and rail forces."""
+    linear = ek.LinearModel(platform, actuator_compliance=math.inf)
+    s = linear.inverse(POSES)
+    ref = fea.forward(platform, s, solver="opensees", nlgeom=False)
+    loads = linear._loads(ref.poses, ref.actuators)
+    peak = ref.max_von_mises.max(axis=(1, 2))
+    assert (np.abs(loads["flexure_stress"] - ref.max_von_mises).max(axis=(1, 2)) <= 1e-3 * peak).all()
+    np.testing.assert_allclose(loads["rail_force"], ref.rail_force, atol=1e-3 * np.abs(ref.rail_force).max())
+
+
+#: Meshes of the stress convergence study: (flexure elements, grading, rod elements).
+CONVERGENCE_MESHES = [(16, 16.0, 4), (32, 16.0, 4), (64, 16.0, 8)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("solver", ["calculix", "opensees"])
+def test_stress_mesh_convergence(platform, inputs, solver):
+    """Per-flexure max von Mises and rail forces at x = 6 mm on three meshes (each 2× the last):
+    the default mesh (32 / 16 / 4) is within the tolerances' share of mesh error."""
+    vm, rail = [], []
+    for n, grading, rod in CONVERGENCE_MESHES:
+        mesh = fea.MeshSpec(flexure_elements=n, flexure_grading=grading, rod_elements=rod)
+        res = fea.forward(platform, inputs[:1], solver=solver, nlgeom=True, mesh=mesh, timeout=3600)
+        vm.append(res.max_von_mises[0])
+        rail.append(res.rail_force[0])
+    peak = vm[-1].max()
+    steps = [np.abs(vm[k + 1] - vm[k]).max() / peak for k in range(2)]
+    print(f"\n{solver}: stress change 16→32 {100 * steps[0]:.3f} %, 32→64 {100 * steps[1]:.3f} % of "
+          f"{peak:.1f} MPa; rail force change 32→64 {np.abs(rail[2] - rail[1]).max():.2e} N")
+    assert steps[1] <= STRESS_RTOL / 3  # the default mesh's share of the tolerance
+    assert np.abs(rail[2] - rail[1]).max() <= RAIL_ATOL / 3
