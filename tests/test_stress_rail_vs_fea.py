@@ -70,10 +70,10 @@ def model_clamp_stresses(platform, model, pose, s) -> np.ndarray:
     return out
 
 
-def peak_location(stress_max, end_stress) -> tuple:
-    """(leg, flexure, end) of the largest stress; flexure 0 lower / 1 upper, end 0 bottom / 1 top."""
-    leg, flex = np.unravel_index(np.argmax(stress_max), stress_max.shape)
-    return int(leg), int(flex), int(np.argmax(end_stress[leg, flex]))
+def peak_flexures(stress_max, rtol) -> set:
+    """The flexures ``(leg, 0 lower / 1 upper)`` within ``rtol`` of the largest stress (mirror-image
+    legs carry equal peaks: legs 2 and 5 at x = 6 mm)."""
+    return {tuple(int(v) for v in ij) for ij in np.argwhere(stress_max >= (1 - rtol) * stress_max.max())}
 
 
 @pytest.fixture(scope="module")
@@ -97,20 +97,22 @@ def opensees(platform, inputs):
 
 
 def _compare_stresses(platform, model, own, ref, rows):
+    ends = fea_end_stresses(platform, ref)
     for k, row in enumerate(rows):
         got, want = own.extras["flexure_stress"][k], ref.max_von_mises[row]
         peak = want.max()
         assert np.abs(got - want).max() <= STRESS_RTOL * peak, (k, np.abs(got - want).max() / peak)
-        # the peak: the same flexure, and the same end of it
-        ends = fea_end_stresses(platform, ref)[row]
+        # the peak: the same flexure(s), and the same end of each
+        top = peak_flexures(want, STRESS_RTOL)
+        assert top == peak_flexures(got, STRESS_RTOL), k
         clamps = model_clamp_stresses(platform, model, own.poses[k], own.actuators[k])
-        leg, flex, end = peak_location(want, ends)
-        assert peak_location(got, ends)[:2] == (leg, flex), k
-        clamp_end = 0 if flex == 0 else 1
-        model_end = clamp_end if math.isclose(clamps[leg, flex], got[leg, flex], rel_tol=1e-6) else 1 - clamp_end
-        assert model_end == end, (k, leg, flex, clamps[leg, flex], got[leg, flex])
+        for leg, flex in top:
+            fea_end = int(np.argmax(ends[row, leg, flex]))
+            clamp_end = 0 if flex == 0 else 1  # lower flexure: at the slider; upper: at P_i
+            at_clamp = math.isclose(clamps[leg, flex], got[leg, flex], rel_tol=1e-6)
+            assert (clamp_end if at_clamp else 1 - clamp_end) == fea_end, (k, leg, flex)
         # and the stress at every clamp (an exactly located section)
-        fea_clamps = np.stack([ends[:, 0, 0], ends[:, 1, 1]], axis=-1)
+        fea_clamps = np.stack([ends[row, :, 0, 0], ends[row, :, 1, 1]], axis=-1)
         assert np.abs(clamps - fea_clamps).max() <= STRESS_RTOL * peak, k
 
 

@@ -359,17 +359,34 @@ def _gather(block: DatBlock, ids: np.ndarray) -> np.ndarray:
         raise SolverError(f"CalculiX output lacks node {exc.args[0]} in set {block.nset}") from None
 
 
+#: Sections along each flexure where the fitted section forces are evaluated for the von Mises
+#: maximum (uniform, ends included; the fitted moment is a cubic, 65 points resolve its maximum
+#: to ≪ 0.1 %).
+ALONG_POINTS = 65
+
+
 def _flexure_stresses(mesh: PlatformMesh, frd_steps: list) -> tuple[np.ndarray, np.ndarray]:
     """Beam section forces at the flexure ends and max von Mises, from ccx's nodal section forces.
 
     Within about one diameter of a knot the expanded bricks show a 3-D end
     effect (the integrated moment departs from the straight line of beam
     theory by up to ≈ 4 %), and ccx averages nodal values with the rod, spoke
-    or stub at the end nodes.  So the force ``F`` and torque are taken as the
-    mean over the flexure's interior, and the bending moment as the beam-theory
-    line ``M(z) = C − z t × F`` fitted (offset ``C``) to the nodes more than one
-    diameter from either end; it is evaluated at both ends.  The local frame is
-    ccx's beam frame (section 1-axis, 2-axis, 3 = axis).
+    or stub at the end nodes.  So the section forces are fitted to the nodes
+    more than one diameter from either end and extrapolated to the ends with
+    beam theory: the force ``F(z)`` in the section's own frame (ccx's beam
+    frame: section 1-axis, 2-axis, 3 = axis ``t``) as a quadratic — in a large-
+    deflection analysis the section turns along the flexure, so the local
+    components of the constant force vary — the moment as its integral,
+    ``M(z) = C − t × ∫₀ᶻ F dz`` (``dM/dz = −t × F``; the term of the section's
+    own rotation, ``κ × M``, vanishes for ``κ ∥ M``), with the offset ``C``
+    fitted, and the torque as its mean.  Linear analyses have a constant
+    ``F``, and this is the straight moment line.  (A constant mean ``F`` with a
+    straight moment line under large deflection was 3.7 % off both beam codes
+    at (3°, 3°, 3°).)  The von Mises maximum is taken along the whole flexure
+    (``ALONG_POINTS`` sections): a curved flexure's moment
+    ``m0 + n × (r(S) − r0)`` can peak inside it (at (3°, 3°, 3°) the upper
+    flexure of leg 2 peaks 3.5 % above its ends), a straight one's only at
+    an end.
     """
     n = len(frd_steps)
     diam = {(g.leg, g.kind): g.diameter for g in mesh.groups}
@@ -384,19 +401,24 @@ def _flexure_stresses(mesh: PlatformMesh, frd_steps: list) -> tuple[np.ndarray, 
                 z = np.linalg.norm(mesh.nodes[ids] - mesh.nodes[ids[0]], axis=1)
                 L = z[-1]
                 core = np.flatnonzero((z >= d) & (z <= L - d))
-                if core.size == 0:
+                if core.size < 3:
                     core = np.arange(1, len(ids) - 1)
                 try:
                     loc = np.array([table[int(ids[j]) + 1] for j in core])  # (m, 6) V1 V2 N T M1 M2
                 except KeyError as exc:
                     raise SolverError(f"CalculiX .frd lacks section forces at node {exc.args[0]}") from None
-                F = loc[:, [0, 1, 2]].mean(axis=0)
-                T = loc[:, 3].mean()
-                tF = np.cross(t, F)
-                C = np.mean(loc[:, [4, 5, 3]] + z[core, None] * tF, axis=0)
-                C[2] = T
-                M_ends = np.stack([C, C - L * tF])
-                ends = section_forces_local(np.stack([F, F]), M_ends, t)
-                forces[k, i, f] = ends
-                vm[k, i, f] = np.max(von_mises(ends, d))
+                zc = z[core]
+                coef = np.polynomial.polynomial.polyfit(zc, loc[:, :3], 2)  # (3, 3): F(z) per component
+                integral = np.polynomial.polynomial.polyint(coef)  # ∫₀ᶻ F dz
+
+                def tcross(zz):
+                    return np.cross(t, np.polynomial.polynomial.polyval(zz, integral).T)
+
+                C = np.mean(loc[:, [4, 5, 3]] + tcross(zc), axis=0)
+                C[2] = loc[:, 3].mean()
+                along = np.linspace(0.0, L, ALONG_POINTS)  # the ends are its first and last point
+                F_along = np.polynomial.polynomial.polyval(along, coef).T
+                sections = section_forces_local(F_along, C - tcross(along), t)
+                forces[k, i, f] = sections[[0, -1]]
+                vm[k, i, f] = np.max(von_mises(sections, d))
     return forces, vm
