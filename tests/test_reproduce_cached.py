@@ -64,7 +64,7 @@ def test_full_run_reads_every_column_from_the_cache(cached_run):
     assert all(col["solver_version"] == [FIXTURE] for col in results["fea"].values())
     text = (out / "report.html").read_text()
     assert text.count("read from the cache") >= len(results["fea"]) and stamps[0] in text and FIXTURE in text
-    assert "not run" not in text
+    assert "<td>not run</td>" not in text and "did not run" not in text
 
 
 def test_cached_columns_are_the_cached_numbers(cached_run, platform):

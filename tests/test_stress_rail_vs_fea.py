@@ -28,15 +28,15 @@ POSES = np.array([[6.0, 0, 0, 0, 0, 0], [0, 0, 6.0, 0, 0, 0], [0, 0, 0, 3.0, 3.0
 #: 0.5 kg payload 30 mm off P, with side loads.
 PAYLOAD = np.array([5.0, -3.0, -20.0, 150.0, -100.0, 50.0])
 
-#: Stress tolerance, relative to each pose's peak stress.  Mesh convergence (docs/fea.md) puts
-#: the default CalculiX mesh's flexure stresses within 0.4 % of the 2× refined mesh, OpenSees's
-#: within 0.01 %; the models' own discretisation error is below 1e-6.  1.5 %: the mesh error of
-#: the brick expansion with a margin for its end effect (stresses are taken at the flexure ends,
-#: where the 3-D solution departs from beam theory).
-STRESS_RTOL = 0.015
-#: Rail force tolerance, N: 1 % of the largest rail force of these poses (≈ 3 N), the same
-#: mesh-convergence reasoning.
-RAIL_ATOL = 0.03
+#: Tolerances per solver: stress relative to each pose's peak, rail force in N.  Measured
+#: (docs/fea.md): the model is 0.03 % / 0.0007 N from OpenSees and 0.33 % / 0.04 N from CalculiX;
+#: refining the default FEA mesh 2× moves the stresses by 0.006 % (OpenSees) and 0.02 %
+#: (CalculiX), the rail forces by 0.0005 / 0.001 N, and the models' own discretisation is below
+#: 1e-6.  So the mesh is not what separates the codes: CalculiX's bricks differ from beam theory
+#: systematically (≈ 0.3 %, as for the poses).  OpenSees 0.2 % / 0.005 N: 7× the measured
+#: difference, 30× the mesh error; CalculiX 1 % / 0.1 N: 3× the brick-vs-beam difference.
+STRESS_RTOL = {"opensees": 2e-3, "calculix": 1e-2}
+RAIL_ATOL = {"opensees": 5e-3, "calculix": 0.1}
 #: Pose agreement of the nonlinear model with CalculiX NLGEOM, mm (1 µm, issue 4's bound; the
 #: bricks are ≈ 0.5 % softer in the flexure-elastic part of the nonlinearity).
 CALCULIX_POSE = 1e-3
@@ -97,14 +97,15 @@ def opensees(platform, inputs):
 
 
 def _compare_stresses(platform, model, own, ref, rows):
+    tol = STRESS_RTOL[ref.solver]
     ends = fea_end_stresses(platform, ref)
     for k, row in enumerate(rows):
         got, want = own.extras["flexure_stress"][k], ref.max_von_mises[row]
         peak = want.max()
-        assert np.abs(got - want).max() <= STRESS_RTOL * peak, (k, np.abs(got - want).max() / peak)
+        assert np.abs(got - want).max() <= tol * peak, (k, np.abs(got - want).max() / peak)
         # the peak: the same flexure(s), and the same end of each
-        top = peak_flexures(want, STRESS_RTOL)
-        assert top == peak_flexures(got, STRESS_RTOL), k
+        top = peak_flexures(want, tol)
+        assert top == peak_flexures(got, tol), k
         clamps = model_clamp_stresses(platform, model, own.poses[k], own.actuators[k])
         for leg, flex in top:
             fea_end = int(np.argmax(ends[row, leg, flex]))
@@ -113,7 +114,7 @@ def _compare_stresses(platform, model, own, ref, rows):
             assert (clamp_end if at_clamp else 1 - clamp_end) == fea_end, (k, leg, flex)
         # and the stress at every clamp (an exactly located section)
         fea_clamps = np.stack([ends[row, :, 0, 0], ends[row, :, 1, 1]], axis=-1)
-        assert np.abs(clamps - fea_clamps).max() <= STRESS_RTOL * peak, k
+        assert np.abs(clamps - fea_clamps).max() <= tol * peak, k
 
 
 def test_nonlinear_stresses_vs_opensees(platform, model, own, opensees):
@@ -122,8 +123,9 @@ def test_nonlinear_stresses_vs_opensees(platform, model, own, opensees):
 
 def test_nonlinear_rail_forces_vs_opensees(own, opensees):
     got, want = own.extras["rail_force"], opensees.rail_force
-    assert np.abs(got - want).max() <= RAIL_ATOL
-    big = np.abs(want) > 10 * RAIL_ATOL
+    tol = RAIL_ATOL["opensees"]
+    assert np.abs(got - want).max() <= tol
+    big = np.abs(want) > 10 * tol
     assert big.sum() >= 6 and np.array_equal(np.sign(got[big]), np.sign(want[big]))  # the same sign
 
 
@@ -132,12 +134,12 @@ def test_loaded_rail_forces_and_the_payload_they_carry(platform):
     s = loaded.inverse(POSES[0], check_limits=False)
     res = loaded.solve_forward(s, check_limits=False)
     ref = fea.forward(platform, s, solver="opensees", nlgeom=True, payload=PAYLOAD)
-    np.testing.assert_allclose(res.extras["rail_force"], ref.rail_force, atol=RAIL_ATOL)
+    np.testing.assert_allclose(res.extras["rail_force"], ref.rail_force, atol=RAIL_ATOL["opensees"])
     # the chains carry the payload's force down to the sliders: Σ slider_force = +F (the
     # reaction sign would give −F); 1e-6 N: the solver's equilibrium
     np.testing.assert_allclose(ref.slider_force.sum(axis=0), PAYLOAD[:3], atol=1e-6)
     unloaded = ek.NonlinearModel(platform).solve_forward(s, check_limits=False).extras["rail_force"]
-    assert np.abs(unloaded - ref.rail_force).max() > 10 * RAIL_ATOL  # the payload matters here
+    assert np.abs(unloaded - ref.rail_force).max() > 10 * RAIL_ATOL["calculix"]  # the payload matters here
 
 
 def test_nonlinear_vs_calculix_nlgeom_x6(platform, model, own, inputs):
@@ -146,7 +148,7 @@ def test_nonlinear_vs_calculix_nlgeom_x6(platform, model, own, inputs):
     ref = fea.forward(platform, inputs[:1], solver="calculix", nlgeom=True)
     np.testing.assert_allclose(ref.poses[0, :3], POSES[0, :3], atol=CALCULIX_POSE)
     _compare_stresses(platform, model, own, ref, [0])
-    np.testing.assert_allclose(own.extras["rail_force"][0], ref.rail_force[0], atol=RAIL_ATOL)
+    np.testing.assert_allclose(own.extras["rail_force"][0], ref.rail_force[0], atol=RAIL_ATOL["calculix"])
 
 
 @pytest.mark.slow
@@ -154,7 +156,7 @@ def test_nonlinear_vs_calculix_nlgeom_all(platform, model, own, inputs):
     ref = fea.forward(platform, inputs, solver="calculix", nlgeom=True, workers=2, timeout=3600)
     np.testing.assert_allclose(ref.poses[:, :3], POSES[:, :3], atol=CALCULIX_POSE)
     _compare_stresses(platform, model, own, ref, range(len(POSES)))
-    np.testing.assert_allclose(own.extras["rail_force"], ref.rail_force, atol=RAIL_ATOL)
+    np.testing.assert_allclose(own.extras["rail_force"], ref.rail_force, atol=RAIL_ATOL["calculix"])
 
 
 @pytest.mark.slow
@@ -163,7 +165,7 @@ def test_loaded_rail_forces_vs_calculix(platform):
     s = loaded.inverse(POSES[0], check_limits=False)
     ref = fea.forward(platform, s, solver="calculix", nlgeom=True, payload=PAYLOAD, timeout=3600)
     res = loaded.solve_forward(s, check_limits=False)
-    np.testing.assert_allclose(res.extras["rail_force"], ref.rail_force, atol=RAIL_ATOL)
+    np.testing.assert_allclose(res.extras["rail_force"], ref.rail_force, atol=RAIL_ATOL["calculix"])
     np.testing.assert_allclose(ref.slider_force.sum(axis=0), PAYLOAD[:3], atol=1e-4)  # 7-digit .dat
 
 
@@ -198,5 +200,5 @@ def test_stress_mesh_convergence(platform, inputs, solver):
     steps = [np.abs(vm[k + 1] - vm[k]).max() / peak for k in range(2)]
     print(f"\n{solver}: stress change 16→32 {100 * steps[0]:.3f} %, 32→64 {100 * steps[1]:.3f} % of "
           f"{peak:.1f} MPa; rail force change 32→64 {np.abs(rail[2] - rail[1]).max():.2e} N")
-    assert steps[1] <= STRESS_RTOL / 3  # the default mesh's share of the tolerance
-    assert np.abs(rail[2] - rail[1]).max() <= RAIL_ATOL / 3
+    assert steps[1] <= STRESS_RTOL[solver] / 3  # the default mesh's share of the tolerance
+    assert np.abs(rail[2] - rail[1]).max() <= RAIL_ATOL[solver] / 3

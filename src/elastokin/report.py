@@ -329,9 +329,10 @@ def _table2_html(results) -> str:
     refs = [("paper_fea", "vs the paper's FEA column", "independent"),
             (ref_name, "vs CalculiX NLGEOM" if evidence == "independent"
              else "vs NonlinearModel free-sliders (no CalculiX in this run)", evidence)]
+    second = ("CalculiX NLGEOM" if evidence == "independent" else
+              f"{_tag('model-vs-model')} our nonlinear model (free sliders), as CalculiX did not run")
     parts = [f"<p>Deviation columns: {_tag('independent')} against the paper's FEA column (ANSYS, small "
-             f"deflection) and, where run, CalculiX NLGEOM; {_tag('model-vs-model')} against our nonlinear "
-             "model when CalculiX did not run.</p>"]
+             f"deflection), and against {second}.</p>"]
     for k, r in enumerate(rows):
         pose = ", ".join(f"{v:g}" for v in r["pose"])
         parts.append(f"<h3>pose ({pose}) mm, deg</h3><table><tr><th>column</th>"
