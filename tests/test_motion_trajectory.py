@@ -167,8 +167,6 @@ def test_bad_paths_and_limits():
 def test_nonlinear_circle_with_stress_check(platform):
     from .test_motion_limits import with_strength
 
-    if "nonlinear" not in ek.MODELS:
-        pytest.skip("the nonlinear model is not registered in elastokin.MODELS")
     strong = with_strength(platform, yield_strength=1000.0)
     model = ek.MODELS["nonlinear"](strong)
     traj = ek.plan(ek.circle(6.0), strong, model=model, limits=MotionLimits(actuator_velocity=4.0))

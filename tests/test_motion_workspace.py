@@ -80,11 +80,7 @@ def test_plot_files(tmp_path, strong):
 
 @pytest.mark.slow
 def test_200x200_nonlinear_slice_with_stress_under_a_minute(strong):
-    if "nonlinear" in ek.MODELS:
-        model = ek.MODELS["nonlinear"](strong)
-    else:
-        nonlinear = pytest.importorskip("elastokin.models.nonlinear")
-        model = nonlinear.NonlinearModel(strong)
+    model = ek.MODELS["nonlinear"](strong)
     model.solve_inverse(np.zeros((2, 6)))  # compile the kernels outside the timing
     t0 = time.perf_counter()
     ws = ek.workspace(strong, shape=(200, 200), model=model, safety_factor=2.0)

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 import elastokin as ek
+from elastokin import fea
 from elastokin.paper import TABLE2_POSES
 
 from .conftest import random_poses
 
-fea = pytest.importorskip("elastokin.fea")
 
 pytestmark = pytest.mark.fea
 

@@ -383,8 +383,8 @@ def _circle_html(results) -> str:
                      f"{len(fea['nonlinear']['angle_deg'])} points: max x {m['x']:.3g} µm, y {m['y']:.3g} µm "
                      f"{_tag('independent')}.")
     else:
-        parts.append(f"No CalculiX results in this run: the nonlinear model's track error has no independent "
-                     f"figure here (see docs/fea.md and the test suite) {_tag('independent')}.")
+        parts.append("No CalculiX results in this run: the nonlinear model's track error has no independent "
+                     "figure here (see docs/fea.md and the test suite).")
     if "linear" in fea:
         m = fea["linear"]["max_error_um"]
         parts.append(f"With the linear model's inputs, CalculiX NLGEOM: max x {m['x']:.4g} µm, y {m['y']:.4g} µm "
@@ -414,30 +414,39 @@ def _experiment_html(results) -> str:
     return f"<table>{head}{body}</table>" + _experiment_discussion(exp)
 
 
+#: What each hypothesis about the experiment's inputs would imply about the prototype.
+EXPERIMENT_IMPLIES = {
+    "linear": "the prototype is far less nonlinear than the nominal platform (whose joint layout is a fit to "
+              "Table II, docs/geometry-fit.md, not a measurement of the prototype), or the half-closed-loop "
+              "control corrected the slider travel",
+    "linear_free_sliders": "as for the linear model (the two differ by < 0.1 µm here)",
+    "rigid": "the paper's inputs behaved like rigid-leg kinematics on the prototype — not what Section V says",
+    "nonlinear_equilibrium": "the measured errors are the prototype's own deviations from the nominal model "
+                             "(assembly, flexure dimensions, sensor alignment), which no model here predicts",
+}
+
+
 def _experiment_discussion(exp) -> str:
-    """The disagreement between the linear inputs' predicted error and the measured one, per hypothesis."""
+    """The linear inputs' predicted error against the measured one, and what each hypothesis predicts."""
     moves = {(m["axis"], m["commanded"]): m for m in exp["moves"]}
     x6 = moves[("x", 6.0)]
     lin, meas = x6["error_um"]["linear"], x6["paper_error_um"]
+    rms = exp["rms_misfit_um"]
     items = "".join(
-        f"<li><b>{_h(COLUMN_LABELS[n])}</b> — {_h(text)}: predicts "
+        f"<li><b>{_h(COLUMN_LABELS[n])}</b> — {_h(exp['hypotheses'][n])}: predicts "
         + ", ".join(f"{m['axis']} = {m['commanded']:g} mm: {m['error_um'][n]:+.3g} µm" for m in exp["moves"])
-        + f"; RMS misfit to the measurements {exp['rms_misfit_um'][n]:.3g} µm.</li>"
-        for n, text in exp["hypotheses"].items())
+        + f"; RMS misfit to the measurements {rms[n]:.3g} µm. If so, {_h(EXPERIMENT_IMPLIES[n])}.</li>"
+        for n in sorted(rms, key=rms.get))
     return (
         "<p><b>Which inputs did the experiment use?</b> Section V says the inputs \"were given by the "
         "elastokinematic model\", i.e. the linear model of eqs. (1)–(24). On the nominal platform with "
         f"large-deflection legs those inputs would miss x = 6 mm by {lin:+.0f} µm {_tag('model-vs-model')}, "
         f"while the paper measured {meas:+.1f} µm {_tag('independent')}: {abs(lin / meas):.0f}× larger"
-        f"{' and of the opposite sign' if lin * meas < 0 else ''}. What each hypothesis about the inputs "
-        f"predicts for the four moves (reading − command):</p><ul>{items}</ul>"
-        f"<p>The measurements fit <b>{_h(COLUMN_LABELS[exp['closest']])}</b> inputs best. If the paper's linear "
-        "inputs were used, the prototype must be far less nonlinear than the nominal platform — whose joint "
-        "layout is a fit to Table II (docs/geometry-fit.md), not a measurement of the prototype — or the "
-        "half-closed-loop control must have corrected the slider travel; if inputs exact for the platform "
-        "were used (the best fit), the measured 10–20 µm are the prototype's own deviations from the nominal "
-        "model (assembly, flexure dimensions, sensor alignment), which no model here predicts. The paper does "
-        "not give enough to decide; the predictions above are the nonlinear model's "
+        f"{', of the opposite sign' if lin * meas < 0 else ', of the same sign'}. What each hypothesis about "
+        f"the inputs predicts for the four moves (reading − command), best fit first:</p><ul>{items}</ul>"
+        f"<p>The measurements fit <b>{_h(COLUMN_LABELS[exp['closest']])}</b> inputs best "
+        f"({rms[exp['closest']]:.3g} µm RMS; the paper's stated linear inputs {rms['linear']:.3g} µm). The paper "
+        "does not give enough to decide; the predictions are the nonlinear model's on the nominal geometry "
         f"{_tag('model-vs-model')}, the measurements the only {_tag('independent')} numbers.</p>")
 
 
