@@ -41,8 +41,9 @@ def test_ik_and_fk_nonlinear(capsys, model):
     np.testing.assert_allclose(data["rail_force"], res.extras["rail_force"], atol=1e-12)
     np.testing.assert_allclose(data["flexure_stress"], res.extras["flexure_stress"], atol=1e-12)
     assert data["units"]["rail_force"].startswith("N") and data["units"]["flexure_stress"].startswith("MPa")
-    # the large-deflection inputs, not the linear ones: s2 = 0.288 mm (linear model: 0.582)
-    assert data["actuators"][1] == pytest.approx(0.2882, abs=1e-3)
+    # the large-deflection inputs, not the linear ones: s2 = 0.291 mm (equilibrium IK; the linear
+    # model: 0.582 mm)
+    assert data["actuators"][1] == pytest.approx(0.2912, abs=1e-3)
     code, out, _ = run(["fk", "--actuators", *_args(data["actuators"]), "--model", "nonlinear", "--json"], capsys)
     assert code == 0
     np.testing.assert_allclose(json.loads(out)["pose"], X6, atol=1e-9)  # mm, deg: IK∘FK, Newton tolerance

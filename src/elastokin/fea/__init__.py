@@ -10,8 +10,9 @@
     fk.poses, fk.max_von_mises
 
 * **inverse** — the pose of P prescribed (mm, deg; fixed axes x→y→z about P),
-  every slider free along its rail (zero rail force): slider travel and rail
-  reactions.  This is how the paper's Table II "FEA model" column is defined.
+  every slider free along its rail (zero rail force): slider travel and the
+  legs' forces on the sliders (``slider_force``; ``rail_force`` along each rail,
+  the models' quantity and sign).  This is how the paper's Table II "FEA model" column is defined.
 * **forward** — the slider travel prescribed, the platform free and unloaded:
   the pose of P fitted to the deformed upper joints, flexure section forces and
   stresses.
