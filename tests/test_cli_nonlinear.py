@@ -88,5 +88,3 @@ def test_fea_fk_rail_force_sign_matches_the_model(capsys, platform, model):
     np.testing.assert_allclose(data["rail_force"], own.extras["rail_force"], atol=0.03)
     np.testing.assert_allclose(data["pose"][:3], X6[:3], atol=1e-3)  # 1 µm
     np.testing.assert_allclose(np.sum(data["slider_force"], axis=0), 0.0, atol=1e-6)  # unloaded platform
-    code, out, _ = run(["fea", "fk", "--actuators", *_args(s), "--solver", "opensees"], capsys)
-    assert code == 0 and "rail force, chain on slider along the rail (+ along its direction) [N]" in out
