@@ -140,3 +140,20 @@ def test_cache_file_round_trip_and_foreign_format(tmp_path):
     assert len(FEACache(path)) == 0  # another layout: ignored, never misread
     path.write_text("{not json")
     assert len(FEACache(path)) == 0
+
+
+def test_closing_summary_quotes_the_independent_figures(cached_run):
+    from elastokin.cli.reproduce import summary_lines
+
+    _, out, _ = cached_run
+    results = json.loads((out / "results.json").read_text())
+    lines = summary_lines(results)
+    assert all(line.endswith("]") or line.startswith("FEA columns") for line in lines)
+    circle = [line for line in lines if line.startswith("circle r = 6 mm, nonlinear inputs, CalculiX NLGEOM")]
+    m = results["circle"]["calculix_nlgeom"]["nonlinear"]["max_error_um"]
+    assert circle == [f"circle r = 6 mm, nonlinear inputs, CalculiX NLGEOM at 12 points: max track error "
+                      f"x {m['x']:.3g} µm, y {m['y']:.3g} µm [independent]"]
+    own = [line for line in lines if "own FK" in line]
+    assert len(own) == 1 and own[0].endswith("(solver tolerance) [self-consistency]")
+    assert lines.index(circle[0]) < lines.index(own[0])
+    assert lines[-1].startswith(f"FEA columns: {len(results['fea'])} read from the cache")
