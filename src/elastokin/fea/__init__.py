@@ -12,8 +12,9 @@
     ek.check(platform, [[6, 0, 0, 0, 0, 0]], model=model)              # limits through the FEA
 
 * **inverse** — the pose of P prescribed (mm, deg; fixed axes x→y→z about P),
-  every slider free along its rail (zero rail force): slider travel and rail
-  reactions.  This is how the paper's Table II "FEA model" column is defined.
+  every slider free along its rail (zero rail force): slider travel and the
+  legs' forces on the sliders (``slider_force``; ``rail_force`` along each rail,
+  the models' quantity and sign).  This is how the paper's Table II "FEA model" column is defined.
 * **forward** — the slider travel prescribed, the platform free and unloaded:
   the pose of P fitted to the deformed upper joints, flexure section forces and
   stresses.
@@ -90,7 +91,7 @@ def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool
     Returns
     -------
     FEAInverseResult
-        ``actuators`` shape ``(..., 6)`` mm, ``rail_forces`` ``(..., 6, 3)`` N, ...
+        ``actuators`` shape ``(..., 6)`` mm, ``rail_force`` ``(..., 6)`` N (chain on slider, along the rail), ...
 
     Raises
     ------
@@ -159,9 +160,9 @@ def _wrench(wrench, payload):
 
 
 def _finish(cls, lead, t0, raw, solver, nlgeom, mesh, **arrays):
-    for key in ("actuators", "upper_joints", "rail_forces", "actuator_forces"):
+    for key in ("actuators", "upper_joints", "slider_force", "rail_force"):
         arrays.setdefault(key, raw[key])
-    n = raw["rail_forces"].shape[0]
+    n = raw["rail_force"].shape[0]
     shaped = {k: np.asarray(v).reshape(lead + np.asarray(v).shape[1:]) for k, v in arrays.items()}
     for v in shaped.values():
         v.setflags(write=False)

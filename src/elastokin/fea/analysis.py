@@ -99,15 +99,19 @@ def _analyse(analysis, platform, flat, *, solver, nlgeom, mesh, workers=1, **opt
     -------
     mesh : PlatformMesh
     raw : dict
-        The backend's arrays (``nodes_u``, ``rail_forces``, ...) and ``actuators`` (n, 6) mm
+        The backend's arrays (``nodes_u``, ``slider_reactions``, ...) and ``actuators`` (n, 6) mm
         (slider travel along the rails), ``upper_joints`` (n, 6, 3) mm (deformed P_i, base
-        frame), ``actuator_forces`` (n, 6) N (rail-direction component of ``rail_forces``).
+        frame), ``slider_force`` (n, 6, 3) N (each chain's force on its slider) and
+        ``rail_force`` (n, 6) N (its component along the rail: the models' quantity and sign).
     """
     m = _check(platform, solver, mesh)
     raw = _solve(solver, platform, m, analysis, flat, nlgeom, workers=workers, **options)
     U = raw["nodes_u"]
     raw["actuators"] = np.einsum("nia,ia->ni", U[:, m.sliders], platform.directions)
     raw["upper_joints"] = m.nodes[m.upper_joints] + U[:, m.upper_joints]
-    raw["actuator_forces"] = np.einsum("nia,ia->ni", raw["rail_forces"], platform.directions)
+    # the backends read the support reaction on each slider node; the slider is massless, so the
+    # chain exerts the opposite force on it (the models' sign, docs/conventions.md)
+    raw["slider_force"] = -raw["slider_reactions"]
+    raw["rail_force"] = np.einsum("nia,ia->ni", raw["slider_force"], platform.directions)
     return m, raw
 

@@ -16,8 +16,8 @@ a generated model (:func:`elastokin.fea.inverse`, :func:`elastokin.fea.forward`)
 
 Result vocabulary (``extras``, names and units of :data:`elastokin.conventions.QUANTITIES`):
 ``flexure_stress`` (..., 6, 2) MPa, ``rail_force`` (..., 6) N — the force each chain exerts on
-its slider along the rail (what the actuator holds), i.e. minus the rail-direction reaction the
-FEA reports (``actuator_forces``: the force the rail exerts on the slider); forward also
+its slider along the rail (what the actuator holds), as the FEA results report it too
+(``FEAInverseResult.rail_force``); forward also
 ``fit_residual`` (...) mm.  ``iterations`` is −1 (the solvers do not report one count per pose);
 ``residual`` is the pose-fit residual (forward, mm) or NaN (inverse: the pose is prescribed).
 """
@@ -134,8 +134,7 @@ class FEAModel(KinematicModel):
         n = len(flat)
         extras = {
             "flexure_stress": np.asarray(raw["max_von_mises"], dtype=float),
-            # the rail's reaction on the slider balances the chain's force on it
-            "rail_force": -raw["actuator_forces"],
+            "rail_force": np.asarray(raw["rail_force"], dtype=float),
         }
         fit = None
         if analysis == "forward":
