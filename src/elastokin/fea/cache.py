@@ -111,7 +111,7 @@ class FEACache:
             Solver settings that could change the answer (JSON-serialisable), e.g. ``workers``
             (the job split decides where a CalculiX batch restarts from home).
         """
-        from .. import __version__
+        from .._version import __version__
 
         values = np.ascontiguousarray(values, dtype=float)
         material = {
