@@ -2,9 +2,10 @@
 
 Each mesh element is an ``elasticBeamColumn`` with the real solid circular
 section (A, I, J) and material; ``Linear`` geometric transformation for a
-linear analysis, ``Corotational`` for large deflection.  The sliders are
-``fix``-ed except along their rails (rails must lie along a base axis here);
-the prescribed pose of P or slider travel is an ``sp`` constraint in a load
+linear analysis, ``Corotational`` for large deflection.  A slider on a rail along a base axis
+is ``fix``-ed except along it; a slider on any other rail is held by a penalty
+``zeroLength`` element to a fixed ground node, stiff in the five directions
+across the rail and free along it (see :func:`hold_slider`).  The prescribed pose of P or slider travel is an ``sp`` constraint in a load
 pattern, applied in ``steps`` equal load-control steps from home.  Prescribed
 rotations at P are the rotation vector; proportional loading keeps its axis
 fixed, so the accumulated corotational rotation equals it exactly.
@@ -26,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, SolverError
+from ..errors import SolverError
+from ..transforms import frame_along
 from . import runner
 from .mesh import MeshSpec, PlatformMesh, build_mesh
 from .results import prescribed_rotation, von_mises
@@ -57,16 +59,30 @@ def version() -> str:
         return "OpenSeesPy (unknown version)"
 
 
-def rail_dofs(platform) -> list[int]:
-    """0-based global DOF of each rail; ConfigError for a rail not along a base axis."""
-    dofs = []
-    for i, e in enumerate(platform.directions):
-        k = int(np.argmax(np.abs(e)))
-        if np.any(np.abs(np.delete(e, k)) > 1e-12):
-            raise ConfigError(f"leg {i + 1}: the OpenSees backend needs rails along a base axis, got direction "
-                              f"{list(e)}; use solver='calculix'")
-        dofs.append(k)
-    return dofs
+#: Stiffness of the penalty springs that hold a slider on a rail not along a base axis, as a
+#: multiple of the largest axial stiffness EA/L of a flexure: 1e6 × ≈ 8e3 N/mm leaves ≈ 1e-10 mm
+#: across the rail for the ≈ 1 N the flexures carry, well below every tolerance here.
+PENALTY_FACTOR = 1.0e6
+
+
+def rail_axis(direction) -> int | None:
+    """The base axis (0, 1, 2) a rail lies along, or None for a rail in a general direction.
+
+    Parameters
+    ----------
+    direction : array_like, shape (3,)
+        Unit rail direction, base frame.
+    """
+    e = np.asarray(direction, dtype=float)
+    k = int(np.argmax(np.abs(e)))
+    return None if np.any(np.abs(np.delete(e, k)) > 1e-12) else k
+
+
+def penalty_stiffness(platform) -> float:
+    """Spring stiffness of the rail penalty elements, N/mm (and N·mm/rad), see :data:`PENALTY_FACTOR`."""
+    ea_l = max(f.material.youngs_modulus * f.section.area / f.length
+               for leg in platform.legs for f in (leg.lower_flexure, leg.upper_flexure))
+    return PENALTY_FACTOR * ea_l
 
 
 # -------------------------------------------------------------------------------------------
@@ -78,7 +94,6 @@ def solve(platform, mesh: PlatformMesh, analysis: str, values: np.ndarray, nlgeo
     """Run a batch in a worker process; raw arrays as :func:`elastokin.fea.calculix.solve` returns."""
     if not available():
         raise SolverError(f"openseespy is not importable in {sys.executable}; {INSTALL_HINT}")
-    rail_dofs(platform)
     t0 = time.perf_counter()
     job = dict(platform=platform.to_toml(), source=platform.source,
                mesh={k: getattr(mesh.spec, k) for k in MeshSpec.__dataclass_fields__},
@@ -124,10 +139,40 @@ def build_model(ops, platform, mesh: PlatformMesh, nlgeom: bool) -> None:
             a, b = mesh.elements[e]
             ops.element("elasticBeamColumn", int(e) + 1, int(a) + 1, int(b) + 1, A, m.youngs_modulus,
                         m.shear_modulus, J, I, I, g + 1)
-    for s, k in zip(mesh.sliders, rail_dofs(platform)):
+    for i, s in enumerate(mesh.sliders):
+        hold_slider(ops, platform, mesh, i)
+
+
+def ground_node(mesh: PlatformMesh, leg: int) -> int:
+    """OpenSees tag of the fixed ground node of leg ``leg``'s rail penalty element."""
+    return mesh.n_nodes + 7 + leg
+
+
+def hold_slider(ops, platform, mesh: PlatformMesh, leg: int) -> None:
+    """Let slider ``leg`` (0-based) move only along its rail: translation across it and rotations held.
+
+    A rail along a base axis: ``fix`` of the other five DOFs (exact).  Any other rail: a
+    ``zeroLength`` element to a fixed ground node at the same point, its local x along the
+    rail with no stiffness, local y, z and the three rotations with :func:`penalty_stiffness`.
+    The element is small-displacement, which is exact here: it only ever sees a translation
+    along its local x (free) and the penalty-small rest.
+    """
+    node = int(mesh.sliders[leg]) + 1
+    e = platform.directions[leg]
+    k = rail_axis(e)
+    if k is not None:
         mask = [1] * 6
         mask[k] = 0
-        ops.fix(int(s) + 1, *mask)
+        ops.fix(node, *mask)
+        return
+    ground = ground_node(mesh, leg)
+    ops.node(ground, *map(float, mesh.nodes[mesh.sliders[leg]]))
+    ops.fix(ground, 1, 1, 1, 1, 1, 1)
+    stiff = 100 + leg  # uniaxial material tags
+    ops.uniaxialMaterial("Elastic", stiff, penalty_stiffness(platform))
+    y = frame_along(e)[:, 0]
+    ops.element("zeroLength", mesh.n_elements + 7 + leg, ground, node, "-mat", *[stiff] * 5,
+                "-dir", 2, 3, 4, 5, 6, "-orient", *map(float, e), *map(float, y))
 
 
 #: Length of the forward analysis' actuator beams (see ``_solve_one``), × lower flexure diameter.
@@ -150,23 +195,23 @@ def _solve_one(ops, platform, mesh, analysis, value, rot, nlgeom, gravity, paylo
         # beam along the rail: imposed directly on the slider node, the jump over the short end
         # element of the flexure turns it by tens of degrees in the first corotational iteration
         # and Newton diverges.
-        for i, (s, k) in enumerate(zip(mesh.sliders, rail_dofs(platform))):
-            v = float(value[i] * platform.directions[i][k])
+        # The actuator node's rotations are fixed and its translation is prescribed to s·e (all
+        # three components, so any rail direction works).
+        for i, s in enumerate(mesh.sliders):
             a = mesh.n_nodes + 1 + i
             e = platform.directions[i]
             length = ACTUATOR_LENGTH_FACTOR * platform.legs[i].lower_flexure.diameter
             ops.node(a, *map(float, mesh.nodes[s] - length * e))
-            mask = [1] * 6
-            mask[k] = 0
-            ops.fix(a, *mask)
-            perp = np.roll(e, 1)
-            ops.geomTransf("Linear", 1000 + i, *map(float, perp))
+            ops.fix(a, 0, 0, 0, 1, 1, 1)
+            ops.geomTransf("Linear", 1000 + i, *map(float, frame_along(e)[:, 0]))
             r = 0.5 * max(seg.diameter for seg in platform.legs[i].segments)
             Em = mesh.rigid_material.youngs_modulus
             ops.element("elasticBeamColumn", mesh.n_elements + 1 + i, a, int(s) + 1, np.pi * r**2, Em,
                         Em / 2.6, np.pi * r**4 / 2, np.pi * r**4 / 4, np.pi * r**4 / 4, 1000 + i)
-            ops.sp(a, k + 1, v)
-            prescribed.append((a, k + 1, v))
+            for j in range(3):
+                v = float(value[i] * e[j])
+                ops.sp(a, j + 1, v)
+                prescribed.append((a, j + 1, v))
     if gravity:
         w = mesh.lumped_weights()
         for i in np.flatnonzero(w):
@@ -193,6 +238,9 @@ def _solve_one(ops, platform, mesh, analysis, value, rot, nlgeom, gravity, paylo
     U = np.array([ops.nodeDisp(i + 1)[:3] for i in range(mesh.n_nodes)])
     ops.reactions()
     RF = np.array([ops.nodeReaction(int(s) + 1)[:3] for s in mesh.sliders])
+    general = [i for i in range(6) if rail_axis(platform.directions[i]) is None]
+    for i in general:  # the penalty element's share reaches the ground node
+        RF[i] += ops.nodeReaction(ground_node(mesh, i))[:3]
     if analysis == "forward":
         RF += np.array([ops.nodeReaction(mesh.n_nodes + 1 + i)[:3] for i in range(6)])
     forces = np.zeros((6, 2, 2, 4))
