@@ -11,6 +11,7 @@ Quick start::
 Conventions: ``docs/conventions.md``.
 """
 
+from .calibration import CalibrationResult, Measurements, calibrate, calibration_poses, read_measurements
 from .errors import (
     ConfigError,
     ConvergenceError,
@@ -66,6 +67,7 @@ __all__ = [
     "CheckResult", "Frames", "MotionLimits", "Trajectory", "Transform", "Travel", "Workspace",
     "arc", "check", "circle", "line", "max_travel", "plan", "raster", "read_trajectory_csv", "spiral",
     "time_parametrize", "waypoints", "workspace",
+    "CalibrationResult", "Measurements", "calibrate", "calibration_poses", "read_measurements",
 ]
 
 

@@ -13,6 +13,7 @@ entry point.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -367,9 +368,11 @@ def _leg(number, entry, shared, materials, where) -> Leg:
     stroke = _vector(_require(merged, "stroke", ctx, where), 2, f"{ctx} stroke", where)
     if not stroke[0] <= 0.0 <= stroke[1] or stroke[0] == stroke[1]:
         raise ConfigError(f"{where}: {ctx} stroke = {list(stroke)} mm must be [min, max] with min <= 0 <= max, min < max")
+    if abs(norm - 1.0) > 4 * np.finfo(float).eps:  # a unit vector read back stays bit-identical
+        direction = direction / norm
     return Leg(
         base_joint=base,
-        direction=tuple(float(c) for c in direction / norm),
+        direction=tuple(float(c) for c in direction),
         platform_joint=upper,
         stroke=stroke,
         **segments,
@@ -464,17 +467,21 @@ def _vector(value, n, ctx, where) -> tuple[float, ...]:
 
 
 def _to_toml(p: Platform) -> str:
+    def num(x):  # repr of a Python float reads back bit-identical (a NumPy scalar's repr is not TOML)
+        return repr(float(x))
+
     def vec(v):
-        return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+        return "[" + ", ".join(num(x) for x in v) + "]"
 
     def seg(s: Segment):
-        return f"{{ length = {s.length!r}, diameter = {s.diameter!r}, material = {s.material.name!r} }}".replace("'", '"')
+        return f"{{ length = {num(s.length)}, diameter = {num(s.diameter)}, material = {_toml_string(s.material.name)} }}"
 
-    lines = [f'name = "{p.name}"', f"description = {p.description!r}".replace("'", '"'), "", "[home]", f"position = {vec(p.home)}  # mm", ""]
+    lines = [f"name = {_toml_string(p.name)}", f"description = {_toml_string(p.description)}", "", "[home]",
+             f"position = {vec(p.home)}  # mm", ""]
     for m in p.materials:
-        lines += [f"[materials.{m.name}]", f"youngs_modulus = {m.youngs_modulus!r}  # MPa",
-                  f"poisson_ratio = {m.poisson_ratio!r}", f"density = {m.density!r}  # kg/m^3"]
-        lines += [f"{k} = {getattr(m, k)!r}  # MPa" for k in ("yield_strength", "fatigue_strength")
+        lines += [f"[materials.{m.name}]", f"youngs_modulus = {num(m.youngs_modulus)}  # MPa",
+                  f"poisson_ratio = {num(m.poisson_ratio)}", f"density = {num(m.density)}  # kg/m^3"]
+        lines += [f"{k} = {num(getattr(m, k))}  # MPa" for k in ("yield_strength", "fatigue_strength")
                   if getattr(m, k) is not None]
         lines.append("")
     for leg in p.legs:
@@ -483,3 +490,8 @@ def _to_toml(p: Platform) -> str:
         lines += [f"{name} = {seg(s)}" for name, s in zip(_SEGMENT_NAMES, leg.segments)]
         lines.append("")
     return "\n".join(lines)
+
+
+def _toml_string(text: str) -> str:
+    """A TOML basic string (JSON string escapes are valid TOML)."""
+    return json.dumps(text, ensure_ascii=False)

@@ -1,0 +1,21 @@
+"""Calibration: identify the as-built platform from measured poses (docs/calibration.md).
+
+::
+
+    import elastokin as ek
+    data = ek.read_measurements("measurements.csv")            # s1..s6 + any of x..rz
+    cal = ek.calibrate(ek.load_platform("hou-6pss"), data, parameters="geometry+stiffness")
+    cal.residuals_after.rms, cal.unidentifiable, cal.platform.to_toml()
+"""
+
+from .asbuilt import as_built
+from .fit import LOSSES, calibrate
+from .measurements import Measurements, read_measurements
+from .poses import CalibrationPlan, calibration_poses
+from .parameters import PARAMETER_SETS, Parametrisation, instrument_reading
+from .result import CalibrationResult, ParameterEstimate, Residuals
+
+__all__ = [
+    "Measurements", "read_measurements", "calibrate", "CalibrationResult", "ParameterEstimate", "Residuals",
+    "calibration_poses", "CalibrationPlan", "as_built", "Parametrisation", "instrument_reading", "LOSSES", "PARAMETER_SETS",
+]

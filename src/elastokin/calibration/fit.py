@@ -1,0 +1,247 @@
+"""``calibrate``: identify the as-built platform from measured poses.
+
+The fit minimises the measured components' misfit, each in units of its measurement σ,
+
+    r_k(θ) = (h_j(f(s_k; θ)) − q_kj) / σ_j      (every measured component j of row k),
+
+where ``f`` is the forward model of the platform with parameters θ
+(:class:`~elastokin.calibration.parameters.Parametrisation`), ``h`` the instrument's reading
+of a pose (identity unless ``fit_frame``) and ``q`` the measurement.
+
+Identifiability first: the Jacobian ``J = ∂r/∂z`` in scaled parameters ``θ = θ₀ + diag(scale) z``
+is computed by forward differences of the model over all poses at once, one perturbed platform
+per parameter.  Its SVD ``J = U Σ Vᵀ`` splits parameter space: a direction whose singular
+value is below ``min_singular_value`` (1: the data see a deviation of one prior scale no better
+than one measurement σ) is *unidentifiable*, reported by name and held at nominal; the fit
+moves only in the span of the others, ``z = V_id c`` — the truncated-SVD (minimum-norm)
+solution.  ``scipy.optimize.least_squares`` (trust-region reflective) solves for ``c``, with an
+optional robust loss.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import qr
+from scipy.optimize import least_squares
+
+from ..errors import ConfigError
+from ..platform import Platform
+from .measurements import POSE_COLUMNS, Measurements
+from .parameters import Parametrisation, instrument_reading
+from .result import CalibrationResult, ParameterEstimate, Residuals
+
+LOSSES = ("linear", "soft_l1", "huber")
+#: Residual (in σ) where a robust loss turns from quadratic to linear.
+ROBUST_SCALE = 3.0
+#: Forward-difference step, in units of each parameter's prior scale.
+FD_STEP = 1e-3
+#: Singular values below this fraction of the largest are numerically zero.
+RCOND = 1e-9
+
+
+def calibrate(platform: Platform, measurements: Measurements, *, model: str = "nonlinear",
+              parameters: str = "geometry", fit_frame: bool = False, sigma_translation: float = 1e-4,
+              sigma_rotation: float = 1e-4, loss: str = "linear", min_singular_value: float = 1.0,
+              max_iterations: int = 30) -> CalibrationResult:
+    """Fit the as-built geometry (and flexure diameters) of a platform to measured poses.
+
+    Parameters
+    ----------
+    platform : Platform
+        The nominal platform (the drawing).
+    measurements : Measurements
+        Commanded inputs and measured poses (any subset of components per row).
+    model : {"nonlinear", "linear", "rigid"}
+        The kinematic model whose forward solve predicts the poses.
+    parameters : {"geometry", "geometry+stiffness"}
+        Per leg: base joint (3), rail direction (2), platform joint (3), leg length (1);
+        ``"geometry+stiffness"`` adds the lower and upper flexure diameter.
+    fit_frame : bool
+        Also fit the instrument's rigid offset (6: axes rotation and tracked point's offset
+        from P).
+    sigma_translation : float
+        Measurement σ of x, y, z, mm (default 0.1 µm).
+    sigma_rotation : float
+        Measurement σ of rx, ry, rz, degrees (default 1e-4° ≈ 1.7 µrad).
+    loss : {"linear", "soft_l1", "huber"}
+        ``"linear"``: plain least squares; the robust losses turn linear beyond
+        ``ROBUST_SCALE`` = 3 σ, so an outlier pulls with a bounded force.
+    min_singular_value : float
+        Identifiability threshold on the scaled Jacobian's singular values (see the module
+        docstring).
+    max_iterations : int
+        Jacobian evaluations (Gauss–Newton steps) at most.
+
+    Returns
+    -------
+    CalibrationResult
+
+    Raises
+    ------
+    ConfigError
+        Malformed arguments, actuators beyond the stroke, or fewer measured components than
+        the parameters need (the message says how many more).
+    ConvergenceError
+        The model's forward solve failed at some measured input.
+    """
+    from .. import MODELS
+
+    if not isinstance(platform, Platform):
+        raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")
+    if not isinstance(measurements, Measurements):
+        raise ConfigError(f"expected Measurements (see elastokin.read_measurements), got {type(measurements).__name__}")
+    if model not in MODELS:
+        raise ConfigError(f"model must be one of {', '.join(sorted(MODELS))}, got {model!r}")
+    if loss not in LOSSES:
+        raise ConfigError(f"loss must be one of {', '.join(LOSSES)}, got {loss!r}")
+    for name, value in (("sigma_translation", sigma_translation), ("sigma_rotation", sigma_rotation),
+                        ("min_singular_value", min_singular_value)):
+        if not (isinstance(value, (int, float)) and value > 0 and np.isfinite(value)):
+            raise ConfigError(f"{name} must be a positive number, got {value!r}")
+    measurements.check_stroke(platform)
+    par = Parametrisation.of(platform, parameters, fit_frame)
+    needed = par.size - par.structural_nullity()
+    if measurements.count < needed:
+        missing = needed - measurements.count
+        raise ConfigError(
+            f"{measurements.source}: {measurements.count} measured components cannot identify the {needed} "
+            f"independent {parameters} parameters{' and frame' if fit_frame else ''}; measure at least {missing} "
+            f"more components (e.g. {-(-missing // 6)} more full poses)")
+
+    problem = _Problem(par, measurements, MODELS[model], np.r_[[sigma_translation] * 3, [sigma_rotation] * 3])
+    r0 = problem.residual(par.nominal)
+    J0 = problem.jacobian(par.nominal, r0)
+    _, sv0, Vt = np.linalg.svd(J0, full_matrices=False)
+    keep = sv0 >= max(min_singular_value, RCOND * sv0[0])
+    V_id, V_held = Vt[keep].T, Vt[~keep].T
+
+    last = {}  # least_squares asks for the Jacobian where it just evaluated the residual
+
+    def fun(c):
+        last["c"], last["r"] = c.copy(), problem.residual(problem.values(V_id @ c))
+        return last["r"]
+
+    def jac(c):
+        theta = problem.values(V_id @ c)
+        r = last["r"] if np.array_equal(last.get("c"), c) else problem.residual(theta)
+        return problem.jacobian(theta, r) @ V_id
+
+    fit = least_squares(fun, np.zeros(V_id.shape[1]), jac=jac, method="trf", loss=loss, f_scale=ROBUST_SCALE,
+                        x_scale=1.0, xtol=1e-10, ftol=1e-12, gtol=1e-10, max_nfev=max_iterations)
+    theta = problem.values(V_id @ fit.x)
+    J = problem.jacobian(theta, fit.fun)
+    sv = np.linalg.svd(J, compute_uv=False)
+    k = V_id.shape[1]
+    cond = float(sv[0] / sv[k - 1]) if k else float("inf")
+
+    # covariance of z: identified directions scaled by the a-posteriori variance factor, held
+    # directions at their prior (unit) scale
+    Jc = J @ V_id
+    dof = max(len(fit.fun) - k, 1)
+    factor = float(fit.fun @ fit.fun) / dof
+    cov_c = np.linalg.pinv(Jc.T @ Jc) * factor
+    cov_z = V_id @ cov_c @ V_id.T + V_held @ V_held.T
+    sigma = par.scales * np.sqrt(np.clip(np.diag(cov_z), 0.0, None))
+    table = tuple(ParameterEstimate(n, u, float(a), float(b), float(b - a), float(s))
+                  for n, u, a, b, s in zip(par.names, par.units, par.nominal, theta, sigma))
+    meas = measurements.poses
+    calibrated = par.platform_of(theta).replace(
+        name=f"{platform.name}-calibrated",
+        description=f"{platform.name} calibrated ({parameters}, model {model}) from {len(measurements)} "
+                    f"measurements in {measurements.source}")
+    return CalibrationResult(
+        platform=calibrated,
+        parameters=table,
+        residuals_before=Residuals.of(problem.predict(par.nominal), meas),
+        residuals_after=Residuals.of(problem.predict(theta), meas),
+        singular_values=sv,
+        condition_number=cond,
+        unidentifiable=_held_combinations(par.names, V_held, sv0[~keep], sv0[0]),
+        converged=bool(fit.status > 0),
+        message=str(fit.message),
+        model=model,
+        n_measured=measurements.count,
+        evaluations=problem.evaluations,
+        frame=par.frame_of(theta),
+    )
+
+
+class _Problem:
+    """The residual and its forward-difference Jacobian over the whole data set."""
+
+    def __init__(self, par: Parametrisation, data: Measurements, model_class, sigma):
+        self.par = par
+        self.data = data
+        self.model_class = model_class
+        self.mask = data.measured
+        self.weights = np.broadcast_to(1.0 / sigma, data.poses.shape)[self.mask]
+        self.evaluations = 0
+
+    def values(self, z) -> np.ndarray:
+        """Parameters (in their units) from scaled coordinates ``z``."""
+        return self.par.nominal + self.par.scales * z
+
+    def poses(self, theta) -> np.ndarray:
+        """Poses of P the model predicts at the measured inputs, shape (n, 6), mm and deg."""
+        self.evaluations += 1
+        model = self.model_class(self.par.platform_of(theta))
+        return model.forward(self.data.actuators, check_limits=False).reshape(-1, 6)
+
+    def predict(self, theta, poses=None) -> np.ndarray:
+        """What the instrument reads, shape (n, 6)."""
+        poses = self.poses(theta) if poses is None else poses
+        return instrument_reading(poses, self.par.frame_of(theta))
+
+    def residual(self, theta, poses=None) -> np.ndarray:
+        return (self.predict(theta, poses) - self.data.poses)[self.mask] * self.weights
+
+    def jacobian(self, theta, r) -> np.ndarray:
+        """∂r/∂z by forward differences, shape (measured components, parameters)."""
+        par = self.par
+        J = np.empty((len(r), par.size))
+        base_poses = None
+        for m in range(par.size):
+            step = FD_STEP * par.scales[m]
+            t = theta.copy()
+            t[m] += step
+            if m < par.n_platform:
+                J[:, m] = (self.residual(t) - r) / FD_STEP
+            else:  # the instrument frame needs no new forward solve
+                if base_poses is None:
+                    base_poses = self.poses(theta)
+                J[:, m] = (self.residual(t, base_poses) - r) / FD_STEP
+        return J
+
+
+def _held_combinations(names, V_held, singular_values, largest) -> tuple[str, ...]:
+    """Names of the held directions, weakest first.
+
+    Directions with numerically zero singular values (no effect on the data at all) span a
+    space whose SVD basis is arbitrary; they are named in the sparsest basis of that space
+    (reduced echelon form: each has one parameter no other one has), e.g. one base joint
+    coordinate along a rail each, not a mixture.
+    """
+    zero = singular_values < 1e-8 * largest
+    out = []
+    N = V_held[:, zero]
+    if N.shape[1]:
+        _, _, piv = qr(N.T, pivoting=True)
+        basis = N @ np.linalg.inv(N[piv[:N.shape[1]], :])
+        out += [_name_combination(names, v, 0.0) for v in basis.T]
+    order = np.argsort(singular_values[~zero])
+    out += [_name_combination(names, v, s) for v, s in zip(V_held[:, ~zero].T[order], singular_values[~zero][order])]
+    return tuple(out)
+
+
+def _name_combination(names, v, singular_value) -> str:
+    """E.g. ``"0.71 leg1.base_x - 0.70 leg1.length (singular value 2.1e-06)"``."""
+    v = v / np.abs(v).max() * np.sign(v[np.argmax(np.abs(v))])
+    big = np.argsort(-np.abs(v))
+    terms = [k for k in big if abs(v[k]) >= 0.2][:6]
+    text = " ".join(f"{'-' if v[k] < 0 else '+'} {abs(v[k]):.2f} {names[k]}" for k in terms)
+    more = len([k for k in big if abs(v[k]) >= 0.2]) - len(terms)
+    why = "no effect on the data" if singular_value == 0.0 else f"singular value {singular_value:.2g}"
+    return text.lstrip("+ ") + (f" ... ({more} more)" if more > 0 else "") + f" ({why})"
+
+
+__all__ = ["calibrate", "LOSSES", "POSE_COLUMNS"]

@@ -1,0 +1,223 @@
+"""The as-built parameters a calibration identifies, and the platform they describe.
+
+Per leg i (1-based names ``leg{i}.…``):
+
+* ``base_x, base_y, base_z`` — base joint with the slider at 0, base frame, mm;
+* ``rail_u, rail_v`` — tilt of the rail direction about the two axes across it (the x and y
+  axes of ``frame_along(nominal direction)``), degrees: ``e = normalise(e0 + tan(u)·a + tan(v)·b)``;
+* ``platform_x, platform_y, platform_z`` — platform joint, platform frame, mm;
+* ``length`` — leg length (flexures + rod), mm;
+* ``geometry+stiffness`` adds ``lower_diameter, upper_diameter`` — the flexures' diameters, mm.
+
+**Home stays straight and unstressed** (the platform-file rule): P's home position is fixed,
+and the base joint is slid along its rail to where the leg of the given length reaches the
+platform joint straight (:func:`straight_leg`).  The flexure lengths stay nominal; the rod takes
+the length change.  The base joint's coordinate along the rail and the leg length therefore
+act on the data only together — the slider's zero versus its base joint along the rail — and
+the fit reports that combination as unidentifiable and holds it at nominal.
+
+``fit_frame=True`` adds the measuring instrument's rigid offset (``frame.*``, nominal 0):
+``frame.rx, frame.ry, frame.rz`` (degrees) turn the instrument's axes away from the base axes
+(fixed axes x→y→z, ``R_f``), and ``frame.x, frame.y, frame.z`` (mm, platform frame) put the
+point it tracks away from P.  A pose ``(t, R)`` of P then reads
+
+    t_meas = R_fᵀ (t + (R − I) r),     R_meas = R_fᵀ R R_f,
+
+zero at home, like every measurement (:func:`instrument_reading`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..errors import ConfigError
+from ..platform import Platform
+from ..transforms import frame_along
+
+PARAMETER_SETS = ("geometry", "geometry+stiffness")
+
+#: Per-leg parameters: (suffix, unit, prior scale).  The scale is the size of a typical
+#: manufacturing deviation; the Jacobian's columns are scaled by it, so a singular value of 1
+#: means the data see a deviation of that size at the level of one measurement σ.
+GEOMETRY = (
+    ("base_x", "mm", 0.01), ("base_y", "mm", 0.01), ("base_z", "mm", 0.01),
+    ("rail_u", "deg", 0.05), ("rail_v", "deg", 0.05),
+    ("platform_x", "mm", 0.01), ("platform_y", "mm", 0.01), ("platform_z", "mm", 0.01),
+    ("length", "mm", 0.01),
+)
+STIFFNESS = (("lower_diameter", "mm", 0.01), ("upper_diameter", "mm", 0.01))
+FRAME = (
+    ("frame.x", "mm", 0.1), ("frame.y", "mm", 0.1), ("frame.z", "mm", 0.1),
+    ("frame.rx", "deg", 0.05), ("frame.ry", "deg", 0.05), ("frame.rz", "deg", 0.05),
+)
+
+
+@dataclass(frozen=True)
+class Parametrisation:
+    """Names, units, nominal values and scales of the calibration parameters of a platform.
+
+    Attributes
+    ----------
+    platform : Platform
+        The nominal platform.
+    parameters : str
+        ``"geometry"`` or ``"geometry+stiffness"``.
+    fit_frame : bool
+    names, units : tuple of str, length m
+    nominal, scales : ndarray, shape (m,)
+        In ``units``.
+    """
+
+    platform: Platform
+    parameters: str
+    fit_frame: bool
+    names: tuple
+    units: tuple
+    nominal: np.ndarray
+    scales: np.ndarray
+
+    @classmethod
+    def of(cls, platform: Platform, parameters: str = "geometry", fit_frame: bool = False) -> "Parametrisation":
+        if parameters not in PARAMETER_SETS:
+            raise ConfigError(f"parameters must be one of {', '.join(map(repr, PARAMETER_SETS))}, got {parameters!r}")
+        per_leg = GEOMETRY + (STIFFNESS if parameters == "geometry+stiffness" else ())
+        names, units, nominal, scales = [], [], [], []
+        for i, leg in enumerate(platform.legs):
+            values = dict(zip(("base_x", "base_y", "base_z"), leg.base_joint))
+            values.update(rail_u=0.0, rail_v=0.0, length=leg.length,
+                          lower_diameter=leg.lower_flexure.diameter, upper_diameter=leg.upper_flexure.diameter)
+            values.update(zip(("platform_x", "platform_y", "platform_z"), leg.platform_joint))
+            for suffix, unit, scale in per_leg:
+                names.append(f"leg{i + 1}.{suffix}")
+                units.append(unit)
+                nominal.append(values[suffix])
+                scales.append(scale)
+        if fit_frame:
+            for name, unit, scale in FRAME:
+                names.append(name)
+                units.append(unit)
+                nominal.append(0.0)
+                scales.append(scale)
+        return cls(platform, parameters, bool(fit_frame), tuple(names), tuple(units),
+                   _frozen(nominal), _frozen(scales))
+
+    @property
+    def size(self) -> int:
+        return len(self.names)
+
+    @property
+    def per_leg(self) -> int:
+        return len(GEOMETRY) + (len(STIFFNESS) if self.parameters == "geometry+stiffness" else 0)
+
+    @property
+    def n_platform(self) -> int:
+        """Number of parameters that change the platform (the rest is the instrument frame)."""
+        return 6 * self.per_leg
+
+    def structural_nullity(self) -> int:
+        """Combinations no data can identify, known in advance: one per leg (base joint along
+        the rail against leg length) and, with the frame, six (the whole mechanism moved
+        rigidly against the instrument)."""
+        return 6 + (6 if self.fit_frame else 0)
+
+    def platform_of(self, values) -> Platform:
+        """The platform these parameter values describe (home straight and unstressed).
+
+        Parameters
+        ----------
+        values : array_like, shape (m,)
+            In :attr:`units`.
+        """
+        v = np.asarray(values, dtype=float)
+        k = self.per_leg
+        home = self.platform.home_position
+        legs = []
+        for i, leg in enumerate(self.platform.legs):
+            p = dict(zip((n.split(".")[1] for n in self.names[i * k:(i + 1) * k]), v[i * k:(i + 1) * k]))
+            e0 = np.asarray(leg.direction)
+            F = frame_along(e0)
+            e = e0 + np.tan(np.radians(p["rail_u"])) * F[:, 0] + np.tan(np.radians(p["rail_v"])) * F[:, 1]
+            e /= np.linalg.norm(e)
+            upper = np.array([p["platform_x"], p["platform_y"], p["platform_z"]])
+            base = straight_leg(np.array([p["base_x"], p["base_y"], p["base_z"]]), e, home + upper, p["length"], i)
+            lower = dataclasses.replace(leg.lower_flexure, diameter=float(p.get("lower_diameter", leg.lower_flexure.diameter)))
+            top = dataclasses.replace(leg.upper_flexure, diameter=float(p.get("upper_diameter", leg.upper_flexure.diameter)))
+            rod_length = float(np.linalg.norm(home + upper - base)) - lower.length - top.length
+            legs.append(dataclasses.replace(
+                leg, base_joint=tuple(map(float, base)), direction=tuple(map(float, e)),
+                platform_joint=tuple(map(float, upper)), lower_flexure=lower,
+                rod=dataclasses.replace(leg.rod, length=rod_length), upper_flexure=top))
+        return self.platform.replace(legs=tuple(legs))
+
+    def frame_of(self, values) -> np.ndarray:
+        """The instrument-frame offset ``(x, y, z, rx, ry, rz)`` (mm, deg), zeros without ``fit_frame``."""
+        v = np.asarray(values, dtype=float)
+        return v[self.n_platform:].copy() if self.fit_frame else np.zeros(6)
+
+
+def straight_leg(base, direction, upper, length, leg) -> np.ndarray:
+    """The base joint slid along its rail so that the leg from it to ``upper`` is ``length`` long.
+
+    Solves ``|upper − (base + α e)| = length`` for the root α nearest 0.
+
+    Parameters
+    ----------
+    base, direction, upper : ndarray, shape (3,)
+        mm, unit vector, mm (base frame).
+    length : float
+        mm.
+    leg : int
+        0-based, for the error message.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        The base joint, mm.
+    """
+    w = upper - base
+    we = float(w @ direction)
+    disc = we * we - float(w @ w) + length * length
+    if not disc > 0.0:
+        raise ConfigError(f"leg {leg + 1}: a leg of {length:.6g} mm cannot reach its platform joint from its rail; "
+                          "the parameters are far outside the platform's geometry")
+    root = np.sqrt(disc)
+    alpha = we - root if abs(we - root) < abs(we + root) else we + root
+    return base + alpha * direction
+
+
+def instrument_reading(poses, frame) -> np.ndarray:
+    """What an instrument offset by ``frame`` reads for poses of P (see the module docstring).
+
+    Parameters
+    ----------
+    poses : ndarray, shape (n, 6)
+        Poses of P, mm and degrees.
+    frame : array_like, shape (6,)
+        ``(x, y, z, rx, ry, rz)``: tracked point's offset from P (platform frame, mm) and the
+        instrument axes' rotation from the base axes (degrees, fixed axes x→y→z).
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+        mm and degrees.
+    """
+    frame = np.asarray(frame, dtype=float)
+    if not frame.any():
+        return poses
+    Rf = Rotation.from_euler("xyz", frame[3:], degrees=True)
+    R = Rotation.from_euler("xyz", poses[:, 3:], degrees=True)
+    t = poses[:, :3] + R.apply(frame[:3]) - frame[:3]
+    out = np.empty_like(poses)
+    out[:, :3] = Rf.inv().apply(t)
+    out[:, 3:] = (Rf.inv() * R * Rf).as_euler("xyz", degrees=True)
+    return out
+
+
+def _frozen(x) -> np.ndarray:
+    a = np.array(x, dtype=float)
+    a.setflags(write=False)
+    return a

@@ -1,0 +1,137 @@
+"""``calibration_poses``: where to measure so that a calibration sees the parameters best.
+
+Observability index: the **product of the singular values** of the scaled calibration
+Jacobian (D-optimality), with the parameters' prior scales as a unit prior,
+
+    index = ½ log10 det(I + Jᵀ J) = Σ_k log10 √(1 + σ_k²),
+
+so that directions no data can see (σ_k = 0) do not zero it.  Poses are picked greedily from
+random candidates inside the limits (each pick adds the most to the index, by the matrix
+determinant lemma), which is within a factor (1 − 1/e) of the best subset of a submodular
+objective like this one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError, LimitError
+from ..platform import Platform
+from .fit import _Problem
+from .measurements import Measurements, _parse_components
+from .parameters import Parametrisation
+
+#: Candidates drawn per requested pose.
+CANDIDATES_PER_POSE = 8
+
+
+@dataclass(frozen=True)
+class CalibrationPlan:
+    """Measurement poses and the inputs to command there.
+
+    Attributes
+    ----------
+    poses : ndarray, shape (count, 6)
+        Nominal poses of P, mm and degrees.
+    actuators : ndarray, shape (count, 6)
+        The nominal model's inputs for them, mm.
+    measured : tuple of str
+        The components the plan assumes are measured.
+    observability : float
+        The index of the module docstring (log10 of a product of singular values).
+    singular_values : ndarray
+        Of the plan's scaled Jacobian, descending.
+    index : str
+        Which observability index was maximised.
+    """
+
+    poses: np.ndarray
+    actuators: np.ndarray
+    measured: tuple
+    observability: float
+    singular_values: np.ndarray
+    index: str = "product of singular values (D-optimal, unit prior)"
+
+
+def calibration_poses(platform: Platform, count: int, *, measured="xyzrxryrz", within=(5.0, 2.5),
+                      parameters: str = "geometry", model: str = "nonlinear", seed=0,
+                      sigma_translation: float = 1e-4, sigma_rotation: float = 1e-4) -> CalibrationPlan:
+    """Measurement poses inside the limits that maximise the product of singular values.
+
+    Parameters
+    ----------
+    platform : Platform
+        The nominal platform.
+    count : int
+        Number of poses, ≥ 1.
+    measured : str or sequence of str
+        The components the instrument reads, e.g. ``"xyzrxryrz"`` (default), ``"xyz"``, ``"x"``.
+    within : tuple of 2 float
+        Candidates are drawn uniformly in ±within[0] mm and ±within[1] degrees; kept when the
+        nominal model reaches them with every slider inside its stroke.
+    parameters : {"geometry", "geometry+stiffness"}
+        The parameters the plan is for.
+    model : str
+        The model for the inputs and the Jacobian.
+    seed : int
+        Of the random candidates.
+    sigma_translation, sigma_rotation : float
+        Measurement σ, mm and degrees (as for :func:`~elastokin.calibrate`).
+
+    Returns
+    -------
+    CalibrationPlan
+    """
+    from .. import MODELS
+
+    if int(count) != count or count < 1:
+        raise ConfigError(f"count must be a positive integer, got {count!r}")
+    within = np.asarray(within, dtype=float)
+    if within.shape != (2,) or not np.all(within > 0):
+        raise ConfigError(f"within must be (translation mm, rotation deg), both positive, got {within.tolist()}")
+    if model not in MODELS:
+        raise ConfigError(f"model must be one of {', '.join(sorted(MODELS))}, got {model!r}")
+    names = _parse_components(measured)
+    rng = np.random.default_rng(seed)
+    n = CANDIDATES_PER_POSE * int(count)
+    cand = np.hstack([rng.uniform(-within[0], within[0], (n, 3)), rng.uniform(-within[1], within[1], (n, 3))])
+    res = MODELS[model](platform).solve_inverse(cand)
+    ok = res.ok
+    if ok.sum() < count:
+        raise LimitError(f"only {int(ok.sum())} of {n} random poses within ±{within[0]:g} mm / ±{within[1]:g}° "
+                         f"are inside the stroke, fewer than the {count} asked for; reduce 'within' or 'count'")
+    cand, s = cand[ok], res.actuators[ok]
+    mask = np.isin(("x", "y", "z", "rx", "ry", "rz"), names)
+    zeros = np.where(mask, 0.0, np.nan) * np.ones((len(s), 1))
+    par = Parametrisation.of(platform, parameters)
+    problem = _Problem(par, Measurements(s, zeros), MODELS[model], np.r_[[sigma_translation] * 3, [sigma_rotation] * 3])
+    r0 = problem.residual(par.nominal)
+    J = problem.jacobian(par.nominal, r0).reshape(len(s), int(mask.sum()), par.size)
+    chosen = _greedy_d_optimal(J, int(count))
+    sv = np.linalg.svd(J[chosen].reshape(-1, par.size), compute_uv=False)
+    index = float(np.sum(np.log10(np.sqrt(1.0 + sv**2))))
+    poses, actuators = cand[chosen], s[chosen]
+    for a in (poses, actuators, sv):
+        a.setflags(write=False)
+    return CalibrationPlan(poses, actuators, names, index, sv)
+
+
+def _greedy_d_optimal(J, count) -> np.ndarray:
+    """Indices of ``count`` candidates (rows of J, shape (n, c, m)) picked greedily for log det(I + ΣJᵀJ)."""
+    n, c, m = J.shape
+    Minv = np.eye(m)
+    chosen = []
+    free = np.ones(n, dtype=bool)
+    for _ in range(count):
+        # gain of candidate k: log det(I_c + J_k M⁻¹ J_kᵀ)
+        G = np.einsum("kcm,mn,kdn->kcd", J, Minv, J) + np.eye(c)
+        gain = np.linalg.slogdet(G)[1]
+        gain[~free] = -np.inf
+        k = int(np.argmax(gain))
+        chosen.append(k)
+        free[k] = False
+        A = J[k]
+        Minv = Minv - Minv @ A.T @ np.linalg.solve(np.eye(c) + A @ Minv @ A.T, A @ Minv)
+    return np.array(chosen)
