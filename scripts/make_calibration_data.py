@@ -12,7 +12,7 @@ really reaches.  Written:
   (0.05 µm, 1 µrad);
 * ``holdout.csv`` — 20 other rows, s1..s6 and the reached pose without noise.
 
-Run: ``.venv/bin/python scripts/make_calibration_data.py`` (≈ 3 min of one core).
+Run: ``.venv/bin/python scripts/make_calibration_data.py`` (two OpenSees workers; ≈ 4 min on an idle machine).
 """
 
 from pathlib import Path
@@ -43,7 +43,8 @@ def main():
             poses.append(q)
             inputs.append(s)
     s = np.array(inputs)
-    fea = ek.fea.forward(truth, s, solver="opensees", mesh=ek.fea.MeshSpec().refined(2), stresses=False)
+    fea = ek.fea.forward(truth, s, solver="opensees", mesh=ek.fea.MeshSpec().refined(2), stresses=False,
+                         workers=2, timeout=7200.0)
     reached = np.array(fea.poses)
     noise = rng.normal(size=(N_FIT, 6)) * np.r_[[NOISE_TRANSLATION] * 3, [NOISE_ROTATION] * 3]
     OUT.mkdir(parents=True, exist_ok=True)

@@ -37,6 +37,9 @@ ROBUST_SCALE = 3.0
 FD_STEP = 1e-3
 #: Singular values below this fraction of the largest are numerically zero.
 RCOND = 1e-9
+#: … and below this one "no effect on the data": exact invariances show up at ≈ 2e-8 (the
+#: forward differences' second-order error at ``FD_STEP``), the weakest real one at ≈ 5e-4 (hou-6pss).
+ZERO = 1e-6
 
 
 def calibrate(platform: Platform, measurements: Measurements, *, model: str = "nonlinear",
@@ -221,11 +224,13 @@ def _held_combinations(names, V_held, singular_values, largest) -> tuple[str, ..
     (reduced echelon form: each has one parameter no other one has), e.g. one base joint
     coordinate along a rail each, not a mixture.
     """
-    zero = singular_values < 1e-8 * largest
+    zero = singular_values < ZERO * largest
     out = []
     N = V_held[:, zero]
     if N.shape[1]:
-        _, _, piv = qr(N.T, pivoting=True)
+        # pivot on the instrument frame first: its gauges then read "frame.rx + …"
+        prefer = np.where(np.char.startswith(np.array(names), "frame."), 10.0, 1.0)
+        _, _, piv = qr((N * prefer[:, None]).T, pivoting=True)
         basis = N @ np.linalg.inv(N[piv[:N.shape[1]], :])
         out += [_name_combination(names, v, 0.0) for v in basis.T]
     order = np.argsort(singular_values[~zero])
@@ -234,14 +239,14 @@ def _held_combinations(names, V_held, singular_values, largest) -> tuple[str, ..
 
 
 def _name_combination(names, v, singular_value) -> str:
-    """E.g. ``"0.71 leg1.base_x - 0.70 leg1.length (singular value 2.1e-06)"``."""
+    """E.g. ``"leg1.base_z - 0.98 leg1.length (singular value 0.42)"`` (largest coefficient 1)."""
     v = v / np.abs(v).max() * np.sign(v[np.argmax(np.abs(v))])
     big = np.argsort(-np.abs(v))
     terms = [k for k in big if abs(v[k]) >= 0.2][:6]
-    text = " ".join(f"{'-' if v[k] < 0 else '+'} {abs(v[k]):.2f} {names[k]}" for k in terms)
+    text = names[terms[0]] + "".join(f" {'-' if v[k] < 0 else '+'} {abs(v[k]):.2f} {names[k]}" for k in terms[1:])
     more = len([k for k in big if abs(v[k]) >= 0.2]) - len(terms)
     why = "no effect on the data" if singular_value == 0.0 else f"singular value {singular_value:.2g}"
-    return text.lstrip("+ ") + (f" ... ({more} more)" if more > 0 else "") + f" ({why})"
+    return text + (f" ... ({more} more)" if more > 0 else "") + f" ({why})"
 
 
 __all__ = ["calibrate", "LOSSES", "POSE_COLUMNS"]

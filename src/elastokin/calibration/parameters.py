@@ -70,6 +70,8 @@ class Parametrisation:
     names, units : tuple of str, length m
     nominal, scales : ndarray, shape (m,)
         In ``units``.
+    rail_frames : ndarray, shape (6, 3, 3)
+        ``frame_along`` of each nominal rail direction (columns: the two tilt axes, the rail).
     """
 
     platform: Platform
@@ -79,6 +81,7 @@ class Parametrisation:
     units: tuple
     nominal: np.ndarray
     scales: np.ndarray
+    rail_frames: np.ndarray
 
     @classmethod
     def of(cls, platform: Platform, parameters: str = "geometry", fit_frame: bool = False) -> "Parametrisation":
@@ -103,7 +106,7 @@ class Parametrisation:
                 nominal.append(0.0)
                 scales.append(scale)
         return cls(platform, parameters, bool(fit_frame), tuple(names), tuple(units),
-                   _frozen(nominal), _frozen(scales))
+                   _frozen(nominal), _frozen(scales), _frozen(frame_along(platform.directions)))
 
     @property
     def size(self) -> int:
@@ -132,25 +135,25 @@ class Parametrisation:
         values : array_like, shape (m,)
             In :attr:`units`.
         """
-        v = np.asarray(values, dtype=float)
-        k = self.per_leg
-        home = self.platform.home_position
+        v = np.asarray(values, dtype=float)[:self.n_platform].reshape(6, self.per_leg)
+        F = self.rail_frames
+        tilt = np.tan(np.radians(v[:, 3:5]))
+        e = self.platform.directions + tilt[:, :1] * F[:, :, 0] + tilt[:, 1:] * F[:, :, 1]
+        e /= np.linalg.norm(e, axis=1, keepdims=True)
+        upper = v[:, 5:8]
+        tops = self.platform.home_position + upper
+        base = straight_leg(v[:, 0:3], e, tops, v[:, 8])
+        span = np.linalg.norm(tops - base, axis=1)
         legs = []
         for i, leg in enumerate(self.platform.legs):
-            p = dict(zip((n.split(".")[1] for n in self.names[i * k:(i + 1) * k]), v[i * k:(i + 1) * k]))
-            e0 = np.asarray(leg.direction)
-            F = frame_along(e0)
-            e = e0 + np.tan(np.radians(p["rail_u"])) * F[:, 0] + np.tan(np.radians(p["rail_v"])) * F[:, 1]
-            e /= np.linalg.norm(e)
-            upper = np.array([p["platform_x"], p["platform_y"], p["platform_z"]])
-            base = straight_leg(np.array([p["base_x"], p["base_y"], p["base_z"]]), e, home + upper, p["length"], i)
-            lower = dataclasses.replace(leg.lower_flexure, diameter=float(p.get("lower_diameter", leg.lower_flexure.diameter)))
-            top = dataclasses.replace(leg.upper_flexure, diameter=float(p.get("upper_diameter", leg.upper_flexure.diameter)))
-            rod_length = float(np.linalg.norm(home + upper - base)) - lower.length - top.length
+            lower, top = leg.lower_flexure, leg.upper_flexure
+            if self.parameters == "geometry+stiffness":
+                lower = dataclasses.replace(lower, diameter=float(v[i, 9]))
+                top = dataclasses.replace(top, diameter=float(v[i, 10]))
+            rod = dataclasses.replace(leg.rod, length=float(span[i]) - lower.length - top.length)
             legs.append(dataclasses.replace(
-                leg, base_joint=tuple(map(float, base)), direction=tuple(map(float, e)),
-                platform_joint=tuple(map(float, upper)), lower_flexure=lower,
-                rod=dataclasses.replace(leg.rod, length=rod_length), upper_flexure=top))
+                leg, base_joint=tuple(base[i].tolist()), direction=tuple(e[i].tolist()),
+                platform_joint=tuple(upper[i].tolist()), lower_flexure=lower, rod=rod, upper_flexure=top))
         return self.platform.replace(legs=tuple(legs))
 
     def frame_of(self, values) -> np.ndarray:
@@ -159,34 +162,33 @@ class Parametrisation:
         return v[self.n_platform:].copy() if self.fit_frame else np.zeros(6)
 
 
-def straight_leg(base, direction, upper, length, leg) -> np.ndarray:
-    """The base joint slid along its rail so that the leg from it to ``upper`` is ``length`` long.
+def straight_leg(base, direction, upper, length) -> np.ndarray:
+    """Base joints slid along their rails so that each leg from it to ``upper`` is ``length`` long.
 
-    Solves ``|upper − (base + α e)| = length`` for the root α nearest 0.
+    Solves ``|upper − (base + α e)| = length`` for the root α nearest 0, per leg.
 
     Parameters
     ----------
-    base, direction, upper : ndarray, shape (3,)
-        mm, unit vector, mm (base frame).
-    length : float
+    base, direction, upper : ndarray, shape (k, 3)
+        mm, unit vectors, mm (base frame).
+    length : ndarray, shape (k,)
         mm.
-    leg : int
-        0-based, for the error message.
 
     Returns
     -------
-    ndarray, shape (3,)
-        The base joint, mm.
+    ndarray, shape (k, 3)
+        The base joints, mm.
     """
     w = upper - base
-    we = float(w @ direction)
-    disc = we * we - float(w @ w) + length * length
-    if not disc > 0.0:
-        raise ConfigError(f"leg {leg + 1}: a leg of {length:.6g} mm cannot reach its platform joint from its rail; "
-                          "the parameters are far outside the platform's geometry")
+    we = np.sum(w * direction, axis=1)
+    disc = we * we - np.sum(w * w, axis=1) + length * length
+    if not np.all(disc > 0.0):
+        leg = int(np.flatnonzero(~(disc > 0.0))[0])
+        raise ConfigError(f"leg {leg + 1}: a leg of {length[leg]:.6g} mm cannot reach its platform joint from its "
+                          "rail; the parameters are far outside the platform's geometry")
     root = np.sqrt(disc)
-    alpha = we - root if abs(we - root) < abs(we + root) else we + root
-    return base + alpha * direction
+    alpha = np.where(np.abs(we - root) < np.abs(we + root), we - root, we + root)
+    return base + alpha[:, None] * direction
 
 
 def instrument_reading(poses, frame) -> np.ndarray:

@@ -1,0 +1,120 @@
+"""The honest calibration test: OpenSees large-deflection FEA of a seeded as-built platform is the machine.
+
+tests/data/calibration/ (scripts/make_calibration_data.py): the as-built platform
+``as_built(hou-6pss, 13)`` (joints ±20 µm, rails ±0.5 mrad, flexure diameters ±0.4 %), commanded
+with the nominal model's IK at poses in ±5 mm / ±2.5°; OpenSees corotational beams on the 2×
+refined mesh (≤ 0.05 µm from the rod model) give the reached poses; 60 of them, with Gaussian
+noise (0.05 µm, 1 µrad), are the measurements, 20 others (noise-free) are held out.
+The calibrated NonlinearModel is judged on the held-out FEA poses and inputs.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import elastokin as ek
+from elastokin.cli import main
+
+DATA = Path(__file__).parent / "data" / "calibration"
+NOMINAL = ek.load_platform("hou-6pss")
+SIGMA_T, SIGMA_R = 0.05e-3, np.degrees(1e-6)  # the generating noise: mm, deg
+MEASUREMENTS = DATA / "measurements.csv"
+
+
+@pytest.fixture(scope="module")
+def holdout():
+    return ek.read_measurements(DATA / "holdout.csv")
+
+
+def _errors(platform, holdout):
+    """Held-out forward error (µm, µrad) and IK input error (µm) of the nonlinear model of ``platform``."""
+    model = ek.NonlinearModel(platform)
+    e = model.forward(holdout.actuators) - holdout.poses
+    ik = model.inverse(holdout.poses) - holdout.actuators
+    return 1e3 * np.abs(e[:, :3]).max(), 1e6 * np.radians(np.abs(e[:, 3:]).max()), 1e3 * np.abs(ik).max()
+
+
+@pytest.fixture(scope="module")
+def full_pose():
+    return ek.calibrate(NOMINAL, ek.read_measurements(MEASUREMENTS), parameters="geometry+stiffness",
+                        sigma_translation=SIGMA_T, sigma_rotation=SIGMA_R)
+
+
+def test_full_pose_with_stiffness_reaches_the_targets(full_pose, holdout):
+    assert full_pose.converged
+    nominal = _errors(NOMINAL, holdout)
+    calibrated = _errors(full_pose.platform, holdout)
+    # the issue's targets: ≤ 0.5 µm, ≤ 5 µrad, IK inputs ≤ 0.5 µm, and ≥ 30× better than nominal
+    assert calibrated[0] <= 0.5 and calibrated[1] <= 5.0 and calibrated[2] <= 0.5
+    assert all(n >= 30 * c for n, c in zip(nominal, calibrated))
+    # fit residuals at the noise level (RMS within 1.5 σ: 60 rows, 66 parameters, FEA-vs-model ≤ 0.05 µm)
+    for comp in ("x", "y", "z"):
+        assert full_pose.residuals_after.rms[comp] < 1.5 * SIGMA_T
+    for comp in ("rx", "ry", "rz"):
+        assert full_pose.residuals_after.rms[comp] < 1.5 * SIGMA_R
+
+
+def test_identifiability_report(full_pose):
+    # the six base-joint-along-rail coordinates are invisible (the leg length sets them) and held
+    zero = [u for u in full_pose.unidentifiable if "no effect on the data" in u]
+    assert len(zero) == 6
+    p = {q.name: q for q in full_pose.parameters}
+    assert p["leg1.base_x"].change == 0.0 and p["leg2.base_y"].change == 0.0
+    assert np.isfinite(full_pose.condition_number) and full_pose.condition_number > 1
+    # the true leg lengths are identified within 3σ (the truth: as_built.toml)
+    truth = ek.load_platform(DATA / "as_built.toml")
+    for i, leg in enumerate(truth.legs, start=1):
+        est = p[f"leg{i}.length"]
+        assert abs(est.identified - leg.length) < 3 * est.sigma + 1e-5, est
+    # the calibrated platform file reads back equal
+    path = DATA.parent / "_tmp_cal.toml"
+    try:
+        path.write_text(full_pose.platform.to_toml())
+        again = ek.load_platform(path)
+    finally:
+        path.unlink(missing_ok=True)
+    assert again.legs == full_pose.platform.legs and again.home == full_pose.platform.home
+
+
+@pytest.mark.slow
+def test_translations_only_reach_one_micrometre(holdout):
+    data = ek.read_measurements(MEASUREMENTS).subset("xyz")
+    res = ek.calibrate(NOMINAL, data, parameters="geometry+stiffness", sigma_translation=SIGMA_T)
+    assert res.converged
+    assert _errors(res.platform, holdout)[0] <= 1.0  # µm, the issue's target
+
+
+def test_cli_json_and_atomic_output(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "cal.toml"
+    code = main(["calibrate", "--measurements", str(MEASUREMENTS), "--output", str(out), "--model", "rigid",
+                 "--json"])
+    assert code == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) >= {"converged", "rms_before", "rms_after", "max_before", "max_after", "condition_number",
+                        "unidentifiable", "parameters", "output"}
+    assert set(doc["rms_after"]) == {"x", "y", "z", "rx", "ry", "rz"} and doc["output"] == str(out)
+    assert doc["rms_after"]["x"] < doc["rms_before"]["x"]
+    assert ek.load_platform(out).legs[0].base_joint != NOMINAL.legs[0].base_joint
+    # a fit that does not converge: exit 1, the existing output left alone
+    import functools
+
+    from elastokin.cli import calibrate as cli
+
+    monkeypatch.setattr(cli, "calibrate", functools.partial(ek.calibrate, max_iterations=1))
+    before = out.read_text()
+    assert main(["calibrate", "--measurements", str(MEASUREMENTS), "--output", str(out), "--model", "rigid"]) == 1
+    assert "did not converge" in capsys.readouterr().err
+    assert out.read_text() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cal.toml"]  # no temporary left behind
+
+
+def test_cli_plan_writes_poses_and_inputs(tmp_path):
+    out = tmp_path / "poses.csv"
+    assert main(["calibrate", "plan", "--count", "8", "--output", str(out), "--measured", "xyz"]) == 0
+    lines = out.read_text().splitlines()
+    assert lines[0] == "x,y,z,rx,ry,rz,s1,s2,s3,s4,s5,s6" and len(lines) == 9
+    rows = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    # the inputs are the nominal equilibrium IK of the poses (1e-9 mm: the 12 printed digits)
+    np.testing.assert_allclose(ek.NonlinearModel(NOMINAL).inverse(rows[:, :6]), rows[:, 6:], atol=1e-8)
