@@ -245,6 +245,8 @@ def main(argv=None) -> int:
     if fea_times:
         extra.append("\nFEA seconds per pose (one solver process, 3 Table II poses, default mesh):")
         extra += [f"  {k:<28}{v:8.2f} s" for k, v in fea_times.items()]
+    calibration = {} if args.skip_nonlinear else calibration_seconds()
+    extra += calibration_lines(calibration)
     calculix = args.calculix_nlgeom or fea_times.get("calculix inverse nlgeom")
     if calculix and not args.skip_nonlinear:
         extra += calculix_ratio_lines(rows, calculix)
@@ -258,9 +260,35 @@ def main(argv=None) -> int:
         out["fea_seconds_per_pose"] = fea_times
     if calculix:
         out["calculix_nlgeom_s_per_pose"] = calculix
+    if calibration:
+        out["calibration"] = calibration
     (HERE / "results.json").write_text(json.dumps(out, indent=2))
     print(f"\nwrote {HERE / 'results.json'}")
     return 0
+
+
+# -- calibration (issue 13) ---------------------------------------------------------------------
+def calibration_seconds() -> dict:
+    """One ``ek.calibrate`` of the 60 FEA-generated measurements in tests/data/calibration, nonlinear
+    model, geometry+stiffness: CPU seconds of this process (one core; robust to a shared machine),
+    wall seconds, and the model evaluations over the data set it took."""
+    import time
+
+    data = ek.read_measurements(HERE.parent / "tests" / "data" / "calibration" / "measurements.csv")
+    platform = ek.load_platform()
+    ek.NonlinearModel(platform).forward(data.actuators[:2])  # numba kernels compiled / loaded
+    cpu, wall = time.process_time(), time.perf_counter()
+    res = ek.calibrate(platform, data, parameters="geometry+stiffness", sigma_translation=5e-5,
+                       sigma_rotation=np.degrees(1e-6))
+    return {"measurements": len(data), "parameters": len(res.parameters), "cpu_s": time.process_time() - cpu,
+            "wall_s": time.perf_counter() - wall, "evaluations": res.evaluations, "converged": res.converged}
+
+
+def calibration_lines(cal: dict) -> list[str]:
+    if not cal:
+        return []
+    return [f"\ncalibration, {cal['measurements']} measurements, {cal['parameters']} parameters (nonlinear model): "
+            f"{cal['cpu_s']:.1f} s CPU ({cal['wall_s']:.1f} s wall), {cal['evaluations']} evaluations of the data set"]
 
 
 if __name__ == "__main__":

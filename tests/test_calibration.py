@@ -88,8 +88,9 @@ def test_translations_only_reach_one_micrometre(holdout):
 
 def test_cli_json_and_atomic_output(tmp_path, capsys, monkeypatch):
     out = tmp_path / "cal.toml"
+    report = tmp_path / "cal.html"
     code = main(["calibrate", "--measurements", str(MEASUREMENTS), "--output", str(out), "--model", "rigid",
-                 "--json"])
+                 "--json", "--report", str(report)])
     assert code == 0
     doc = json.loads(capsys.readouterr().out)
     assert set(doc) >= {"converged", "rms_before", "rms_after", "max_before", "max_after", "condition_number",
@@ -97,6 +98,7 @@ def test_cli_json_and_atomic_output(tmp_path, capsys, monkeypatch):
     assert set(doc["rms_after"]) == {"x", "y", "z", "rx", "ry", "rz"} and doc["output"] == str(out)
     assert doc["rms_after"]["x"] < doc["rms_before"]["x"]
     assert ek.load_platform(out).legs[0].base_joint != NOMINAL.legs[0].base_joint
+    assert "data:image/png;base64," in report.read_text()
     # a fit that does not converge: exit 1, the existing output left alone
     import functools
 
@@ -107,7 +109,7 @@ def test_cli_json_and_atomic_output(tmp_path, capsys, monkeypatch):
     assert main(["calibrate", "--measurements", str(MEASUREMENTS), "--output", str(out), "--model", "rigid"]) == 1
     assert "did not converge" in capsys.readouterr().err
     assert out.read_text() == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["cal.toml"]  # no temporary left behind
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cal.html", "cal.toml"]  # no temporary left behind
 
 
 def test_cli_plan_writes_poses_and_inputs(tmp_path):

@@ -127,12 +127,13 @@ def calibrate(platform: Platform, measurements: Measurements, *, model: str = "n
     def jac(c):
         theta = problem.values(V_id @ c)
         r = last["r"] if np.array_equal(last.get("c"), c) else problem.residual(theta)
-        return problem.jacobian(theta, r) @ V_id
+        last["c_J"], last["J"] = c.copy(), problem.jacobian(theta, r)
+        return last["J"] @ V_id
 
     fit = least_squares(fun, np.zeros(V_id.shape[1]), jac=jac, method="trf", loss=loss, f_scale=ROBUST_SCALE,
                         x_scale=1.0, xtol=1e-10, ftol=1e-12, gtol=1e-10, max_nfev=max_iterations)
     theta = problem.values(V_id @ fit.x)
-    J = problem.jacobian(theta, fit.fun)
+    J = last["J"] if np.array_equal(last.get("c_J"), fit.x) else problem.jacobian(theta, fit.fun)
     sv = np.linalg.svd(J, compute_uv=False)
     k = V_id.shape[1]
     cond = float(sv[0] / sv[k - 1]) if k else float("inf")
