@@ -114,3 +114,14 @@ def test_plan_beats_random_poses_and_commands_nominal_inputs():
     sv = np.linalg.svd(prob.jacobian(par.nominal, prob.residual(par.nominal)), compute_uv=False)
     random_index = np.sum(np.log10(np.sqrt(1 + sv**2)))
     assert plan.observability > random_index + 1.0  # ≥ 10× in the product of singular values
+
+
+@pytest.mark.slow
+def test_paper_experiment_before_and_after():
+    from elastokin.calibration.experiment import paper_experiment
+
+    r = paper_experiment(NOMINAL)
+    # the as-built errors are scaled to the paper's 19.8 µm at 6 mm (linear in the scale: 0.5 µm)
+    assert r.error_before[-1] == pytest.approx(19.8e-3, abs=0.5e-3)
+    assert r.calibration.converged
+    assert r.error_after.max() < r.error_before.max() / 10  # measured 0.15 µm vs 19.7 µm
