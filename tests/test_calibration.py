@@ -56,7 +56,7 @@ def test_full_pose_with_stiffness_reaches_the_targets(full_pose, holdout):
         assert full_pose.residuals_after.rms[comp] < 1.5 * SIGMA_R
 
 
-def test_identifiability_report(full_pose):
+def test_identifiability_report(full_pose, tmp_path):
     # the six base-joint-along-rail coordinates are invisible (the leg length sets them) and held
     zero = [u for u in full_pose.unidentifiable if "no effect on the data" in u]
     assert len(zero) == 6
@@ -69,12 +69,9 @@ def test_identifiability_report(full_pose):
         est = p[f"leg{i}.length"]
         assert abs(est.identified - leg.length) < 3 * est.sigma + 1e-5, est
     # the calibrated platform file reads back equal
-    path = DATA.parent / "_tmp_cal.toml"
-    try:
-        path.write_text(full_pose.platform.to_toml())
-        again = ek.load_platform(path)
-    finally:
-        path.unlink(missing_ok=True)
+    path = tmp_path / "calibrated.toml"
+    path.write_text(full_pose.platform.to_toml())
+    again = ek.load_platform(path)
     assert again.legs == full_pose.platform.legs and again.home == full_pose.platform.home
 
 

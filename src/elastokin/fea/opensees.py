@@ -2,10 +2,11 @@
 
 Each mesh element is an ``elasticBeamColumn`` with the real solid circular
 section (A, I, J) and material; ``Linear`` geometric transformation for a
-linear analysis, ``Corotational`` for large deflection.  A slider on a rail along a base axis
-is ``fix``-ed except along it; a slider on any other rail is held by a penalty
-``zeroLength`` element to a fixed ground node, stiff in the five directions
-across the rail and free along it (see :func:`hold_slider`).  The prescribed pose of P or slider travel is an ``sp`` constraint in a load
+linear analysis, ``Corotational`` for large deflection.  A slider on a rail
+along a base axis is ``fix``-ed except along it; a slider on any other rail is
+held by a penalty ``zeroLength`` element to a fixed ground node, stiff in the
+five directions across the rail and free along it (see :func:`hold_slider`).
+The prescribed pose of P or slider travel is an ``sp`` constraint in a load
 pattern, applied in ``steps`` equal load-control steps from home.  Prescribed
 rotations at P are the rotation vector; proportional loading keeps its axis
 fixed, so the accumulated corotational rotation equals it exactly.
