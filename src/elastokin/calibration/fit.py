@@ -233,7 +233,7 @@ def _held_combinations(names, V_held, singular_values, largest) -> tuple[str, ..
         prefer = np.where(np.char.startswith(np.array(names), "frame."), 10.0, 1.0)
         _, _, piv = qr((N * prefer[:, None]).T, pivoting=True)
         basis = N @ np.linalg.inv(N[piv[:N.shape[1]], :])
-        out += [_name_combination(names, v, 0.0) for v in basis.T]
+        out += sorted(_name_combination(names, v, 0.0) for v in basis.T)
     order = np.argsort(singular_values[~zero])
     out += [_name_combination(names, v, s) for v, s in zip(V_held[:, ~zero].T[order], singular_values[~zero][order])]
     return tuple(out)
