@@ -26,7 +26,7 @@ from scipy.optimize import least_squares
 
 from ..errors import ConfigError
 from ..platform import Platform
-from .measurements import POSE_COLUMNS, Measurements
+from .measurements import Measurements
 from .parameters import Parametrisation, instrument_reading
 from .result import CalibrationResult, ParameterEstimate, Residuals
 
@@ -250,4 +250,4 @@ def _name_combination(names, v, singular_value) -> str:
     return text + (f" ... ({more} more)" if more > 0 else "") + f" ({why})"
 
 
-__all__ = ["calibrate", "LOSSES", "POSE_COLUMNS"]
+__all__ = ["calibrate", "LOSSES"]
