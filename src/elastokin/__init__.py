@@ -23,6 +23,7 @@ import importlib
 import warnings
 
 from ._version import __version__
+from .calibration import CalibrationResult, Measurements, calibrate, calibration_poses, read_measurements
 from .errors import (
     ConfigError,
     ConvergenceError,
@@ -77,6 +78,8 @@ __all__ = [
     # limits, trajectories, workspace
     "check", "plan", "MotionLimits", "Frames", "Transform", "line", "circle", "arc", "spiral", "raster",
     "waypoints", "read_trajectory_csv", "workspace", "max_travel",
+    # calibration: the as-built platform from measurements
+    "Measurements", "read_measurements", "calibrate", "calibration_poses", "CalibrationResult",
     # errors
     "ElastokinError", "ConfigError", "UnreachablePoseError", "LimitError", "ConvergenceError", "SolverError",
     # subpackages imported on first use
