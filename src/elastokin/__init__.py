@@ -23,7 +23,7 @@ import importlib
 import warnings
 
 from ._version import __version__
-from .calibration import CalibrationResult, Measurements, calibrate, calibration_poses, read_measurements
+from .calibration import Measurements, calibrate, calibration_poses, read_measurements
 from .errors import (
     ConfigError,
     ConvergenceError,
@@ -79,7 +79,7 @@ __all__ = [
     "check", "plan", "MotionLimits", "Frames", "Transform", "line", "circle", "arc", "spiral", "raster",
     "waypoints", "read_trajectory_csv", "workspace", "max_travel",
     # calibration: the as-built platform from measurements
-    "Measurements", "read_measurements", "calibrate", "calibration_poses", "CalibrationResult",
+    "Measurements", "read_measurements", "calibrate", "calibration_poses",
     # errors
     "ElastokinError", "ConfigError", "UnreachablePoseError", "LimitError", "ConvergenceError", "SolverError",
     # subpackages imported on first use

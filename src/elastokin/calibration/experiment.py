@@ -69,7 +69,8 @@ def paper_experiment(platform: Platform, *, seed: int = 13, measurements: int = 
     noise : float
         Interferometer σ, mm.
     """
-    from .. import NonlinearModel, fea
+    from .. import fea
+    from ..models import NonlinearModel
 
     def reach(truth, s):
         if machine == "opensees":

@@ -87,7 +87,7 @@ def calibrate(platform: Platform, measurements: Measurements, *, model: str = "n
     ConvergenceError
         The model's forward solve failed at some measured input.
     """
-    from .. import MODELS
+    from ..models import MODELS
 
     if not isinstance(platform, Platform):
         raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")

@@ -84,7 +84,7 @@ def calibration_poses(platform: Platform, count: int, *, measured="xyzrxryrz", w
     -------
     CalibrationPlan
     """
-    from .. import MODELS
+    from ..models import MODELS
 
     if int(count) != count or count < 1:
         raise ConfigError(f"count must be a positive integer, got {count!r}")
