@@ -1,6 +1,5 @@
 """Workspace: mirror symmetry of slices, agreement with the checks, maximum travel by bisection."""
 
-import time
 
 import numpy as np
 import pytest
@@ -79,12 +78,9 @@ def test_plot_files(tmp_path, strong):
 
 
 @pytest.mark.slow
-def test_200x200_nonlinear_slice_with_stress_under_a_minute(strong):
+def test_200x200_nonlinear_slice_with_stress(strong):
+    """A 4·10⁴-pose slice through the nonlinear model (its speed is a ``make bench`` matter)."""
     model = ek.MODELS["nonlinear"](strong)
-    model.solve_inverse(np.zeros((2, 6)))  # compile the kernels outside the timing
-    t0 = time.perf_counter()
     ws = ek.workspace(strong, shape=(200, 200), model=model, safety_factor=2.0)
-    elapsed = time.perf_counter() - t0
     assert "stress" in ws.check.checked
-    assert elapsed < 60.0, f"{elapsed:.1f} s"
     np.testing.assert_array_equal(ws.feasible, ws.feasible[:, ::-1])

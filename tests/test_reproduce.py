@@ -90,10 +90,10 @@ def test_stiffness_and_stresses(results, platform):
 def test_html_is_complete_and_self_contained(report_dir):
     text = (report_dir / "report.html").read_text()
     for heading in ("1. Table II", "2. Forward check", "3. Circular track", "4. Experiment",
-                    "5. Flexure stresses and stiffness", "6. The platform"):
+                    "5. Flexure stresses and stiffness", "6. The platform", "7. Calibration"):
         assert heading in text
     images = re.findall(r'<img alt="([^"]+)" src="data:image/png;base64,', text)
-    assert len(images) == 7
+    assert len(images) == 8 and "calibration" in images
     assert len(re.findall(r"<figcaption>", text)) == 7
     assert "http://" not in text and "https://" not in text  # opens offline
     for name in images:
@@ -115,3 +115,21 @@ def test_every_caption_states_its_evidence(report_dir):
     kinds = ("[independent]", "[model-vs-model]", "[self-consistency]", "[model result]")
     missing = [c[:60] for c in captions[:-1] if not any(k in c for k in kinds)]  # the last: the drawing
     assert not missing, missing
+
+
+def test_calibration_section_recovers_the_as_built_platform(results, report_dir):
+    """Section 7: errors scaled to the paper's 19.8 µm at 6 mm; after calibration from x-only
+    readings (0.05 µm noise) the miss is sub-micrometre (docs/calibration.md: ≤ 0.15 µm)."""
+    cal = results["calibration"]
+    assert cal["error_before_um"][-1] == pytest.approx(19.8, abs=0.5)
+    assert max(cal["error_after_um"]) < 1.0 and cal["converged"]
+    html_text = (report_dir / "report.html").read_text(encoding="utf-8")
+    assert "7. Calibration" in html_text and "[model-vs-model]" in html_text
+
+
+def test_report_links_its_3d_views(report_dir):
+    html_text = (report_dir / "report.html").read_text(encoding="utf-8")
+    for name in ("view-x6.html", "view-circle.html"):
+        assert f'href="{name}"' in html_text
+        page = (report_dir / name).read_text(encoding="utf-8")
+        assert page.startswith("<!DOCTYPE html>") and "three" in page.lower()

@@ -50,7 +50,7 @@ def cached_run(tmp_path_factory, platform):
     cache = _prepare(platform, out)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("PATH", str(out))  # no ccx: a run that needed the solver would exit 1
-        code = main(["reproduce", "--out", str(out)])
+        code = main(["reproduce", "--out", str(out), "--no-calibration", "--no-views"])
     return code, out, cache
 
 
@@ -85,12 +85,12 @@ def test_cached_columns_are_the_cached_numbers(cached_run, platform):
 def test_no_cache_forces_a_rerun(cached_run, monkeypatch, capsys):
     _, out, _ = cached_run
     monkeypatch.setenv("PATH", str(out))
-    code = main(["reproduce", "--out", str(out), "--no-cache", "--quick"])
+    code = main(["reproduce", "--out", str(out), "--no-cache", "--quick", "--no-calibration", "--no-views"])
     assert code == 0  # --quick: the solver never runs; --no-cache: nothing read either
     results = json.loads((out / "results.json").read_text())
     assert {col["source"] for col in results["fea"].values()} == {"not run"}
     capsys.readouterr()
-    assert main(["reproduce", "--out", str(out), "--no-cache"]) == 1
+    assert main(["reproduce", "--out", str(out), "--no-cache", "--no-calibration", "--no-views"]) == 1
     assert "ccx" in capsys.readouterr().err  # it tried to run CalculiX
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ._json import json_default
+from . import report_beyond
 from .reproduce import HIGHLIGHT_UM
 
 COLUMN_LABELS = {
@@ -273,8 +274,11 @@ def figure_platform(results, platform, magnify=10.0):
 # -------------------------------------------------------------------------------------------
 # writing
 # -------------------------------------------------------------------------------------------
-def write_report(results: dict, out_dir, platform) -> Path:
-    """Write report.html, figures (PNG, SVG), results.json and CSV tables into ``out_dir``."""
+def write_report(results: dict, out_dir, platform, *, views: bool = True) -> Path:
+    """Write report.html, figures (PNG, SVG), results.json and CSV tables into ``out_dir``.
+
+    ``views``: also write the 3-D views (``view-x6.html``, ``view-circle.html``) and link them.
+    """
     plt = _plt()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -285,6 +289,9 @@ def write_report(results: dict, out_dir, platform) -> Path:
                  figure_experiment, figure_stresses):
         figures.append(make(results))
     figures.append(figure_platform(results, platform))
+    if "calibration" in results:
+        figures.append(report_beyond.figure_calibration(results))
+    view_files = report_beyond.write_views(out, platform) if views else None
     embedded = {}
     for name, fig, caption in figures:
         fig.savefig(out / f"{name}.png", dpi=130)
@@ -294,7 +301,7 @@ def write_report(results: dict, out_dir, platform) -> Path:
         plt.close(fig)
         embedded[name] = (base64.b64encode(buf.getvalue()).decode(), caption)
     path = out / "report.html"
-    path.write_text(_html(results, embedded), encoding="utf-8")
+    path.write_text(_html(results, embedded, view_files), encoding="utf-8")
     return path
 
 
@@ -507,7 +514,7 @@ def _evidence_html(results) -> str:
     return f"<p>Every number below is tagged with what it rests on:</p><ul>{items}</ul>"
 
 
-def _html(results, embedded) -> str:
+def _html(results, embedded, view_files=None) -> str:
     style = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em;color:#222}"
              "table{border-collapse:collapse;margin:0.5em 0;font-size:12px}td,th{border:1px solid #bbb;"
              "padding:2px 6px;text-align:right}th{background:#eee}td.hi{background:#fdd;font-weight:bold}"
@@ -526,7 +533,9 @@ def _html(results, embedded) -> str:
         "<h2>4. Experiment (Figs. 13–16)</h2>", _experiment_html(results), _img(embedded, "experiment"),
         "<h2>5. Flexure stresses and stiffness</h2>", _stress_html(results),
         _img(embedded, "stresses"), _stiffness_html(results),
-        "<h2>6. The platform</h2>", _img(embedded, "platform"),
+        "<h2>6. The platform</h2>", _img(embedded, "platform"), report_beyond.views_html(view_files),
+        "<h2>7. Calibration: the as-built platform</h2>", report_beyond.calibration_html(results, _tag),
+        _img(embedded, "calibration") if "calibration" in embedded else "",
     ]
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>elastokin reproduction</title>"
             f"<style>{style}</style></head><body>{''.join(sections)}</body></html>")

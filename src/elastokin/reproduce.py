@@ -34,7 +34,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import paper
+from . import paper, report_beyond
 from .models import LinearModel, RigidModel
 from .platform import Platform
 
@@ -226,7 +226,7 @@ class _FEA:
 
 
 def reproduce(platform: Platform, *, quick: bool = False, use_cache: bool = True, cache_dir: Path | None = None,
-              progress: Callable[[str], None] | None = None) -> dict:
+              progress: Callable[[str], None] | None = None, calibration: bool = True) -> dict:
     """Every number of the reproduction report.
 
     Parameters
@@ -242,13 +242,16 @@ def reproduce(platform: Platform, *, quick: bool = False, use_cache: bool = True
         Where ``fea_cache.json`` lives (None: no cache on disk).
     progress : callable, optional
         Called with a short label before each step (drives the progress bar).
+    calibration : bool
+        Also simulate the paper's experiment on an as-built platform before and after
+        calibration (:mod:`elastokin.report_beyond`; about half a minute).
 
     Returns
     -------
     dict
         JSON-ready: ``table2``, ``forward_check``, ``circle``, ``experiment``, ``stresses``,
         ``stiffness``, ``fea`` (per report column where its CalculiX numbers came from),
-        ``evidence`` (what each kind of number rests on), ``quick``.
+        ``evidence`` (what each kind of number rests on), ``quick``, ``calibration`` (when run).
     """
     progress = progress or (lambda label: None)
     fea_run = _FEA(platform, (cache_dir / "fea_cache.json") if cache_dir else None, not quick, use_cache, progress)
@@ -279,9 +282,12 @@ def reproduce(platform: Platform, *, quick: bool = False, use_cache: bool = True
         experiment = _experiment(models, plant)
         progress("stiffness")
         k = models["linear"].stiffness()
+        if calibration:
+            progress("calibration of an as-built platform")
+            calibrated = report_beyond.calibration_results(platform)
     finally:
         fea_run.close()
-    return {
+    out = {
         "platform": platform.name,
         "quick": bool(quick),
         "fea": fea_run.provenance(requests),
@@ -303,6 +309,9 @@ def reproduce(platform: Platform, *, quick: bool = False, use_cache: bool = True
             "leg_lateral_N_per_mm": k.leg_lateral.tolist(),
         },
     }
+    if calibration:
+        out["calibration"] = calibrated
+    return out
 
 
 def _table2(models, fea) -> list[dict]:

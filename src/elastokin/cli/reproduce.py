@@ -26,6 +26,10 @@ def register(sub):
                    "platform, mesh, solver settings and code, else leave those columns out")
     p.add_argument("--no-cache", action="store_true",
                    help="ignore DIR/fea_cache.json and rerun every CalculiX batch (the cache is rewritten)")
+    p.add_argument("--no-calibration", action="store_true",
+                   help="leave out section 7 (the paper's experiment on an as-built platform, calibrated; ≈ 30 s)")
+    p.add_argument("--no-views", action="store_true",
+                   help="write no 3-D views (view-x6.html, view-circle.html; ≈ 30 s)")
     p.set_defaults(handler=run)
 
 
@@ -61,9 +65,10 @@ def run(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     progress = Progress(total_hint=6 if args.quick else 16)
-    results = reproduce(platform, quick=args.quick, use_cache=not args.no_cache, cache_dir=out, progress=progress)
-    progress("writing report")
-    path = write_report(results, out, platform)
+    results = reproduce(platform, quick=args.quick, use_cache=not args.no_cache, cache_dir=out, progress=progress,
+                        calibration=not args.no_calibration)
+    progress("writing report" + ("" if args.no_views else " and 3-D views"))
+    path = write_report(results, out, platform, views=not args.no_views)
     progress.close()
     for line in summary_lines(results):
         print(line)
@@ -104,6 +109,11 @@ def summary_lines(results) -> list[str]:
     if st:
         lines.append(f"flexure stresses along the circle vs CalculiX NLGEOM: {st['max_abs_diff_MPa']:.2f} MPa "
                      f"({100 * st['max_rel_diff']:.2f} %) [independent]")
+    cal = results.get("calibration")
+    if cal:
+        lines.append(f"calibration: an as-built platform missing x = 6 mm by {cal['error_before_um'][-1]:.1f} µm "
+                     f"(the paper: 19.8 µm) misses by {max(cal['error_after_um']):.3f} µm after calibration from "
+                     f"{cal['measurements']} x-only readings [model-vs-model]")
     sources = {}
     for col in (results.get("fea") or {}).values():
         sources[col["source"]] = sources.get(col["source"], 0) + 1
