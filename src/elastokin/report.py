@@ -229,7 +229,7 @@ def figure_stresses(results):
                "stress on each flexure's surface (axial + bending normal stress with torsion shear), MPa; "
                "lines: the nonlinear model [model result]"
                + (f"; markers (○ lower, □ upper): CalculiX NLGEOM at the same inputs [independent], largest "
-                  f"difference {ref['max_abs_diff_MPa']:.2f} MPa ({100 * ref['max_rel_diff']:.2f} %)." if ref else
+                  f"difference {ref['max_abs_diff_MPa']:.2f} MPa ({100 * ref['max_diff_of_peak']:.2f} % of the peak)." if ref else
                   "; no CalculiX stresses in this run."))
     return "stresses", fig, caption
 
@@ -457,7 +457,7 @@ def _stress_html(results) -> str:
     if ref:
         text += (f" CalculiX NLGEOM at {len(ref['angle_deg'])} points with the same inputs: peak "
                  f"{ref['peak_MPa']:.1f} MPa; per-flexure maxima agree to {ref['max_abs_diff_MPa']:.2f} MPa "
-                 f"({100 * ref['max_rel_diff']:.2f} %), rail forces to {ref['rail_force_max_abs_diff_N']:.3g} N "
+                 f"({100 * ref['max_diff_of_peak']:.2f} % of the peak), rail forces to {ref['rail_force_max_abs_diff_N']:.3g} N "
                  f"{_tag('independent')}.")
     else:
         text += (" No CalculiX stresses in this run; the model's stresses are verified against CalculiX NLGEOM "

@@ -427,7 +427,7 @@ def _circle(models, plant, fea) -> dict:
             "angle_deg": angle[::stride].tolist(),
             "max_von_mises_MPa": np.asarray(ref["max_von_mises"]).tolist(),
             "max_abs_diff_MPa": float(np.abs(model_vm - ref["max_von_mises"]).max()),
-            "max_rel_diff": float(np.abs(model_vm / ref["max_von_mises"] - 1.0).max()),
+            "max_diff_of_peak": float(np.abs(model_vm - ref["max_von_mises"]).max() / np.max(ref["max_von_mises"])),
             "peak_MPa": float(np.max(ref["max_von_mises"])),
             "rail_force_N": np.asarray(ref["rail_force"]).tolist(),
             "rail_force_max_abs_diff_N": float(np.abs(model_rail - ref["rail_force"]).max()),

@@ -103,7 +103,7 @@ def summary_lines(results) -> list[str]:
     st = results["stresses"].get("calculix_nlgeom")
     if st:
         lines.append(f"flexure stresses along the circle vs CalculiX NLGEOM: {st['max_abs_diff_MPa']:.2f} MPa "
-                     f"({100 * st['max_rel_diff']:.2f} %) [independent]")
+                     f"({100 * st['max_diff_of_peak']:.2f} % of the peak) [independent]")
     sources = {}
     for col in (results.get("fea") or {}).values():
         sources[col["source"]] = sources.get(col["source"], 0) + 1
