@@ -108,7 +108,7 @@ def summary_lines(results) -> list[str]:
     st = results["stresses"].get("calculix_nlgeom")
     if st:
         lines.append(f"flexure stresses along the circle vs CalculiX NLGEOM: {st['max_abs_diff_MPa']:.2f} MPa "
-                     f"({100 * st['max_rel_diff']:.2f} %) [independent]")
+                     f"({100 * st['max_diff_of_peak']:.2f} % of the peak) [independent]")
     cal = results.get("calibration")
     if cal:
         lines.append(f"calibration: an as-built platform missing x = 6 mm by {cal['error_before_um'][-1]:.1f} µm "
