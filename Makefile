@@ -18,7 +18,7 @@ ccx:
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[plot,fea,test]'
+	$(PY) -m pip install --quiet -e '.[plot,fea,test,sweep]'
 	touch $(STAMP)
 
 demo: setup

@@ -14,10 +14,10 @@ import sys
 
 from .. import __version__
 from ..errors import ElastokinError
-from . import check, fea, kinematics, reproduce, serve, stiffness, table2, trajectory, workspace
+from . import check, fea, kinematics, reproduce, serve, stiffness, sweep, table2, trajectory, workspace
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = [kinematics, stiffness, check, trajectory, workspace, fea, reproduce, table2, serve]
+COMMANDS = [kinematics, stiffness, check, trajectory, workspace, fea, reproduce, table2, serve, sweep]
 
 CONVENTIONS = """\
 conventions:

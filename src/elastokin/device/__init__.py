@@ -15,6 +15,7 @@ Conventions and the command list: ``docs/device.md``.
 
 from .axes import Axes, SimulatedClock, WallClock
 from .controller import Controller
-from .simulated import Instrument, SimulatedPlatform, as_built_platform
+from .simulated import Instrument, SimulatedPlatform, apply_manufacturing_errors, as_built_platform, manufacturing_errors
 
-__all__ = ["Axes", "SimulatedClock", "WallClock", "Controller", "Instrument", "SimulatedPlatform", "as_built_platform"]
+__all__ = ["Axes", "SimulatedClock", "WallClock", "Controller", "Instrument", "SimulatedPlatform", "as_built_platform",
+           "manufacturing_errors", "apply_manufacturing_errors"]

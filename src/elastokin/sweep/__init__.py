@@ -1,0 +1,18 @@
+"""Tolerance and design sweeps, run in-process or on Dask (``elastokin sweep``).
+
+* :mod:`.variants` — :class:`Tolerances` (σ per error kind and leg) and the seeded as-built
+  variants (:func:`elastokin.device.manufacturing_errors`, one ``SeedSequence`` child per variant).
+* :mod:`.tolerance` — :func:`tolerance`: pose error of as-built variants driven with the nominal
+  model's inputs, statistics and a sensitivity ranking.
+* :mod:`.execution` — chunks of whole variants on ``dask.distributed`` (``cluster="local"``,
+  ``scheduler=URL``) or in-process (``cluster=None``).
+* :mod:`.parquet` — the streamed Parquet output with the sweep's parameters in its metadata.
+
+Docs: ``docs/sweep.md``.
+"""
+
+from .parquet import read_parameters
+from .tolerance import ToleranceResult, sensitivity_ranking, tolerance
+from .variants import Tolerances
+
+__all__ = ["Tolerances", "ToleranceResult", "tolerance", "sensitivity_ranking", "read_parameters"]

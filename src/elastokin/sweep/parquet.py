@@ -1,0 +1,54 @@
+"""Parquet output of a sweep: rows streamed chunk by chunk, the sweep's parameters in the metadata."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .._json import json_default
+from ..errors import ConfigError
+
+#: Key of the sweep parameters (JSON) in the Parquet schema metadata.
+METADATA_KEY = b"elastokin.sweep"
+
+
+class ParquetStream:
+    """Append tables of columns to one Parquet file; ``parameters`` go into its metadata.
+
+    Use as a context manager; ``write(columns)`` takes a dict of equal-length 1-D arrays.
+    """
+
+    def __init__(self, path, parameters: dict):
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError as exc:  # pragma: no cover - the sweep extra is missing
+            raise ConfigError("Parquet output needs the 'sweep' extra: pip install 'elastokin[sweep]'") from exc
+        self.path = Path(path)
+        if not self.path.parent.is_dir():
+            raise ConfigError(f"output folder {str(self.path.parent)!r} does not exist; create it or choose another path")
+        self._metadata = {METADATA_KEY: json.dumps(parameters, default=json_default).encode()}
+        self._writer = None
+
+    def write(self, columns: dict) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.table(columns)
+        if self._writer is None:
+            schema = table.schema.with_metadata(self._metadata)
+            self._writer = pq.ParquetWriter(self.path, schema)
+        self._writer.write_table(table.cast(self._writer.schema))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self._writer is not None:
+            self._writer.close()
+
+
+def read_parameters(path) -> dict:
+    """The sweep parameters stored in a sweep's Parquet file."""
+    import pyarrow.parquet as pq
+
+    return json.loads(pq.read_schema(path).metadata[METADATA_KEY])

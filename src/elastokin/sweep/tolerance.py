@@ -1,0 +1,277 @@
+"""Tolerance sweep: how far an as-built platform lands from the pose the nominal model commands.
+
+For each pose the nominal model's inverse kinematics gives slider inputs ``s``; each seeded
+as-built variant (:mod:`.variants`) is driven forward with the same ``s``; the pose error is
+``FK_variant(s) - pose``.  The reported error (µm) is the translational error of P,
+``|Δx, Δy, Δz|``.  The sensitivity ranking is a first-order variance decomposition by linear
+regression (standardised regression coefficients): every error component ``Δx, Δy, Δz`` at
+every pose is regressed on the 66 drawn deviations over the converged variants; the share of
+a tolerance parameter (e.g. ``"rail[3]"``) is the variance its coordinates explain to first
+order, ``Σ b² var(δ)``, over the total variance of the error components, scaled so that the
+shares add up to the regression's R² (≤ 1; the rest is interaction and non-linearity; the
+scaling absorbs the small sample correlations of the independently drawn deviations).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import __version__
+from ..errors import ConfigError
+from ..platform import Platform
+from .execution import OrderedSink, run_chunks
+from .parquet import ParquetStream
+from .variants import Tolerances, deviation_columns, draw, parameter_names, variant_seeds
+
+POSE_COLUMNS = ("x_mm", "y_mm", "z_mm", "rx_deg", "ry_deg", "rz_deg")
+ERROR_COLUMNS = ("dx_mm", "dy_mm", "dz_mm", "drx_deg", "dry_deg", "drz_deg")
+
+
+@dataclass(frozen=True)
+class ToleranceResult:
+    """Statistics of a tolerance sweep (the rows themselves are in the Parquet file).
+
+    Attributes
+    ----------
+    error : ndarray, shape (samples, n, 6)
+        Pose error of each variant at each pose, mm and degrees; NaN where not ``"ok"``.
+    status : ndarray of str, shape (samples, n)
+        The forward solve's status per variant and pose (``"ok"``, ``"not-converged"``, ...).
+    deviations : ndarray, shape (samples, 66)
+        Drawn errors, :func:`~elastokin.sweep.variants.deviation_columns` order.
+    error_um : dict
+        ``rms``, ``p95``, ``max`` of the translational error over every converged row, µm.
+    per_pose_um : dict of str -> ndarray, shape (n,)
+        The same statistics per pose.
+    sensitivity : list of dict
+        ``{"parameter", "share"}``, largest share first; empty when there are fewer converged
+        variants than deviation coordinates + 2 (see ``sensitivity_note``).
+    failed : int
+        Rows (variant × pose) whose forward solve did not return ``"ok"``; they are recorded
+        in the file with their status and left out of every statistic.
+    """
+
+    poses: np.ndarray
+    error: np.ndarray
+    status: np.ndarray
+    deviations: np.ndarray
+    error_um: dict
+    per_pose_um: dict
+    sensitivity: list
+    sensitivity_note: str
+    failed: int
+    engine: str
+    workers: int
+    elapsed_s: float
+
+    @property
+    def samples(self) -> int:
+        return int(self.error.shape[0])
+
+    def to_json(self) -> dict:
+        """The ``elastokin sweep tolerance --json`` document."""
+        return {
+            "engine": self.engine, "workers": self.workers, "samples": self.samples,
+            "poses": int(self.poses.shape[0]), "elapsed_s": self.elapsed_s, "error_um": self.error_um,
+            "sensitivity": self.sensitivity, "failed": self.failed,
+        }
+
+
+def tolerance(platform: Platform, tolerances: Tolerances, poses, *, samples: int, model="nonlinear", seed,
+              calibrated: bool = False, model_options=None, cluster="local", scheduler=None, workers=None,
+              chunk_size: int = 8, output=None, progress=False) -> ToleranceResult:
+    """Seeded as-built variants driven with the nominal model's inputs: pose error and its causes.
+
+    Parameters
+    ----------
+    platform : Platform
+        The design (the nominal model's platform).
+    tolerances : Tolerances
+        σ of each manufacturing error (mm, degrees, relative).
+    poses : array_like, shape (n, 6)
+        Commanded poses, mm and degrees.
+    samples : int
+        Number of as-built variants.
+    model : str
+        ``"nonlinear"``, ``"linear"`` or ``"rigid"`` (a name in ``elastokin.MODELS``): used for
+        the nominal inverse and each variant's forward.
+    seed : int
+        Variant ``k`` draws from ``SeedSequence(seed).spawn(samples)[k]``.
+    calibrated : bool
+        Calibrate each variant from simulated measurements before driving it (needs
+        ``elastokin.calibrate``, issue 13 — not in this build: ``True`` raises ConfigError).
+    model_options : dict, optional
+        Keyword arguments of the model class (e.g. ``{"max_iterations": 10}``).
+    cluster, scheduler, workers :
+        Where the chunks run (:func:`~elastokin.sweep.execution.run_chunks`).
+    chunk_size : int
+        Variants per chunk (does not change any number).
+    output : path, optional
+        Parquet file: one row per variant × pose (columns in :func:`row_columns`), the sweep's
+        parameters in its metadata.
+    progress : bool or callable
+
+    Returns
+    -------
+    ToleranceResult
+    """
+    from .. import MODELS
+
+    if calibrated:
+        raise ConfigError("calibrated=True needs elastokin.calibrate (issue 13), which this build does not "
+                          "have yet; run with calibrated=False")
+    if not isinstance(tolerances, Tolerances):
+        raise ConfigError(f"tolerances must be an elastokin.sweep.Tolerances, got {type(tolerances).__name__}")
+    if model not in MODELS:
+        raise ConfigError(f"model must be one of {', '.join(map(repr, sorted(MODELS)))}, got {model!r}")
+    samples, chunk_size = _positive_int(samples, "samples"), _positive_int(chunk_size, "chunk_size")
+    poses = np.asarray(poses, dtype=float)
+    if poses.ndim != 2 or poses.shape[1] != 6 or poses.shape[0] == 0 or not np.isfinite(poses).all():
+        raise ConfigError(f"poses must be a finite array of shape (n, 6) (mm, degrees), got shape {poses.shape}")
+    options = dict(model_options or {})
+    actuators = MODELS[model](platform, **options).inverse(poses)
+
+    seeds = variant_seeds(seed, samples)
+    starts = range(0, samples, chunk_size)
+    chunks = [(platform, tolerances, poses, actuators, model, options, k, seeds[k:k + chunk_size]) for k in starts]
+    parts = []
+    parameters = {
+        "kind": "tolerance", "elastokin": __version__, "platform": platform.name, "platform_toml": platform.to_toml(),
+        "tolerances": tolerances.as_dict(), "poses": poses, "samples": samples, "seed": seed, "model": model,
+        "model_options": options, "calibrated": calibrated, "chunk_size": chunk_size,
+    }
+    t0 = time.perf_counter()
+    with _maybe_stream(output, parameters) as stream:
+        def write(part):
+            parts.append(part)
+            if stream is not None:
+                stream.write(row_columns(part, poses))
+
+        execution = run_chunks(_tolerance_chunk, chunks, cluster=cluster, scheduler=scheduler, workers=workers,
+                               warm=_Warm(platform, model, options, actuators[:1]), on_result=OrderedSink(write),
+                               progress=progress)
+    error = np.concatenate([p["error"] for p in parts])
+    status = np.concatenate([p["status"] for p in parts])
+    deviations = np.concatenate([p["deviations"] for p in parts])
+    ok = status == "ok"
+    um = 1e3 * np.linalg.norm(error[..., :3], axis=-1)
+    sensitivity, note = sensitivity_ranking(error[..., :3], deviations, ok)
+    return ToleranceResult(
+        poses=poses, error=error, status=status, deviations=deviations, error_um=_stats(um[ok]),
+        per_pose_um={key: np.array([_stats(um[:, j][ok[:, j]])[key] for j in range(poses.shape[0])])
+                     for key in ("rms", "p95", "max")},
+        sensitivity=sensitivity, sensitivity_note=note, failed=int((~ok).sum()), engine=execution.engine,
+        workers=execution.workers, elapsed_s=time.perf_counter() - t0,
+    )
+
+
+def _tolerance_chunk(platform, tolerances, poses, actuators, model, options, first, seeds) -> dict:
+    """Variants ``first, first+1, ...`` (one per seed): errors, statuses, deviations (picklable)."""
+    from .. import MODELS
+
+    n = poses.shape[0]
+    error = np.full((len(seeds), n, 6), np.nan)
+    status = np.empty((len(seeds), n), dtype=object)
+    deviations = np.empty((len(seeds), len(deviation_columns())))
+    for i, s in enumerate(seeds):
+        variant, slider_offset, deviations[i] = draw(platform, tolerances, s)
+        result = MODELS[model](variant, **options).solve_forward(actuators + slider_offset)
+        ok = result.status == "ok"
+        error[i][ok] = result.poses[ok] - poses[ok]
+        status[i] = result.status
+    return {"first": first, "error": error, "status": status.astype(str), "deviations": deviations}
+
+
+class _Warm:
+    """Run once per worker: one forward solve of the nominal model loads the (numba) kernels."""
+
+    def __init__(self, platform, model, options, actuators):
+        self.args = platform, model, options, actuators
+
+    def __call__(self):
+        from .. import MODELS
+
+        platform, model, options, actuators = self.args
+        MODELS[model](platform, **options).solve_forward(actuators)
+
+
+def row_columns(part: dict, poses: np.ndarray) -> dict:
+    """One chunk as Parquet columns: a row per variant × pose (units in the names)."""
+    k, n = part["error"].shape[:2]
+    err = part["error"].reshape(-1, 6)
+    columns = {"variant": np.repeat(np.arange(part["first"], part["first"] + k), n), "pose": np.tile(np.arange(n), k)}
+    columns.update({name: np.tile(poses[:, j], k) for j, name in enumerate(POSE_COLUMNS)})
+    columns.update({name: err[:, j] for j, name in enumerate(ERROR_COLUMNS)})
+    columns["error_um"] = 1e3 * np.linalg.norm(err[:, :3], axis=1)
+    columns["status"] = part["status"].reshape(-1)
+    columns.update({name: np.repeat(part["deviations"][:, j], n) for j, (name, _) in enumerate(deviation_columns())})
+    return columns
+
+
+def sensitivity_ranking(error, deviations, ok) -> tuple[list, str]:
+    """Share of the error variance per tolerance parameter (first-order regression decomposition).
+
+    Parameters
+    ----------
+    error : ndarray, shape (samples, n, k)
+        Error components per variant and pose (e.g. Δx, Δy, Δz in mm).
+    deviations : ndarray, shape (samples, 66)
+    ok : ndarray of bool, shape (samples, n)
+        Only variants converged at every pose enter.
+
+    Returns
+    -------
+    ranking : list of dict
+        ``{"parameter": "rail[3]", "share": 0.93}``, largest first; parameters whose σ is 0
+        are left out.
+    note : str
+        Why the ranking is empty, or "".
+    """
+    rows = ok.all(axis=1)
+    X = deviations[rows]
+    varying = X.std(axis=0) > 0
+    X = X[:, varying] - X[:, varying].mean(axis=0)
+    groups = np.array([p for _, p in deviation_columns()])[varying]
+    if X.shape[0] < X.shape[1] + 2:
+        return [], (f"sensitivity needs more converged variants than deviation coordinates + 1 "
+                    f"({X.shape[0]} variants, {X.shape[1]} coordinates); raise samples")
+    Y = error[rows].reshape(X.shape[0], -1)
+    Y = Y - Y.mean(axis=0)
+    total = float((Y ** 2).sum())
+    if total == 0.0:
+        return [], "every variant has the same error; nothing to rank"
+    B, *_ = np.linalg.lstsq(X, Y, rcond=None)
+    r2 = 1.0 - float(((Y - X @ B) ** 2).sum()) / total
+    first_order = (B ** 2).sum(axis=1) * (X ** 2).sum(axis=0)  # Σ_k b_jk² Σ_i δ_ij²
+    scale = max(r2, 0.0) / first_order.sum()
+    share = {p: float(scale * first_order[groups == p].sum()) for p in parameter_names() if np.any(groups == p)}
+    ranking = sorted(({"parameter": p, "share": v} for p, v in share.items()), key=lambda d: -d["share"])
+    return ranking, ""
+
+
+def _stats(values) -> dict:
+    if values.size == 0:
+        return {"rms": float("nan"), "p95": float("nan"), "max": float("nan")}
+    return {"rms": float(np.sqrt(np.mean(values ** 2))), "p95": float(np.percentile(values, 95)),
+            "max": float(values.max())}
+
+
+def _positive_int(value, name) -> int:
+    if isinstance(value, bool) or int(value) != value or int(value) < 1:
+        raise ConfigError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+class _maybe_stream:
+    def __init__(self, output, parameters):
+        self.stream = None if output is None else ParquetStream(output, parameters)
+
+    def __enter__(self):
+        return self.stream.__enter__() if self.stream is not None else None
+
+    def __exit__(self, *exc):
+        if self.stream is not None:
+            self.stream.__exit__(*exc)

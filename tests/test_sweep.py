@@ -1,0 +1,151 @@
+"""elastokin.sweep: reproducible variants, the same numbers on every execution mode, failures kept."""
+
+import os
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+import elastokin as ek
+from elastokin.device import apply_manufacturing_errors, as_built_platform, manufacturing_errors
+from elastokin.sweep import Tolerances, read_parameters, sensitivity_ranking, tolerance
+from elastokin.sweep.variants import deviation_columns, draw, variant_seeds
+
+POSES = np.array([[0, 0, 0, 0, 0, 0], [4, -2, 1, 0, 0, 0], [0, 3, -2, 1.5, -1, 2]], dtype=float)
+
+
+def linear_sweep(platform, **kw):
+    kw = {"samples": 10, "model": "linear", "seed": 7, "cluster": None, **kw}
+    return tolerance(platform, Tolerances(), POSES, **kw)
+
+
+def test_as_built_platform_keeps_its_random_stream(platform):
+    # the generalised draw (per-leg bounds, length errors drawn last) leaves old seeds unchanged
+    rng = np.random.default_rng(5)
+    built = as_built_platform(platform, joint=0.02, rail=5e-4, diameter=0.004, seed=5)
+    for leg_b, leg in zip(built.legs, platform.legs):
+        np.testing.assert_allclose(np.subtract(leg_b.base_joint, leg.base_joint), rng.uniform(-0.02, 0.02, 3),
+                                   atol=1e-12)  # round-off of the subtraction
+        np.testing.assert_allclose(np.subtract(leg_b.platform_joint, leg.platform_joint),
+                                   rng.uniform(-0.02, 0.02, 3), atol=1e-12)
+        rng.uniform(size=4)  # the two rail tilts and the two diameter errors
+
+
+def test_rod_length_error_is_a_longer_straight_leg_and_a_slider_offset(platform):
+    errors = manufacturing_errors(platform, joint=0, rail=0, diameter=0, length=0.05, seed=3)
+    variant, offset = apply_manufacturing_errors(platform, errors)
+    span = np.linalg.norm(np.asarray(platform.home) + platform.platform_joints - platform.base_joints, axis=1)
+    np.testing.assert_allclose(variant.leg_lengths - span, errors["length"], atol=1e-12)
+    # the physical slider zero (the nominal base joint) is at s = offset on the variant: 1e-12 mm round-off
+    s0 = variant.base_joints + offset[:, None] * variant.directions
+    np.testing.assert_allclose(s0, platform.base_joints, atol=1e-12)
+
+
+def test_variants_depend_only_on_seed_and_index(platform):
+    seeds = variant_seeds(11, 5)
+    again = variant_seeds(11, 9)[:5]
+    for a, b in zip(seeds, again):
+        np.testing.assert_array_equal(draw(platform, Tolerances(), a)[2], draw(platform, Tolerances(), b)[2])
+    dev = np.array([draw(platform, Tolerances(joint=0.01, rail=0.0, length=0.0, diameter=0.0), s)[2] for s in
+                    variant_seeds(2, 150)])
+    joint = [j for j, (name, _) in enumerate(deviation_columns()) if name.startswith("joint")]
+    # σ of a uniform draw scaled to σ = 10 µm; 150 × 36 draws: standard error of σ ≈ 0.07 µm
+    assert dev[:, joint].std() == pytest.approx(0.010, abs=0.0004)
+    assert not dev[:, [j for j in range(dev.shape[1]) if j not in joint]].any()
+
+
+def test_same_seed_same_numbers_in_any_chunking(platform, tmp_path):
+    a = linear_sweep(platform, chunk_size=3, output=tmp_path / "a.parquet")
+    b = linear_sweep(platform, chunk_size=10, output=tmp_path / "b.parquet")
+    np.testing.assert_array_equal(a.error, b.error)
+    assert a.engine == "in-process" and a.failed == 0
+    ta, tb = pq.read_table(tmp_path / "a.parquet"), pq.read_table(tmp_path / "b.parquet")
+    assert ta.num_rows == 10 * len(POSES)
+    assert ta.drop(["variant"]).equals(tb.drop(["variant"])) and ta["variant"].equals(tb["variant"])
+    meta = read_parameters(tmp_path / "a.parquet")
+    assert meta["samples"] == 10 and meta["seed"] == 7 and meta["tolerances"]["joint"] == 0.010
+    assert "[[legs]]" in meta["platform_toml"]  # the design itself travels with the results
+    np.testing.assert_array_equal(ta["error_um"].to_numpy(), 1e3 * np.linalg.norm(a.error[..., :3], axis=-1).ravel())
+
+
+async def _exit_worker():
+    os._exit(1)  # the worker process dies at once, its running chunk unfinished
+
+
+def test_local_cluster_and_a_killed_worker_give_the_in_process_numbers(platform):
+    from dask.distributed import Client, LocalCluster
+
+    reference = linear_sweep(platform, samples=16, chunk_size=1)
+    same = linear_sweep(platform, samples=16, chunk_size=4, cluster="local", workers=2)
+    assert same.engine == "dask.distributed" and same.workers == 2
+    np.testing.assert_array_equal(same.error, reference.error)
+
+    killed = []
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        def kill_a_busy_worker(done, total):
+            if done == 1:
+                busy = [w for w, tasks in client.processing().items() if tasks]
+                client.run(_exit_worker, workers=busy[:1], wait=False)
+                killed.extend(busy[:1])
+
+        result = linear_sweep(platform, samples=16, chunk_size=1, scheduler=cluster.scheduler_address,
+                              progress=kill_a_busy_worker)
+        assert killed and killed[0] not in client.scheduler_info()["workers"]
+    assert result.error.shape == reference.error.shape
+    np.testing.assert_array_equal(result.error, reference.error)
+
+
+def test_a_failed_variant_is_recorded_not_averaged(platform, tmp_path):
+    # leg 1's slider at 11.99 mm of its 12 mm stroke: variants whose rod errors shift it past 12 mm fail
+    s = np.zeros(6)
+    s[0] = 11.99
+    pose = ek.LinearModel(platform).forward(s)
+    poses = np.vstack([np.zeros(6), pose])
+    r = tolerance(platform, Tolerances(length=0.02), poses, samples=12, model="linear", seed=4, cluster=None,
+                  output=tmp_path / "f.parquet")
+    bad = r.status != "ok"
+    assert 0 < bad.sum() < 12 and not bad[:, 0].any()
+    assert r.failed == bad.sum() and np.isnan(r.error[bad]).all()
+    table = pq.read_table(tmp_path / "f.parquet")
+    assert table.num_rows == 24 and sorted(set(table["status"].to_pylist())) == ["ok", "stroke"]
+    ok_um = 1e3 * np.linalg.norm(r.error[..., :3], axis=-1)[~bad]
+    assert r.error_um["max"] == ok_um.max() and r.error_um["rms"] == pytest.approx(np.sqrt(np.mean(ok_um ** 2)))
+
+
+def test_sensitivity_ranks_a_planted_dominant_rail_first(platform):
+    # leg 3's rail σ ten times the other rails (and rod length errors present): rail[3] must come first
+    rail = [0.02] * 6
+    rail[2] = 0.2
+    tol = Tolerances(joint=0.0, rail=tuple(rail), length=0.002, diameter=0.0)
+    r = tolerance(platform, tol, POSES[1:], samples=40, model="linear", seed=1, cluster=None, chunk_size=20)
+    assert [d["parameter"] for d in r.sensitivity[:1]] == ["rail[3]"]
+    assert r.sensitivity[0]["share"] > 0.5 > r.sensitivity[1]["share"]
+    assert len(r.sensitivity) == 12 and sum(d["share"] for d in r.sensitivity) <= 1.0 + 1e-12
+
+
+def test_sensitivity_recovers_a_linear_response_exactly():
+    # invariant: for e = X b (no noise) with independent deviations the shares are b_j² var(X_j) / var(e)
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(400, 66))
+    b = np.zeros(66)
+    b[[0, 40]] = 3.0, 1.0   # joint[1] base_x and rail[3] tilt_a
+    e = (X @ b)[:, None, None]
+    ranking, note = sensitivity_ranking(e, X, np.ones((400, 1), bool))
+    groups = dict(deviation_columns())
+    expect = {groups[name]: b[j] ** 2 * X[:, j].var() for j, (name, _) in enumerate(deviation_columns()) if b[j]}
+    total = (e - e.mean()).var()
+    for d in ranking[:2]:
+        assert d["share"] == pytest.approx(expect[d["parameter"]] / total, rel=0.05)
+    assert not note
+
+
+def test_bad_arguments_are_config_errors(platform):
+    with pytest.raises(ek.ConfigError, match="calibrate"):
+        linear_sweep(platform, calibrated=True)
+    with pytest.raises(ek.ConfigError, match="samples"):
+        linear_sweep(platform, samples=0)
+    with pytest.raises(ek.ConfigError, match="cluster"):
+        linear_sweep(platform, cluster="yes")
+    with pytest.raises(ek.ConfigError, match="rail"):
+        Tolerances(rail=(0.1, 0.2))
