@@ -30,6 +30,7 @@ import json
 import os
 import platform as _host
 import sys
+import time
 import timeit
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -234,6 +235,7 @@ def main(argv=None) -> int:
                         help="CalculiX large-deflection seconds per pose: print the nonlinear model's speed-up")
     parser.add_argument("--skip-nonlinear", action="store_true", help="closed-form models only")
     parser.add_argument("--skip-fea", action="store_true", help="do not time CalculiX and OpenSees")
+    parser.add_argument("--skip-sweep", action="store_true", help="do not time the Dask tolerance sweep")
     args = parser.parse_args(argv)
     platform = ek.load_platform()
     limits = machine_limits()
@@ -248,6 +250,8 @@ def main(argv=None) -> int:
     calculix = args.calculix_nlgeom or fea_times.get("calculix inverse nlgeom")
     if calculix and not args.skip_nonlinear:
         extra += calculix_ratio_lines(rows, calculix)
+    if not args.skip_sweep:
+        extra += sweep_lines()
     print_table(rows, limits, extra)
     out = {
         "machine": {"processor": _host.processor(), "machine": _host.machine(), "python": sys.version.split()[0],
@@ -261,6 +265,25 @@ def main(argv=None) -> int:
     (HERE / "results.json").write_text(json.dumps(out, indent=2))
     print(f"\nwrote {HERE / 'results.json'}")
     return 0
+
+
+def sweep_lines(samples=64, poses=10, workers=2):
+    """Tolerance sweep throughput (variant x pose solves/s, nonlinear model): 2-worker LocalCluster
+    vs in-process, the same seed (issue 16's figure is 10^4 variants x 50 poses; this is smaller)."""
+    from elastokin.sweep import Tolerances, tolerance
+
+    platform = ek.load_platform()
+    q = poses_within(poses, trans=2.0, rot=1.0)
+    run = {}
+    for label, kw in (("in-process", {"cluster": None}), (f"{workers}-worker LocalCluster", {"workers": workers})):
+        t0 = time.perf_counter()
+        r = tolerance(platform, Tolerances(), q, samples=samples, model="nonlinear", seed=0, chunk_size=8, **kw)
+        run[label] = (time.perf_counter() - t0, r)
+    (t_in, r_in), (t_dask, r_dask) = run.values()
+    same = bool(np.array_equal(r_in.error, r_dask.error, equal_nan=True))
+    return [f"\ntolerance sweep, nonlinear, {samples} variants x {poses} poses (wall time incl. cluster start):",
+            *(f"  {k:<28}{v[0]:8.2f} s  {samples * poses / v[0]:10.1f} solves/s" for k, v in run.items()),
+            f"  speed-up {t_in / t_dask:.2f}x, identical numbers: {same}"]
 
 
 if __name__ == "__main__":

@@ -149,3 +149,27 @@ def test_bad_arguments_are_config_errors(platform):
         linear_sweep(platform, cluster="yes")
     with pytest.raises(ek.ConfigError, match="rail"):
         Tolerances(rail=(0.1, 0.2))
+
+
+def test_cli_json_keys_and_exit_codes(tmp_path, capsys):
+    import json
+
+    from elastokin.cli import main
+
+    out = tmp_path / "s.parquet"
+    code = main(["sweep", "tolerance", "--samples", "4", "--cluster", "none", "--model", "linear", "--seed", "3",
+                 "--output", str(out), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 0 and set(doc) >= {"engine", "workers", "samples", "poses", "elapsed_s", "error_um", "sensitivity"}
+    assert doc["engine"] == "in-process" and doc["samples"] == 4 and set(doc["error_um"]) == {"rms", "p95", "max"}
+    assert pq.read_table(out).num_rows == 4 * doc["poses"]
+    assert main(["sweep", "tolerance", "--samples", "4", "--cluster", "none", "--rail", "1", "2"]) == 2
+    assert "six" in capsys.readouterr().err
+
+
+def test_as_built_platform_round_trips_through_toml(platform, tmp_path):
+    built = apply_manufacturing_errors(platform, manufacturing_errors(platform, length=0.01, seed=2))[0]
+    path = tmp_path / "built.toml"
+    path.write_text(built.to_toml())
+    again = ek.load_platform(path)
+    np.testing.assert_array_equal(again.leg_lengths, built.leg_lengths)

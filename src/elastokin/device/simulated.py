@@ -373,7 +373,7 @@ def apply_manufacturing_errors(platform: Platform, errors: dict, *, label: str =
         e2 = np.cross(d, e1)
         d = d + errors["rail"][i][0] * e1 + errors["rail"][i][1] * e2
         d /= np.linalg.norm(d)
-        lower, upper = (dataclasses.replace(f, diameter=f.diameter * (1 + e))
+        lower, upper = (dataclasses.replace(f, diameter=float(f.diameter * (1 + e)))
                         for f, e in zip((leg.lower_flexure, leg.upper_flexure), errors["diameter"][i]))
         v = np.asarray(platform.home) + top - base
         span = float(np.linalg.norm(v)) + float(errors["length"][i])
