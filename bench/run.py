@@ -267,24 +267,35 @@ def main(argv=None) -> int:
     return 0
 
 
-def sweep_lines(samples=64, poses=10, workers=2):
-    """Tolerance sweep throughput (variant x pose solves/s, nonlinear model): 2-worker LocalCluster
-    vs in-process, the same seed (issue 16's figure is 10^4 variants x 50 poses; this is smaller)."""
+def sweep_lines(samples=256, poses=20, workers=2):
+    """Tolerance sweep throughput (variant x pose solves/s, nonlinear model): in-process vs a
+    2-worker LocalCluster (one thread each), the same seed.  The cluster's start (worker processes
+    importing elastokin and loading the numba cache) is timed apart from the sweep on it.  Issue
+    16's figure is 10^4 variants x 50 poses; the default here is smaller for a shared machine."""
+    from dask.distributed import Client, LocalCluster
+
     from elastokin.sweep import Tolerances, tolerance
 
     platform = ek.load_platform()
     q = poses_within(poses, trans=2.0, rot=1.0)
-    run = {}
-    for label, kw in (("in-process", {"cluster": None}), (f"{workers}-worker LocalCluster", {"workers": workers})):
+    sweep = dict(samples=samples, model="nonlinear", seed=0, chunk_size=8)
+    t0 = time.perf_counter()
+    r_in = tolerance(platform, Tolerances(), q, cluster=None, **sweep)
+    t_in = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                      env={"NUMBA_NUM_THREADS": "1"}) as cluster, Client(cluster):
+        t_start = time.perf_counter() - t0
         t0 = time.perf_counter()
-        r = tolerance(platform, Tolerances(), q, samples=samples, model="nonlinear", seed=0, chunk_size=8, **kw)
-        run[label] = (time.perf_counter() - t0, r)
-    (t_in, r_in), (t_dask, r_dask) = run.values()
+        r_dask = tolerance(platform, Tolerances(), q, scheduler=cluster.scheduler_address, **sweep)
+        t_dask = time.perf_counter() - t0
     same = bool(np.array_equal(r_in.error, r_dask.error, equal_nan=True))
-    return [f"\ntolerance sweep, nonlinear, {samples} variants x {poses} poses (wall time incl. cluster start):",
-            *(f"  {k:<28}{v[0]:8.2f} s  {samples * poses / v[0]:10.1f} solves/s" for k, v in run.items()),
+    n = samples * poses
+    return [f"\ntolerance sweep, nonlinear, {samples} variants x {poses} poses, chunks of 8 variants:",
+            f"  in-process                  {t_in:8.2f} s  {n / t_in:10.1f} solves/s",
+            f"  {workers}-worker LocalCluster      {t_dask:8.2f} s  {n / t_dask:10.1f} solves/s"
+            f"  (+ {t_start:.1f} s cluster start)",
             f"  speed-up {t_in / t_dask:.2f}x, identical numbers: {same}"]
-
 
 if __name__ == "__main__":
     sys.exit(main())

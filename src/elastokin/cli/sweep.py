@@ -48,6 +48,27 @@ def register(sub):
     c.add_platform_arg(t)
     t.set_defaults(handler=run_tolerance)
 
+    from ..sweep.design import GRID_PARAMETERS
+
+    d = kinds.add_parser("design", help="travel, stress margin, stiffness and linear-model error over a design grid",
+                         description="Evaluate every design of a grid (the product of the --grid values): "
+                         "travel from home along +-each axis (mm, deg), worst flexure stress and margin (MPa) "
+                         "over the poses, stiffness at P (N/mm, N*mm/rad), linear model's error (µm).",
+                         epilog="grid parameters (mm):\n" + "\n".join(f"  {k:<17} {v}" for k, v in
+                                                                       GRID_PARAMETERS.items()) + "\n" + EPILOG,
+                         formatter_class=c.formatter())
+    d.add_argument("--grid", nargs=4, action="append", required=True, metavar=("NAME", "MIN", "MAX", "COUNT"),
+                   help="a design parameter, its range (mm) and number of values; repeat for a product grid")
+    d.add_argument("--poses", metavar="FILE.csv", help="poses of the stress check and linear-model error "
+                   "(default as for 'sweep tolerance')")
+    d.add_argument("--model", default="nonlinear", choices=("nonlinear", "linear"),
+                   help="model of the travel search and stress check (default nonlinear)")
+    _execution_args(d)
+    d.add_argument("--output", required=True, metavar="FILE.parquet", help="one row per design")
+    d.add_argument("--json", action="store_true", help="print one JSON object")
+    c.add_platform_arg(d)
+    d.set_defaults(handler=run_design)
+
 
 def _execution_args(p):
     p.add_argument("--cluster", default="local", choices=("local", "none"),
@@ -109,3 +130,40 @@ def _plot(sensitivity, path):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def _grid(specs) -> dict:
+    grid = {}
+    for name, lo, hi, n in specs:
+        try:
+            lo, hi, count = float(lo), float(hi), int(n)
+        except ValueError:
+            raise ConfigError(f"--grid {name} {lo} {hi} {n}: MIN, MAX must be numbers (mm) and COUNT an integer") from None
+        if count < 1 or name in grid:
+            raise ConfigError(f"--grid {name}: COUNT must be >= 1 and each NAME given once")
+        grid[name] = np.linspace(lo, hi, count)
+    return grid
+
+
+def run_design(args) -> int:
+    from ..sweep import design
+
+    platform = c.load_platform_arg(args)
+    poses = c.read_csv(args.poses, c.POSE_COLUMNS) if args.poses else DEFAULT_POSES
+    result = design(platform, _grid(args.grid), poses, model=args.model,
+                    cluster=None if args.cluster == "none" else "local", scheduler=args.scheduler,
+                    workers=args.workers, output=args.output, progress=args.progress)
+    cols = result.columns
+    failed = int((cols["status"] != "ok").sum())
+    if args.json:
+        c.print_json({"engine": result.engine, "workers": result.workers, "designs": result.designs,
+                      "poses": len(poses), "elapsed_s": result.elapsed_s, "failed": failed, "output": args.output})
+        return 0
+    print(f"design sweep · {result.designs} designs x {len(poses)} poses · {result.engine} "
+          f"({result.workers} workers) · {result.elapsed_s:.1f} s · wrote {args.output}")
+    names = [spec[0] for spec in args.grid]
+    rows = [[*(f"{cols[n][k]:g}" for n in names), f"{cols['travel_pos_x_mm'][k]:.3f}",
+             f"{cols['stress_margin_MPa'][k]:.1f}", f"{cols['kx_N_per_mm'][k]:.1f}",
+             f"{cols['linear_error_um'][k]:.2f}", str(cols["status"][k])] for k in range(result.designs)]
+    print(c.table(rows, [*names, "travel +x mm", "stress margin MPa", "kx N/mm", "linear err µm", "status"]))
+    return 0

@@ -4,6 +4,8 @@
   variants (:func:`elastokin.device.manufacturing_errors`, one ``SeedSequence`` child per variant).
 * :mod:`.tolerance` — :func:`tolerance`: pose error of as-built variants driven with the nominal
   model's inputs, statistics and a sensitivity ranking.
+* :mod:`.design` — :func:`design`: travel, stress margin, stiffness at P and the linear model's
+  error over a grid of designs.
 * :mod:`.execution` — chunks of whole variants on ``dask.distributed`` (``cluster="local"``,
   ``scheduler=URL``) or in-process (``cluster=None``).
 * :mod:`.parquet` — the streamed Parquet output with the sweep's parameters in its metadata.
@@ -11,8 +13,10 @@
 Docs: ``docs/sweep.md``.
 """
 
+from .design import GRID_PARAMETERS, DesignResult, apply_design, design
 from .parquet import read_parameters
 from .tolerance import ToleranceResult, sensitivity_ranking, tolerance
 from .variants import Tolerances
 
-__all__ = ["Tolerances", "ToleranceResult", "tolerance", "sensitivity_ranking", "read_parameters"]
+__all__ = ["Tolerances", "ToleranceResult", "tolerance", "sensitivity_ranking", "read_parameters",
+           "GRID_PARAMETERS", "DesignResult", "apply_design", "design"]

@@ -1,0 +1,192 @@
+"""Design sweep: what a change of flexure, rod or joint radius buys — stroke, stress, stiffness, accuracy.
+
+Every point of a grid (the full product of the parameter values) is a design derived from the
+base platform (:func:`apply_design`); per design the sweep reports the reachable travel from
+home along ±each pose axis (:func:`elastokin.max_travel`), the worst flexure stress over the
+given poses and its margin to the allowable (:func:`elastokin.check`), the stiffness at P
+with locked sliders (diagonal of the linear model's 6×6 stiffness), and the linear model's
+error: the translational miss at P, µm, of the linear model's inputs driven through the
+nonlinear model, ``|FK_nl(IK_lin(pose)) - pose|``, worst over the poses.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import __version__
+from ..errors import ConfigError, ElastokinError
+from ..platform import Platform
+from .execution import OrderedSink, run_chunks
+from .parquet import ParquetStream
+
+#: Grid parameters and what each changes (mm).
+GRID_PARAMETERS = {
+    "flexure_length": "both flexures of every leg; the rod takes up the difference (leg length, home kept)",
+    "flexure_diameter": "both flexures of every leg",
+    "rod_length": "every rod; the home height follows so that the legs stay straight",
+    "base_radius": "distance of every base joint from the z-axis (angles kept); home height follows",
+    "platform_radius": "distance of every platform joint from P's z-axis (angles kept); home height follows",
+}
+AXES = ("x_mm", "y_mm", "z_mm", "rx_deg", "ry_deg", "rz_deg")
+STIFFNESS = ("kx_N_per_mm", "ky_N_per_mm", "kz_N_per_mm", "krx_Nmm_per_rad", "kry_Nmm_per_rad", "krz_Nmm_per_rad")
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """One row per design (``columns``: a dict of arrays, the Parquet file's columns)."""
+
+    columns: dict
+    engine: str
+    workers: int
+    elapsed_s: float
+
+    @property
+    def designs(self) -> int:
+        return int(len(self.columns["design"]))
+
+
+def apply_design(platform: Platform, values: dict) -> Platform:
+    """``platform`` with the grid parameters ``values`` (name -> mm) applied, legs straight at home.
+
+    Changes of length or radius move the home height of P so that the legs stay straight (one
+    height for all legs; each rod is then trimmed to its exact span, < 1 µm for the built-in
+    layouts, whose joint coordinates are rounded to 0.1 µm).
+    """
+    for name in values:
+        if name not in GRID_PARAMETERS:
+            raise ConfigError(f"unknown grid parameter {name!r}; expected one of {', '.join(GRID_PARAMETERS)}")
+    legs = []
+    for leg in platform.legs:
+        lower, rod, upper = leg.lower_flexure, leg.rod, leg.upper_flexure
+        if "flexure_length" in values:
+            f = float(values["flexure_length"])
+            rod = dataclasses.replace(rod, length=leg.length - 2 * f)
+            lower, upper = (dataclasses.replace(x, length=f) for x in (lower, upper))
+        if "flexure_diameter" in values:
+            lower, upper = (dataclasses.replace(x, diameter=float(values["flexure_diameter"])) for x in (lower, upper))
+        if "rod_length" in values:
+            rod = dataclasses.replace(rod, length=float(values["rod_length"]))
+        base, top = np.array(leg.base_joint), np.array(leg.platform_joint)
+        for key, point in (("base_radius", base), ("platform_radius", top)):
+            if key in values:
+                point[:2] *= float(values[key]) / math.hypot(*point[:2])
+        if min(lower.length, rod.length, upper.length, lower.diameter, upper.diameter) <= 0:
+            raise ConfigError(f"design {values} makes a leg segment of zero or negative size")
+        legs.append(dataclasses.replace(leg, base_joint=tuple(map(float, base)), platform_joint=tuple(map(float, top)),
+                                        lower_flexure=lower, rod=rod, upper_flexure=upper))
+    home = np.array(platform.home)
+    heights = []
+    for leg in legs:
+        d = np.array(leg.base_joint) - np.array(leg.platform_joint) - home * [1, 1, 0]
+        rest = leg.length**2 - d[0] ** 2 - d[1] ** 2
+        if rest <= 0:
+            raise ConfigError(f"design {values}: a leg is too short to reach the platform joints")
+        heights.append(d[2] + math.sqrt(rest))
+    if np.ptp(heights) > 1e-3:
+        raise ConfigError(f"design {values}: the legs would need different home heights ({min(heights):.6f}.."
+                          f"{max(heights):.6f} mm); the joint layout is not symmetric enough for this change")
+    # one home height; each rod then spans its leg exactly (a change below 1 µm: the layout's round-off)
+    home = (float(home[0]), float(home[1]), float(np.mean(heights)))
+    legs = [dataclasses.replace(leg, rod=dataclasses.replace(leg.rod, length=float(
+        np.linalg.norm(np.add(home, leg.platform_joint) - leg.base_joint)) - leg.lower_flexure.length
+        - leg.upper_flexure.length)) for leg in legs]
+    return platform.replace(legs=tuple(legs), home=home, source=f"{platform.source} design {values}")
+
+
+def design(platform: Platform, grid: dict, poses, *, model="nonlinear", cluster="local", scheduler=None,
+           workers=None, chunk_size: int = 1, output=None, progress=False, max_distance: float = 30.0) -> DesignResult:
+    """Evaluate every design of a grid: travel, stress, stiffness and the linear model's error.
+
+    Parameters
+    ----------
+    platform : Platform
+        The base design.
+    grid : dict of str -> array_like
+        Values per parameter (:data:`GRID_PARAMETERS`, mm); the sweep takes their full product.
+    poses : array_like, shape (n, 6)
+        Poses (mm, degrees) for the stress check and the linear model's error.
+    model : str
+        Model of the travel search and the stress check (``"nonlinear"`` or ``"linear"``).
+    cluster, scheduler, workers, chunk_size, output, progress :
+        As for :func:`~elastokin.sweep.tolerance`.
+    max_distance : float
+        Search bound of the travel, mm or degrees.
+
+    Returns
+    -------
+    DesignResult
+        Columns: ``design``, the parameters, ``status`` / ``reason`` (a design that cannot be
+        built or solved is kept with its reason and NaN values), ``travel_pos_*`` /
+        ``travel_neg_*`` (mm, deg), ``max_stress_MPa``, ``stress_margin_MPa``, the stiffness
+        diagonal (N/mm, N·mm/rad) and ``linear_error_um``.
+    """
+    if not grid:
+        raise ConfigError("grid is empty; give at least one parameter, e.g. {'flexure_diameter': [0.8, 1.0]}")
+    names = list(grid)
+    for name in names:
+        if name not in GRID_PARAMETERS:
+            raise ConfigError(f"unknown grid parameter {name!r}; expected one of {', '.join(GRID_PARAMETERS)}")
+    points = [dict(zip(names, map(float, v))) for v in itertools.product(*(np.atleast_1d(grid[n]) for n in names))]
+    poses = np.asarray(poses, dtype=float)
+    if poses.ndim != 2 or poses.shape[1] != 6 or poses.shape[0] == 0:
+        raise ConfigError(f"poses must have shape (n, 6) (mm, degrees), got shape {poses.shape}")
+    chunks = [(platform, points[k:k + chunk_size], k, poses, model, max_distance)
+              for k in range(0, len(points), chunk_size)]
+    parameters = {"kind": "design", "elastokin": __version__, "platform": platform.name,
+                  "platform_toml": platform.to_toml(), "grid": {n: np.atleast_1d(grid[n]) for n in names},
+                  "poses": poses, "model": model, "max_distance": max_distance}
+    parts = []
+    t0 = time.perf_counter()
+    stream = ParquetStream(output, parameters) if output is not None else None
+
+    def write(part):
+        parts.append(part)
+        if stream is not None:
+            stream.write(part)
+
+    try:
+        execution = run_chunks(_design_chunk, chunks, cluster=cluster, scheduler=scheduler, workers=workers,
+                               on_result=OrderedSink(write), progress=progress)
+    finally:
+        if stream is not None:
+            stream.__exit__()
+    columns = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return DesignResult(columns, execution.engine, execution.workers, time.perf_counter() - t0)
+
+
+def _design_chunk(platform, points, first, poses, model, max_distance) -> dict:
+    from .. import LinearModel, MODELS, NonlinearModel, check, max_travel
+
+    rows = []
+    for values in points:
+        row = dict(values)
+        row.update({"status": "ok", "reason": ""})
+        try:
+            p = apply_design(platform, values)
+            mdl = MODELS[model](p)
+            directions = np.vstack([np.eye(6), -np.eye(6)])
+            travel = max_travel(p, np.zeros(6), directions, model=mdl, max_distance=max_distance).distance
+            row.update({f"travel_pos_{a}": travel[j] for j, a in enumerate(AXES)})
+            row.update({f"travel_neg_{a}": travel[6 + j] for j, a in enumerate(AXES)})
+            c = check(p, poses, model=mdl)
+            row["max_stress_MPa"] = float(np.nanmax(c.stress)) if c.stress is not None else math.nan
+            row["stress_margin_MPa"] = float(np.nanmin(c.margins["stress"])) if "stress" in c.margins else math.nan
+            linear = LinearModel(p)
+            row.update(dict(zip(STIFFNESS, np.diag(linear.stiffness().platform))))
+            miss = NonlinearModel(p).forward(linear.inverse(poses))[:, :3] - poses[:, :3]
+            row["linear_error_um"] = float(1e3 * np.linalg.norm(miss, axis=1).max())
+        except ElastokinError as exc:
+            row.update({"status": type(exc).__name__, "reason": str(exc)})
+        rows.append(row)
+    keys = ["design", *points[0], "status", "reason", *(f"travel_pos_{a}" for a in AXES),
+            *(f"travel_neg_{a}" for a in AXES), "max_stress_MPa", "stress_margin_MPa", *STIFFNESS, "linear_error_um"]
+    out = {k: np.array([r.get(k, math.nan) for r in rows]) for k in keys[1:]}
+    out["design"] = np.arange(first, first + len(rows))
+    out["status"], out["reason"] = out["status"].astype(str), out["reason"].astype(str)
+    return {k: out[k] for k in keys}
