@@ -55,8 +55,8 @@ def apply_design(platform: Platform, values: dict) -> Platform:
     """``platform`` with the grid parameters ``values`` (name -> mm) applied, legs straight at home.
 
     Changes of length or radius move the home height of P so that the legs stay straight (one
-    height for all legs; each rod is then trimmed to its exact span, < 1 µm for the built-in
-    layouts, whose joint coordinates are rounded to 0.1 µm).
+    height for all legs; each rod is then trimmed to its exact span, by < 10 µm, else ConfigError;
+    the built-in layout is symmetric to about 1 µm).
     """
     for name in values:
         if name not in GRID_PARAMETERS:
@@ -80,6 +80,9 @@ def apply_design(platform: Platform, values: dict) -> Platform:
             raise ConfigError(f"design {values} makes a leg segment of zero or negative size")
         legs.append(dataclasses.replace(leg, base_joint=tuple(map(float, base)), platform_joint=tuple(map(float, top)),
                                         lower_flexure=lower, rod=rod, upper_flexure=upper))
+    source = f"{platform.source} design {values}"
+    if not {"rod_length", "base_radius", "platform_radius"} & set(values):
+        return platform.replace(legs=tuple(legs), source=source)
     home = np.array(platform.home)
     heights = []
     for leg in legs:
@@ -88,15 +91,15 @@ def apply_design(platform: Platform, values: dict) -> Platform:
         if rest <= 0:
             raise ConfigError(f"design {values}: a leg is too short to reach the platform joints")
         heights.append(d[2] + math.sqrt(rest))
-    if np.ptp(heights) > 1e-3:
+    if np.ptp(heights) > 0.01:
         raise ConfigError(f"design {values}: the legs would need different home heights ({min(heights):.6f}.."
                           f"{max(heights):.6f} mm); the joint layout is not symmetric enough for this change")
-    # one home height; each rod then spans its leg exactly (a change below 1 µm: the layout's round-off)
+    # one home height; each rod then spans its leg exactly (trimmed by < 10 µm: the layout's round-off)
     home = (float(home[0]), float(home[1]), float(np.mean(heights)))
     legs = [dataclasses.replace(leg, rod=dataclasses.replace(leg.rod, length=float(
         np.linalg.norm(np.add(home, leg.platform_joint) - leg.base_joint)) - leg.lower_flexure.length
         - leg.upper_flexure.length)) for leg in legs]
-    return platform.replace(legs=tuple(legs), home=home, source=f"{platform.source} design {values}")
+    return platform.replace(legs=tuple(legs), home=home, source=source)
 
 
 def design(platform: Platform, grid: dict, poses, *, model="nonlinear", cluster="local", scheduler=None,
