@@ -149,6 +149,10 @@ def test_bad_arguments_are_config_errors(platform):
         linear_sweep(platform, cluster="yes")
     with pytest.raises(ek.ConfigError, match="rail"):
         Tolerances(rail=(0.1, 0.2))
+    with pytest.raises(ek.ConfigError, match="joint"):
+        Tolerances(joint="small")
+    with pytest.raises(ek.ConfigError, match="does not exist"):
+        linear_sweep(platform, output="/nonexistent-folder/s.parquet")
 
 
 def test_cli_json_keys_and_exit_codes(tmp_path, capsys):

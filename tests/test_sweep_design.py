@@ -27,10 +27,9 @@ def test_design_rows_meet_their_limits(platform, tmp_path):
     c = r.columns
     assert r.designs == 4 and list(c["status"]) == ["ok", "ConfigError", "ok", "ConfigError"]
     assert "zero or negative" in c["reason"][1] and np.isnan(c["travel_pos_x_mm"][1])  # kept, not dropped
-    model = ek.LinearModel
     for k in (0, 2):
         p = apply_design(platform, {"flexure_diameter": c["flexure_diameter"][k], "flexure_length": 13.0})
-        end = ek.check(p, np.array([[c["travel_pos_x_mm"][k], 0, 0, 0, 0, 0]]), model=model(p))
+        end = ek.check(p, np.array([[c["travel_pos_x_mm"][k], 0, 0, 0, 0, 0]]), model=ek.LinearModel(p))
         # the travel ends on a limit: the stroke (thin flexures) or the allowable stress (1 µm / 0.1 MPa
         # bisection resolution)
         margin = min(end.margins["stroke"][0], end.margins["stress"][0] / 100.0)

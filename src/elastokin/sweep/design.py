@@ -15,6 +15,7 @@ import dataclasses
 import itertools
 import math
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass
 
 import numpy as np
@@ -146,19 +147,14 @@ def design(platform: Platform, grid: dict, poses, *, model="nonlinear", cluster=
                   "poses": poses, "model": model, "max_distance": max_distance}
     parts = []
     t0 = time.perf_counter()
-    stream = ParquetStream(output, parameters) if output is not None else None
+    with ParquetStream(output, parameters) if output is not None else nullcontext() as stream:
+        def write(part):
+            parts.append(part)
+            if stream is not None:
+                stream.write(part)
 
-    def write(part):
-        parts.append(part)
-        if stream is not None:
-            stream.write(part)
-
-    try:
         execution = run_chunks(_design_chunk, chunks, cluster=cluster, scheduler=scheduler, workers=workers,
                                on_result=OrderedSink(write), progress=progress)
-    finally:
-        if stream is not None:
-            stream.__exit__()
     columns = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     return DesignResult(columns, execution.engine, execution.workers, time.perf_counter() - t0)
 

@@ -88,8 +88,7 @@ def run_chunks(func, chunks, *, cluster="local", scheduler=None, workers=None, w
             if warm is not None:
                 client.run(warm)
             n_workers = len(client.scheduler_info()["workers"])
-            futures = [client.submit(func, *chunk, key=f"elastokin-sweep-chunk-{k}-{id(chunks)}", pure=False)
-                       for k, chunk in enumerate(chunks)]
+            futures = [client.submit(func, *chunk, pure=False) for chunk in chunks]
             index = {f.key: k for k, f in enumerate(futures)}
             for done, future in enumerate(as_completed(futures), start=1):
                 on_result(index[future.key], future.result())

@@ -15,6 +15,7 @@ scaling absorbs the small sample correlations of the independently drawn deviati
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass
 
 import numpy as np
@@ -144,7 +145,7 @@ def tolerance(platform: Platform, tolerances: Tolerances, poses, *, samples: int
         "model_options": options, "calibrated": calibrated, "chunk_size": chunk_size,
     }
     t0 = time.perf_counter()
-    with _maybe_stream(output, parameters) as stream:
+    with ParquetStream(output, parameters) if output is not None else nullcontext() as stream:
         def write(part):
             parts.append(part)
             if stream is not None:
@@ -260,18 +261,10 @@ def _stats(values) -> dict:
 
 
 def _positive_int(value, name) -> int:
-    if isinstance(value, bool) or int(value) != value or int(value) < 1:
+    try:
+        ok = not isinstance(value, bool) and int(value) == value and int(value) >= 1
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
         raise ConfigError(f"{name} must be a positive integer, got {value!r}")
     return int(value)
-
-
-class _maybe_stream:
-    def __init__(self, output, parameters):
-        self.stream = None if output is None else ParquetStream(output, parameters)
-
-    def __enter__(self):
-        return self.stream.__enter__() if self.stream is not None else None
-
-    def __exit__(self, *exc):
-        if self.stream is not None:
-            self.stream.__exit__(*exc)

@@ -53,7 +53,10 @@ class Tolerances:
     def __post_init__(self):
         for kind in KINDS:
             value = getattr(self, kind)
-            a = np.asarray(value, dtype=float)
+            try:
+                a = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                a = np.full(1, np.nan)
             if a.shape not in ((), (6,)) or not (np.isfinite(a).all() and np.all(a >= 0)):
                 raise ConfigError(f"tolerance {kind!r} must be a σ >= 0 or 6 of them (legs 1-6), got {value!r}")
             object.__setattr__(self, kind, float(a) if a.ndim == 0 else tuple(float(x) for x in a))
