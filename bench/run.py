@@ -30,6 +30,7 @@ import json
 import os
 import platform as _host
 import sys
+import time
 import timeit
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -234,6 +235,7 @@ def main(argv=None) -> int:
                         help="CalculiX large-deflection seconds per pose: print the nonlinear model's speed-up")
     parser.add_argument("--skip-nonlinear", action="store_true", help="closed-form models only")
     parser.add_argument("--skip-fea", action="store_true", help="do not time CalculiX and OpenSees")
+    parser.add_argument("--skip-sweep", action="store_true", help="do not time the Dask tolerance sweep")
     args = parser.parse_args(argv)
     platform = ek.load_platform()
     limits = machine_limits()
@@ -250,6 +252,8 @@ def main(argv=None) -> int:
     calculix = args.calculix_nlgeom or fea_times.get("calculix inverse nlgeom")
     if calculix and not args.skip_nonlinear:
         extra += calculix_ratio_lines(rows, calculix)
+    if not args.skip_sweep:
+        extra += sweep_lines()
     print_table(rows, limits, extra)
     out = {
         "machine": {"processor": _host.processor(), "machine": _host.machine(), "python": sys.version.split()[0],
@@ -290,6 +294,37 @@ def calibration_lines(cal: dict) -> list[str]:
     return [f"\ncalibration, {cal['measurements']} measurements, {cal['parameters']} parameters (nonlinear model): "
             f"{cal['cpu_s']:.1f} s CPU ({cal['wall_s']:.1f} s wall), {cal['evaluations']} evaluations of the data set"]
 
+
+
+def sweep_lines(samples=256, poses=20, workers=2):
+    """Tolerance sweep throughput (variant x pose solves/s, nonlinear model): in-process vs a
+    2-worker LocalCluster (one thread each), the same seed.  The cluster's start (worker processes
+    importing elastokin and loading the numba cache) is timed apart from the sweep on it.  Issue
+    16's figure is 10^4 variants x 50 poses; the default here is smaller for a shared machine."""
+    from dask.distributed import Client, LocalCluster
+
+    from elastokin.sweep import Tolerances, tolerance
+
+    platform = ek.load_platform()
+    q = poses_within(poses, trans=2.0, rot=1.0)
+    sweep = dict(samples=samples, model="nonlinear", seed=0, chunk_size=8)
+    t0 = time.perf_counter()
+    r_in = tolerance(platform, Tolerances(), q, cluster=None, **sweep)
+    t_in = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                      env={"NUMBA_NUM_THREADS": "1"}) as cluster, Client(cluster):
+        t_start = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        r_dask = tolerance(platform, Tolerances(), q, scheduler=cluster.scheduler_address, **sweep)
+        t_dask = time.perf_counter() - t0
+    same = bool(np.array_equal(r_in.error, r_dask.error, equal_nan=True))
+    n = samples * poses
+    return [f"\ntolerance sweep, nonlinear, {samples} variants x {poses} poses, chunks of 8 variants:",
+            f"  in-process                  {t_in:8.2f} s  {n / t_in:10.1f} solves/s",
+            f"  {workers}-worker LocalCluster      {t_dask:8.2f} s  {n / t_dask:10.1f} solves/s"
+            f"  (+ {t_start:.1f} s cluster start)",
+            f"  speed-up {t_in / t_dask:.2f}x, identical numbers: {same}"]
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,0 +1,169 @@
+"""``elastokin sweep tolerance|design``: tolerance and design sweeps, in-process or on Dask."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ConfigError
+from . import _common as c
+
+EPILOG = """\
+execution: --cluster local starts a Dask LocalCluster (--workers processes of one thread,
+default one per core) and closes it after; --cluster none runs in-process; --scheduler URL
+uses a running Dask scheduler (tcp://host:8786).  Results never depend on which is used.
+exit codes: 0 ok (failed variants are counted in 'failed' and kept in the file with their
+status), 2 malformed input, 3 a commanded pose the nominal platform cannot reach, 1 solver failure.
+"""
+
+#: Default commanded poses (mm, deg): home, ±5 mm along x, y, z and ±2° about x, y, z.
+DEFAULT_POSES = np.vstack([np.zeros(6)] + [s * a * np.eye(6)[j] for j, a in enumerate((5, 5, 5, 2, 2, 2))
+                                           for s in (1.0, -1.0)])
+
+
+def register(sub):
+    p = sub.add_parser("sweep", help="tolerance and design sweeps (Dask or in-process), Parquet output",
+                       description="Large sweeps of as-built or design variants, run on dask.distributed.",
+                       epilog=EPILOG, formatter_class=c.formatter())
+    kinds = p.add_subparsers(dest="kind", metavar="KIND", required=True)
+    t = kinds.add_parser("tolerance", help="pose error of seeded as-built variants and which tolerance drives it",
+                         description="Drive seeded as-built variants with the nominal model's inputs; report the "
+                         "translational pose error at P (µm) and the share of its variance per tolerance "
+                         "(first-order regression decomposition, docs/sweep.md).",
+                         epilog=EPILOG, formatter_class=c.formatter())
+    t.add_argument("--samples", type=int, required=True, metavar="N", help="number of as-built variants")
+    t.add_argument("--seed", type=int, default=0, help="seed of the variants (default 0)")
+    t.add_argument("--poses", metavar="FILE.csv", help="commanded poses, header x,y,z,rx,ry,rz (mm, deg); "
+                   "default: home, ±5 mm along x, y, z, ±2° about x, y, z")
+    for name, unit, default in (("joint", "mm", 0.010), ("rail", "deg", 0.02), ("length", "mm", 0.010),
+                                ("diameter", "relative", 0.004)):
+        t.add_argument(f"--{name}", type=float, nargs="+", metavar="SIGMA", default=[default],
+                       help=f"σ of the {name} errors, {unit}: one value or six (legs 1-6) (default {default:g})")
+    t.add_argument("--model", default="nonlinear", choices=("nonlinear", "linear", "rigid"),
+                   help="model of the nominal inverse and each variant's forward (default nonlinear)")
+    t.add_argument("--chunk-size", type=int, default=8, metavar="K", help="variants per Dask task (default 8)")
+    _execution_args(t)
+    t.add_argument("--output", metavar="FILE.parquet", help="one row per variant x pose, parameters in metadata")
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    t.add_argument("--plot", metavar="FILE.png", help="bar chart of the sensitivity shares")
+    c.add_platform_arg(t)
+    t.set_defaults(handler=run_tolerance)
+
+    from ..sweep.design import GRID_PARAMETERS
+
+    d = kinds.add_parser("design", help="travel, stress margin, stiffness and linear-model error over a design grid",
+                         description="Evaluate every design of a grid (the product of the --grid values): "
+                         "travel from home along +-each axis (mm, deg), worst flexure stress and margin (MPa) "
+                         "over the poses, stiffness at P (N/mm, N*mm/rad), linear model's error (µm).",
+                         epilog="grid parameters (mm):\n" + "\n".join(f"  {k:<17} {v}" for k, v in
+                                                                       GRID_PARAMETERS.items()) + "\n" + EPILOG,
+                         formatter_class=c.formatter())
+    d.add_argument("--grid", nargs=4, action="append", required=True, metavar=("NAME", "MIN", "MAX", "COUNT"),
+                   help="a design parameter, its range (mm) and number of values; repeat for a product grid")
+    d.add_argument("--poses", metavar="FILE.csv", help="poses of the stress check and linear-model error "
+                   "(default as for 'sweep tolerance')")
+    d.add_argument("--model", default="nonlinear", choices=("nonlinear", "linear"),
+                   help="model of the travel search and stress check (default nonlinear)")
+    _execution_args(d)
+    d.add_argument("--output", required=True, metavar="FILE.parquet", help="one row per design")
+    d.add_argument("--json", action="store_true", help="print one JSON object")
+    c.add_platform_arg(d)
+    d.set_defaults(handler=run_design)
+
+
+def _execution_args(p):
+    p.add_argument("--cluster", default="local", choices=("local", "none"),
+                   help="'local': a Dask LocalCluster started for the run (default); 'none': in-process")
+    p.add_argument("--scheduler", metavar="URL", help="address of a running Dask scheduler (overrides --cluster)")
+    p.add_argument("--workers", type=int, metavar="K", help="local cluster workers (default: one per core)")
+    p.add_argument("--progress", action="store_true", help="progress bar on stderr")
+
+
+def _sigma(values, name):
+    if len(values) not in (1, 6):
+        raise ConfigError(f"--{name} takes one σ or six (legs 1-6), got {len(values)} values")
+    return values[0] if len(values) == 1 else tuple(values)
+
+
+def run_tolerance(args) -> int:
+    from ..sweep import Tolerances, tolerance
+
+    platform = c.load_platform_arg(args)
+    tolerances = Tolerances(**{k: _sigma(getattr(args, k), k) for k in ("joint", "rail", "length", "diameter")})
+    poses = c.read_csv(args.poses, c.POSE_COLUMNS) if args.poses else DEFAULT_POSES
+    result = tolerance(platform, tolerances, poses, samples=args.samples, model=args.model, seed=args.seed,
+                       cluster=None if args.cluster == "none" else "local", scheduler=args.scheduler,
+                       workers=args.workers, chunk_size=args.chunk_size, output=args.output, progress=args.progress)
+    if args.plot:
+        _plot(result.sensitivity, args.plot)
+    if args.json:
+        doc = result.to_json()
+        doc["error_um"] = {k: c.json_number(v) for k, v in doc["error_um"].items()}
+        c.print_json(doc)
+        return 0
+    e = result.error_um
+    print(f"tolerance sweep · {result.samples} variants x {len(result.poses)} poses · model {args.model} · "
+          f"{result.engine} ({result.workers} workers) · {result.elapsed_s:.1f} s")
+    print(f"  translational error at P: rms {e['rms']:.3f} µm, p95 {e['p95']:.3f} µm, max {e['max']:.3f} µm")
+    if result.failed:
+        print(f"  {result.failed} variant x pose rows did not solve (kept in the file with their status, "
+              "left out of the statistics)")
+    if result.sensitivity:
+        print(c.table([[d["parameter"], f"{100 * d['share']:.1f} %"] for d in result.sensitivity[:10]],
+                      ["tolerance", "share of error variance"]))
+    else:
+        print(f"  sensitivity: {result.sensitivity_note}")
+    return 0
+
+
+def _plot(sensitivity, path):
+    if not sensitivity:
+        raise ConfigError("--plot needs a sensitivity ranking; raise --samples (see the note without --plot)")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    top = sensitivity[:12]
+    fig, ax = plt.subplots(figsize=(6, 0.35 * len(top) + 1.2))
+    ax.barh([d["parameter"] for d in top][::-1], [100 * d["share"] for d in top][::-1])
+    ax.set_xlabel("share of translational error variance, %")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _grid(specs) -> dict:
+    grid = {}
+    for name, lo, hi, n in specs:
+        try:
+            lo, hi, count = float(lo), float(hi), int(n)
+        except ValueError:
+            raise ConfigError(f"--grid {name} {lo} {hi} {n}: MIN, MAX must be numbers (mm) and COUNT an integer") from None
+        if count < 1 or name in grid:
+            raise ConfigError(f"--grid {name}: COUNT must be >= 1 and each NAME given once")
+        grid[name] = np.linspace(lo, hi, count)
+    return grid
+
+
+def run_design(args) -> int:
+    from ..sweep import design
+
+    platform = c.load_platform_arg(args)
+    poses = c.read_csv(args.poses, c.POSE_COLUMNS) if args.poses else DEFAULT_POSES
+    result = design(platform, _grid(args.grid), poses, model=args.model,
+                    cluster=None if args.cluster == "none" else "local", scheduler=args.scheduler,
+                    workers=args.workers, output=args.output, progress=args.progress)
+    cols = result.columns
+    failed = int((cols["status"] != "ok").sum())
+    if args.json:
+        c.print_json({"engine": result.engine, "workers": result.workers, "designs": result.designs,
+                      "poses": len(poses), "elapsed_s": result.elapsed_s, "failed": failed, "output": args.output})
+        return 0
+    print(f"design sweep · {result.designs} designs x {len(poses)} poses · {result.engine} "
+          f"({result.workers} workers) · {result.elapsed_s:.1f} s · wrote {args.output}")
+    names = [spec[0] for spec in args.grid]
+    rows = [[*(f"{cols[n][k]:g}" for n in names), f"{cols['travel_pos_x_mm'][k]:.3f}",
+             f"{cols['stress_margin_MPa'][k]:.1f}", f"{cols['kx_N_per_mm'][k]:.1f}",
+             f"{cols['linear_error_um'][k]:.2f}", str(cols["status"][k])] for k in range(result.designs)]
+    print(c.table(rows, [*names, "travel +x mm", "stress margin MPa", "kx N/mm", "linear err µm", "status"]))
+    return 0
