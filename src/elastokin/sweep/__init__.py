@@ -1,7 +1,7 @@
 """Tolerance and design sweeps, run in-process or on Dask (``elastokin sweep``).
 
 * :mod:`.variants` — :class:`Tolerances` (σ per error kind and leg) and the seeded as-built
-  variants (:func:`elastokin.device.manufacturing_errors`, one ``SeedSequence`` child per variant).
+  variants (:func:`elastokin.manufacturing.manufacturing_errors`, one ``SeedSequence`` child per variant).
 * :mod:`.tolerance` — :func:`tolerance`: pose error of as-built variants driven with the nominal
   model's inputs, statistics and a sensitivity ranking.
 * :mod:`.design` — :func:`design`: travel, stress margin, stiffness at P and the linear model's

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ConfigError, ElastokinError
 from ..platform import Platform
 from .execution import OrderedSink, run_chunks
@@ -160,7 +160,8 @@ def design(platform: Platform, grid: dict, poses, *, model="nonlinear", cluster=
 
 
 def _design_chunk(platform, points, first, poses, model, max_distance) -> dict:
-    from .. import LinearModel, MODELS, NonlinearModel, check, max_travel
+    from ..models import MODELS, LinearModel, NonlinearModel
+    from ..motion import check, max_travel
 
     rows = []
     for values in points:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ConfigError
 from ..platform import Platform
 from .execution import OrderedSink, run_chunks
@@ -119,7 +119,7 @@ def tolerance(platform: Platform, tolerances: Tolerances, poses, *, samples: int
     -------
     ToleranceResult
     """
-    from .. import MODELS
+    from ..models import MODELS
 
     if calibrated:
         raise ConfigError("calibrated=True needs elastokin.calibrate (issue 13), which this build does not "
@@ -171,7 +171,7 @@ def tolerance(platform: Platform, tolerances: Tolerances, poses, *, samples: int
 
 def _tolerance_chunk(platform, tolerances, poses, actuators, model, options, first, seeds) -> dict:
     """Variants ``first, first+1, ...`` (one per seed): errors, statuses, deviations (picklable)."""
-    from .. import MODELS
+    from ..models import MODELS
 
     n = poses.shape[0]
     error = np.full((len(seeds), n, 6), np.nan)
@@ -193,7 +193,7 @@ class _Warm:
         self.args = platform, model, options, actuators
 
     def __call__(self):
-        from .. import MODELS
+        from ..models import MODELS
 
         platform, model, options, actuators = self.args
         MODELS[model](platform, **options).solve_forward(actuators)

@@ -1,8 +1,8 @@
 """As-built variants of a platform: tolerances (σ per error kind and leg) and their seeded draws.
 
 A variant is the design with manufacturing errors drawn by
-:func:`elastokin.device.manufacturing_errors` (uniform errors, the same routine as
-:func:`~elastokin.device.as_built_platform`), scaled so that each error has the standard
+:func:`elastokin.manufacturing.manufacturing_errors` (uniform errors, the same routine as
+:func:`~elastokin.manufacturing.as_built_platform`), scaled so that each error has the standard
 deviation σ the :class:`Tolerances` give (half-width ``√3·σ``).  Variant ``k`` of a sweep
 draws from the ``k``-th child of ``numpy.random.SeedSequence(seed).spawn(samples)``, so a
 variant's errors depend only on ``(seed, k)`` — never on chunking or scheduling.
@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..device import apply_manufacturing_errors, manufacturing_errors
+from ..manufacturing import apply_manufacturing_errors, manufacturing_errors
 from ..errors import ConfigError
 from ..platform import Platform
 
@@ -99,7 +99,7 @@ def draw(platform: Platform, tolerances: Tolerances, seed) -> tuple[Platform, np
     variant : Platform
     slider_offset : ndarray, shape (6,)
         mm, added to the commanded slider inputs on ``variant`` (rod length errors; see
-        :func:`~elastokin.device.apply_manufacturing_errors`).
+        :func:`~elastokin.manufacturing.apply_manufacturing_errors`).
     deviations : ndarray, shape (66,)
         The drawn errors in :func:`deviation_columns` order (mm, degrees, relative).
     """
