@@ -102,8 +102,8 @@ def tolerance(platform: Platform, tolerances: Tolerances, poses, *, samples: int
     seed : int
         Variant ``k`` draws from ``SeedSequence(seed).spawn(samples)[k]``.
     calibrated : bool
-        Calibrate each variant from simulated measurements before driving it (needs
-        ``elastokin.calibrate``, issue 13 — not in this build: ``True`` raises ConfigError).
+        Calibrate each variant from simulated measurements before driving it — not wired yet:
+        ``True`` raises ConfigError.
     model_options : dict, optional
         Keyword arguments of the model class (e.g. ``{"max_iterations": 10}``).
     cluster, scheduler, workers :
@@ -122,8 +122,8 @@ def tolerance(platform: Platform, tolerances: Tolerances, poses, *, samples: int
     from ..models import MODELS
 
     if calibrated:
-        raise ConfigError("calibrated=True needs elastokin.calibrate (issue 13), which this build does not "
-                          "have yet; run with calibrated=False")
+        raise ConfigError("calibrated=True (calibrating each variant with elastokin.calibrate before driving "
+                          "it) is not wired into the sweep yet; run with calibrated=False")
     if not isinstance(tolerances, Tolerances):
         raise ConfigError(f"tolerances must be an elastokin.sweep.Tolerances, got {type(tolerances).__name__}")
     if model not in MODELS:
