@@ -42,7 +42,7 @@ def test_linear_ik_matches_calculix_on_tilted_rails(tilted):
     # 0.002 µm: the solvers' agreement on axis-aligned rails (docs/fea.md ≤ 0.0013 µm)
     np.testing.assert_allclose(a.actuators, b.actuators, rtol=0, atol=2e-6)
     # free sliders: the penalty supports take nothing along the rail (1e-6 N ≪ ≈ 5 N across it)
-    assert np.abs(a.actuator_forces).max() < 1e-6
+    assert np.abs(a.rail_force).max() < 1e-6
 
 
 def test_large_deflection_forward_matches_rod_model_on_tilted_rails(tilted):

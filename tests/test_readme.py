@@ -20,12 +20,19 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 #: Commands not run here, and why.
 SKIPPED = {
     "reproduce": "the full paper report is `make demo`'s job (minutes); tests/test_reproduce.py runs it --quick",
+    "serve": "a server runs until Ctrl-C; tests/test_device_server.py starts it and drives it with PIPython",
 }
 #: Commands that run a real FEA solver (marked like the FEA tests).
 FEA_COMMANDS = ("fea",)
 #: Long commands (≈ 20 s each on this machine), run with ``pytest -m slow``: a 200 × 200 workspace
 #: grid (40 000 nonlinear IKs) and a 10-turn spiral at path speed (12 600 samples).
-SLOW = {("workspace", "slice"), ("trajectory", "spiral")}
+SLOW = {("workspace", "slice"), ("trajectory", "spiral"), ("calibrate", "plan"), ("calibrate", "--measurements"),
+        ("sweep", "tolerance"), ("sweep", "design")}
+#: Files a line reads that an earlier line (in its own folder) would have written: made here first.
+INPUTS = {
+    "track.csv": ["trajectory", "circle", "--radius", "1", "--rate", "20", "-o", "track.csv"],
+}
+DATA = Path(__file__).resolve().parent / "data"
 
 
 def _blocks(lang):
@@ -71,6 +78,11 @@ def test_cli_example(args, code, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     # the batch example reads poses.csv: a file with the header it names
     (tmp_path / "poses.csv").write_text("x,y,z,rx,ry,rz\n6,0,0,0,0,0\n0,0,0,3,3,3\n")
+    for name, make in INPUTS.items():
+        if name in args and args[args.index(name) - 1] not in ("-o", "--output"):
+            assert main(make) == 0
+    if any(a.startswith("tests/data/") for a in args):   # the repository's data, as from its root
+        (tmp_path / "tests").symlink_to(DATA.parent)
     assert main(args) == code, capsys.readouterr().err
     for flag in ("-o", "--output", "--plot"):
         if flag in args:
