@@ -465,3 +465,53 @@ def test_centerlines_land_on_the_upper_joints(platform):
     unit = chord / np.linalg.norm(chord, axis=1, keepdims=True)
     sag = np.linalg.norm(np.cross(lines - lines[:, :1], unit[:, None, :]), axis=2).max(axis=1)  # mm
     assert sag[[1, 4]].min() > 0.1 and sag[[0, 2, 3, 5]].max() < 1e-3
+
+
+# -- batches on every core, the kernel cache ----------------------------------------------------
+@pytest.mark.parametrize("mode", ["equilibrium", "free-sliders", "forward"])
+def test_threads_give_the_single_thread_bits(platform, monkeypatch, mode):
+    """A batch larger than a chunk runs its chunks on threads: the same bits on 1 and 2 threads,
+    and each pose the exact-Newton answer from home (to 1e-9 mm, as the other fast paths)."""
+    import numba
+
+    from elastokin.models.nonlinear import CHUNK
+
+    rng = np.random.default_rng(31)
+    model = ek.NonlinearModel(platform, ik_mode="equilibrium" if mode == "forward" else mode)
+    x = random_poses(rng, 2 * CHUNK + 17)
+    fn = model.solve_inverse
+    if mode == "forward":
+        x = model.inverse(x, check_limits=False)
+        fn = model.solve_forward
+    runs = []
+    for threads in (1, 2):
+        monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", threads)
+        res = fn(x, check_limits=False)
+        runs.append(res.poses if mode == "forward" else res.actuators)
+        assert res.ok.all()
+    np.testing.assert_array_equal(runs[0], runs[1])
+    exact = ek.NonlinearModel(platform, ik_mode=model.ik_mode, warm_start=False, tangent_steps=DEFAULT_STEPS)
+    pick = rng.choice(len(x), 8, replace=False)
+    ref = (exact.solve_forward(x[pick], check_limits=False).poses if mode == "forward"
+           else exact.solve_inverse(x[pick], check_limits=False).actuators)
+    np.testing.assert_allclose(runs[0][pick], ref, atol=FAST_TOL)
+
+
+def test_stale_kernel_cache_is_cleared(tmp_path):
+    """The kernel cache is keyed on the source of models/: a stale key clears the cache files."""
+    from types import SimpleNamespace
+
+    from elastokin.models import _cache
+
+    folder = tmp_path / "cache"
+    folder.mkdir()
+    fake = SimpleNamespace(_cache=SimpleNamespace(_cache_path=str(folder)))
+    (folder / "nonlinear.newton-1.py311.nbi").write_text("stale")
+    (folder / "nonlinear.newton-1.py311.1.nbc").write_text("stale")
+    (folder / _cache.KEY_FILE).write_text("0000\n")
+    assert _cache.clear_stale([fake]) == 2
+    assert not list(folder.glob("*.nb?"))
+    assert (folder / _cache.KEY_FILE).read_text().strip() == _cache.source_key()
+    (folder / "nonlinear.newton-1.py311.nbi").write_text("fresh")
+    assert _cache.clear_stale([fake]) == 0  # same source: kept
+    assert (folder / "nonlinear.newton-1.py311.nbi").exists()

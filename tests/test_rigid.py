@@ -119,3 +119,24 @@ def test_rotation_kernel_matches_transforms(rng):
     for angles in rng.uniform(-90, 90, (10, 3)):
         rotation_from_angles(angles, R)
         np.testing.assert_allclose(R, rotation_matrix(angles), atol=1e-15)
+
+
+def test_forward_batch_on_threads_gives_the_single_thread_bits(model, rng, monkeypatch):
+    import numba
+
+    from elastokin.models.rigid import FORWARD_CHUNK
+
+    s = model.inverse(random_poses(rng, 2 * FORWARD_CHUNK + 5, trans=3.0, rot=1.5))
+    runs = []
+    for threads in (1, 2):
+        monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", threads)
+        runs.append(model.forward(s))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    np.testing.assert_allclose(model.inverse(runs[0]), s, atol=1e-9)  # mm: closed-form inverse
+
+
+def test_status_strings_come_from_the_kernel_codes():
+    from elastokin.models._status import NOT_CONVERGED, OK, SINGULAR, UNREACHABLE, status_from_codes
+
+    got = status_from_codes(np.array([OK, NOT_CONVERGED, SINGULAR, UNREACHABLE]))
+    assert list(got) == ["ok", "not-converged", "singular", "unreachable"]

@@ -1,4 +1,4 @@
-"""Small numba kernels shared by the models: the pose rotation and LU on 6×6-sized systems.
+"""Small numba kernels shared by the models: pose rotations and LU on 6×6-sized systems.
 
 LAPACK through ``np.linalg`` costs microseconds of call overhead per 6×6 solve and gives no
 cheap singularity measure; these loops cost ≈ 0.2 µs and return the pivot ratio, which the
@@ -92,3 +92,44 @@ def lu_solve(LU, piv, b, n):
         for j in range(i + 1, n):
             acc -= LU[i, j] * b[j]
         b[i] = acc / LU[i, i]
+
+
+@njit(cache=True)
+def angles_from_rotation(R, out):
+    """Fixed-axis (rx, ry, rz) in degrees from ``R = Rz Ry Rx`` (|ry| < 90°), into out (3,).
+
+    The inverse of :func:`rotation_from_angles` (``asin`` argument clipped to [−1, 1]).
+    """
+    d = 180.0 / math.pi
+    sy = -R[2, 0]
+    sy = min(1.0, max(-1.0, sy))
+    out[0] = math.atan2(R[2, 1], R[2, 2]) * d
+    out[1] = math.asin(sy) * d
+    out[2] = math.atan2(R[1, 0], R[0, 0]) * d
+
+
+@njit(cache=True)
+def rotate_left(phi, R, tmp):
+    """``R ← exp([φ]×) R`` (Rodrigues), φ (3,) a spatial rotation vector in rad; tmp (3, 3) scratch."""
+    th = math.sqrt(phi[0] ** 2 + phi[1] ** 2 + phi[2] ** 2)
+    if th < 1e-300:  # exp of a (numerically) zero rotation: R unchanged, and no 0/0 below
+        return
+    kx, ky, kz = phi[0] / th, phi[1] / th, phi[2] / th
+    c, s = math.cos(th), math.sin(th)
+    v = 1.0 - c
+    E = np.empty((3, 3))
+    E[0, 0] = c + kx * kx * v
+    E[0, 1] = kx * ky * v - kz * s
+    E[0, 2] = kx * kz * v + ky * s
+    E[1, 0] = ky * kx * v + kz * s
+    E[1, 1] = c + ky * ky * v
+    E[1, 2] = ky * kz * v - kx * s
+    E[2, 0] = kz * kx * v - ky * s
+    E[2, 1] = kz * ky * v + kx * s
+    E[2, 2] = c + kz * kz * v
+    for a in range(3):
+        for b in range(3):
+            tmp[a, b] = E[a, 0] * R[0, b] + E[a, 1] * R[1, b] + E[a, 2] * R[2, b]
+    for a in range(3):
+        for b in range(3):
+            R[a, b] = tmp[a, b]

@@ -172,9 +172,9 @@ def _make_integrator(lanes):
                 f, ie, W[CB + c], W[CT + c])
 
     @njit(inline="always", fastmath=FASTMATH)
-    def rhs(W, src, dst, ncol):
-        """Right-hand side of the rod ODE (and, ``ncol`` = 6, of its variations) at rows ``src``
-        into rows ``dst`` (constant offsets at every call site), every lane."""
+    def rhs(W, src, dst, nst):
+        """Right-hand side of the rod ODE (and, for ``nst`` = N_STATE rows, of its variations)
+        at rows ``src`` into rows ``dst`` (constant offsets at every call site), every lane."""
         for c in range(UL):
             (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22,
              f, ie, cb, ct) = lane_state(W, src + c, c)
@@ -195,7 +195,7 @@ def _make_integrator(lanes):
             W[d + U(9) * UL] = R21 * k2 - R22 * k1
             W[d + U(10) * UL] = R22 * k0 - R20 * k2
             W[d + U(11) * UL] = R20 * k1 - R21 * k0
-        if ncol == 0:
+        if nst == 12:
             return
         for c in range(UL):  # a second loop: a branch inside the first would stop vectorisation
             y = src + c
@@ -240,49 +240,51 @@ def _make_integrator(lanes):
                 W[b + U(2) * UL] = R20 * s0 + R21 * s1 + R22 * s2
 
     @njit(fastmath=FASTMATH)
-    def step_rk6(W, nst, ncol):
-        """One step of Butcher's 7-stage 6th-order method (``"rk6"``, coefficients as literals)."""
-        rhs(W, Y0, K0, ncol)
+    def step_rk6(W, nst):
+        """One step of Butcher's 7-stage 6th-order method (``"rk6"``, coefficients as literals)
+        on the first ``nst`` rows of the state (12: state only; N_STATE: with the tangent)."""
+        rhs(W, Y0, K0, nst)
         for i in range(U(nst) * UL):
             W[YT + i] = W[Y0 + i] + W[HH + i] * (W[K0 + i] / 3.0)
-        rhs(W, YT, K1, ncol)
+        rhs(W, YT, K1, nst)
         for i in range(U(nst) * UL):
             W[YT + i] = W[Y0 + i] + W[HH + i] * (2.0 / 3.0 * W[K1 + i])
-        rhs(W, YT, K2, ncol)
+        rhs(W, YT, K2, nst)
         for i in range(U(nst) * UL):
             W[YT + i] = W[Y0 + i] + W[HH + i] * (W[K0 + i] / 12.0 + W[K1 + i] / 3.0 - W[K2 + i] / 12.0)
-        rhs(W, YT, K3, ncol)
+        rhs(W, YT, K3, nst)
         for i in range(U(nst) * UL):
             W[YT + i] = W[Y0 + i] + W[HH + i] * (-W[K0 + i] / 16.0 + 9.0 / 8.0 * W[K1 + i]
                                                 - 3.0 / 16.0 * W[K2 + i] - 3.0 / 8.0 * W[K3 + i])
-        rhs(W, YT, K4, ncol)
+        rhs(W, YT, K4, nst)
         for i in range(U(nst) * UL):
             W[YT + i] = W[Y0 + i] + W[HH + i] * (9.0 / 8.0 * W[K1 + i] - 3.0 / 8.0 * W[K2 + i]
                                                 - 0.75 * W[K3 + i] + 0.5 * W[K4 + i])
-        rhs(W, YT, K5, ncol)
+        rhs(W, YT, K5, nst)
         for i in range(U(nst) * UL):
             W[YT + i] = W[Y0 + i] + W[HH + i] * (9.0 / 44.0 * W[K0 + i] - 9.0 / 11.0 * W[K1 + i]
                                                 + 63.0 / 44.0 * W[K2 + i] + 18.0 / 11.0 * W[K3 + i]
                                                 - 16.0 / 11.0 * W[K5 + i])
-        rhs(W, YT, K6, ncol)
+        rhs(W, YT, K6, nst)
         for i in range(U(nst) * UL):
             W[Y0 + i] += W[HH + i] * (11.0 / 120.0 * (W[K0 + i] + W[K6 + i])
                                      + 27.0 / 40.0 * (W[K2 + i] + W[K3 + i])
                                      - 4.0 / 15.0 * (W[K4 + i] + W[K5 + i]))
 
     @njit(fastmath=FASTMATH)
-    def step_rk4(W, nst, ncol):
-        """One classical RK4 step (the ``"rk4"`` tableau, coefficients as literals)."""
-        rhs(W, Y0, K0, ncol)
+    def step_rk4(W, nst):
+        """One classical RK4 step (the ``"rk4"`` tableau, coefficients as literals), as
+        :func:`step_rk6`."""
+        rhs(W, Y0, K0, nst)
         for i in range(U(nst) * UL):
             W[YT + i] = W[Y0 + i] + 0.5 * W[HH + i] * W[K0 + i]
-        rhs(W, YT, K1, ncol)
+        rhs(W, YT, K1, nst)
         for i in range(U(nst) * UL):
             W[YT + i] = W[Y0 + i] + 0.5 * W[HH + i] * W[K1 + i]
-        rhs(W, YT, K2, ncol)
+        rhs(W, YT, K2, nst)
         for i in range(U(nst) * UL):
             W[YT + i] = W[Y0 + i] + W[HH + i] * W[K2 + i]
-        rhs(W, YT, K3, ncol)
+        rhs(W, YT, K3, nst)
         for i in range(U(nst) * UL):
             W[Y0 + i] += W[HH + i] / 6.0 * (W[K0 + i] + 2.0 * (W[K1 + i] + W[K2 + i]) + W[K3 + i])
 
@@ -316,13 +318,17 @@ def _make_integrator(lanes):
         stress : ndarray, shape (lanes, 2)
             Output (when ``want_stress``): max von Mises stress (MPa) over the step nodes of the
             lower and upper flexures.
-        rkb : ndarray
-            Weights of the Butcher tableau (``TABLEAUX``); only its number of stages is read
-            (7: ``"rk6"``, 4: ``"rk4"``), the steps have the coefficients as literals.
+        rkb : tuple of float
+            Weights of the Butcher tableau (``TABLEAUX``) as a tuple; only its length is read
+            (7: ``"rk6"``, 4: ``"rk4"``), the steps have the coefficients as literals.  A
+            tuple's length is part of its numba type, so the choice is made at compile time and
+            only the method in use is compiled.
         want_stress : bool
             Track the flexure stresses (off inside Newton iterations).
         """
         W, L2, P2 = work
+        # rows integrated: a run-time value, so that the steps compile once for both (the callers'
+        # ncol is a literal, and a literal argument is a specialisation of its own)
         nst = 12 + 6 * ncol
         for c in range(UL):
             for a in range(U(6)):
@@ -350,10 +356,10 @@ def _make_integrator(lanes):
             if track:
                 _track_stress(W, Y, L2, P2, seg, j, stress, sidx, True)
             for _ in range(nsteps):
-                if rkb.shape[0] == 7:
-                    step_rk6(W, nst, ncol)
+                if len(rkb) == 7:  # a compile-time constant (rkb's type): one branch compiled
+                    step_rk6(W, nst)
                 else:
-                    step_rk4(W, nst, ncol)
+                    step_rk4(W, nst)
                 if track:
                     _track_stress(W, Y, L2, P2, seg, j, stress, sidx, False)
         for a in range(U(N_STATE)):
@@ -381,7 +387,7 @@ def _track_stress(W, Y, L, P0, seg, j, stress, sidx, first):
 integrate_chains, make_work = _make_integrator(N_CHAINS)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def closure(Y, c, P_target, R_target, ncol, g, J, MAt, A):
     """Closure residual of chain ``c`` at its upper end, and its derivatives.
 

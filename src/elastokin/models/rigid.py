@@ -20,13 +20,18 @@ from numba import njit
 from ..platform import Platform
 from ..transforms import euler_rate_matrix, rotation_matrix
 from ._kernels import lu_factor, lu_solve, rotation_from_angles
+from ._parallel import run_chunks
+from ._status import SINGULAR, SINGULAR_PIVOT_RIGID, status_from_codes
 from .base import KinematicModel, _as_batch, closed_form_result
 
 #: The Jacobian is called singular when its smallest LU pivot, relative to its largest entry,
-#: falls below this (a cheap reciprocal-condition estimate).
-SINGULAR_PIVOT = 1e-10
+#: falls below this (a cheap reciprocal-condition estimate; the reason: :mod:`._status`).
+SINGULAR_PIVOT = SINGULAR_PIVOT_RIGID
 
 _DEG = math.pi / 180.0
+#: Poses per chunk of a forward batch on threads (≈ 1.6 µs a pose in a batch: a chunk is
+#: ≈ 7 ms, so the thread hand-off, ≈ 0.1 ms, is negligible).
+FORWARD_CHUNK = 4096
 
 
 class RigidModel(KinematicModel):
@@ -118,15 +123,19 @@ class RigidModel(KinematicModel):
         code = np.empty(n, dtype=np.int64)
         iterations = np.empty(n, dtype=np.int64)
         residual = np.empty(n)
-        _forward_kernel(actuators, *self._geometry, self._start, self.tolerance, self.max_iterations,
-                        SINGULAR_PIVOT, q, code, iterations, residual)
-        status = np.array(["ok", "not-converged", "singular"], dtype=object)[code]
+
+        def solve(lo, hi):
+            _forward_kernel(actuators[lo:hi], *self._geometry, self._start, self.tolerance, self.max_iterations,
+                            SINGULAR_PIVOT, q[lo:hi], code[lo:hi], iterations[lo:hi], residual[lo:hi])
+
+        run_chunks(solve, n, FORWARD_CHUNK)  # poses are independent: chunks on every core
+        status = status_from_codes(code)
         reason = np.full(n, "", dtype=object)
         for k in np.flatnonzero(code):
             reason[k] = (
                 "the leg-closure Jacobian is near-singular (LU pivot ratio below "
                 f"{SINGULAR_PIVOT:.0e}); the platform is at or near a singular configuration"
-                if code[k] == 2
+                if code[k] == SINGULAR
                 else f"Newton did not close the legs to {self.tolerance:g} mm in {self.max_iterations} "
                 f"iterations (residual {residual[k]:.3g} mm); the inputs may be outside the assembly range"
             )
@@ -224,7 +233,7 @@ def _closure(q, act, home, base, dirs, upper, lengths, f, J):
             J[i, 3 + j] = c0 * E[0, j] + c1 * E[1, j] + c2 * E[2, j]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _forward_kernel(actuators, home, base, dirs, upper, lengths, start, tol, max_it, singular_pivot,
                     poses, code, iterations, residual):
     """Newton on the leg closures for each row of ``actuators``; code 0 ok, 1 not converged, 2 singular."""

@@ -1,0 +1,100 @@
+"""numba's on-disk cache of the model kernels: stale entries cleared, and a warm-up.
+
+numba keys a cached kernel on its own source file only: after an edit to a kernel it *calls*
+in another module (``_rod.py``, ``_kernels.py``, …) it would load the stale machine code.  So
+the kernels' cache is keyed on the source of every kernel module together:
+:func:`clear_stale` (run when :mod:`elastokin.models.nonlinear` is imported, before any kernel
+is loaded) hashes every ``models/**/*.py`` that defines a kernel (mentions ``njit``) and
+``_status.py`` (its constants are compiled into the kernels), and, when the hash differs from
+the one stored beside the cache files, deletes those files (the next call compiles afresh).
+Pure-Python modules (``model.py``, ``base.py``, …) are not part of the key.  :func:`warm`
+compiles every kernel the CLI and the library use (``make setup`` runs it:
+``python -m elastokin.models._cache``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+#: File beside the cache files holding the source hash they were compiled from.
+KEY_FILE = "elastokin-kernels.key"
+
+
+#: Modules without a kernel whose constants the kernels read (compiled in as constants).
+KERNEL_CONSTANTS = ("_status.py",)
+
+
+def kernel_sources() -> list[Path]:
+    """The ``models`` files the compiled kernels depend on (see the module docstring)."""
+    return [path for path in sorted(HERE.rglob("*.py"))
+            if path.name in KERNEL_CONSTANTS or b"njit" in path.read_bytes()]
+
+
+def source_key() -> str:
+    """SHA-256 (hex, 16 digits) of :func:`kernel_sources`."""
+    h = hashlib.sha256()
+    for path in kernel_sources():
+        h.update(path.relative_to(HERE).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def cache_dirs(dispatchers) -> set[Path]:
+    """Where numba keeps the cache of these ``@njit(cache=True)`` functions."""
+    return {Path(d._cache._cache_path) for d in dispatchers}
+
+
+def clear_stale(dispatchers) -> int:
+    """Delete the cache files in the dispatchers' cache folders when the models' source changed.
+
+    Returns the number of files deleted.  A folder that cannot be written is left alone
+    (numba then falls back to compiling without a cache).
+    """
+    key = source_key()
+    removed = 0
+    for folder in cache_dirs(dispatchers):
+        stamp = folder / KEY_FILE
+        try:
+            if stamp.is_file() and stamp.read_text().strip() == key:
+                continue
+            for path in list(folder.glob("*.nbi")) + list(folder.glob("*.nbc")):
+                path.unlink(missing_ok=True)
+                removed += 1
+            folder.mkdir(parents=True, exist_ok=True)
+            tmp = folder / f"{KEY_FILE}.{os.getpid()}"
+            tmp.write_text(key + "\n")
+            tmp.replace(stamp)
+        except OSError:
+            continue
+    return removed
+
+
+def warm() -> None:
+    """Compile (or load) every model kernel: the three nonlinear solves, with and without
+    diagnostics, a Tracker, the single-chain solve, and the rigid model."""
+    import numpy as np
+
+    from ..platform import load_platform
+    from .nonlinear import NonlinearModel
+    from .rigid import RigidModel
+
+    platform = load_platform()
+    pose = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    for ik_mode in ("equilibrium", "free-sliders"):
+        model = NonlinearModel(platform, ik_mode=ik_mode)
+        s = model.inverse(pose)
+        model.solve_inverse(pose)
+        model.tracker().inverse(pose)
+    model.forward(s)
+    model.solve_forward(s)
+    model.tracker().forward(s)
+    model.solve_chain(0, 0.0, platform.upper_joints_home[0], np.eye(3))
+    rigid = RigidModel(platform)
+    rigid.forward(rigid.inverse(pose))
+
+
+if __name__ == "__main__":
+    warm()

@@ -1,0 +1,236 @@
+"""Batches: continuation at one point, warm starts along a batch, the locality order, threads.
+
+A batch is solved in order, each pose warm-started from the previous solution when that is
+nearer than home (:func:`solve_batch`); a batch of scattered poses is first put in a locality
+order (:func:`locality_order`, a Morton curve).  On failure a pose is approached by
+continuation (:func:`solve_point`).  A large fresh batch is cut into chunks of
+:data:`CHUNK` consecutive poses of that order, each chunk solved from home on its own, and the
+chunks run on threads (the kernel releases the GIL): the chunks do not depend on the number
+of threads, so neither do the results (:func:`elastokin.models._parallel.run_chunks`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .. import _rod
+from .._kernels import angles_from_rotation, rotation_from_angles
+from .._rod import closure, integrate_chains
+from .._status import NOT_CONVERGED, OK, UNREACHABLE
+from .equilibrium import clamp_targets, equilibrium, home_state, nanmax
+from .newton import MODE_FK, newton
+from .policy import CHORD_REACH
+from .state import FACTORISED, TIPS_VALID
+
+#: Poses per chunk of a fresh batch (each chunk starts cold, from home: ≈ 0.1 % of its time at
+#: this size; small enough that a 10³ batch already fills two cores).
+CHUNK = 256
+
+
+@njit(cache=True, inline="always")
+def solve_point(mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol, maxit, maxsub, ws, home_jac):
+    """Newton at ``target``; on failure, continuation from ``start`` in 2, 4, … sub-steps.
+
+    ``start`` is the point (pose for IK, inputs for FK) at which the state (s, t, Rp, λ) is a
+    solution under the load scale ``load0`` (``cold``: home, unloaded); pose/inputs and load
+    are stepped together.
+
+    Returns
+    -------
+    code, iterations (all sub-steps), sub-steps, last correction
+    """
+    s_b = s.copy()
+    t_b = t.copy()
+    R_b = Rp.copy()
+    l_b = lam.copy()
+    tips_b = ws.tips.copy()
+    tip_r0_b = ws.tip_r0.copy()
+    tips_ok = ws.flags[TIPS_VALID]
+    x = np.empty(6)
+    total = 0
+    nsub = 1
+    dist = 0.0
+    for a in range(6):
+        if not (abs(target[a] - start[a]) <= dist):
+            dist = abs(target[a] - start[a])
+    code = NOT_CONVERGED
+    step = np.inf
+    while nsub <= maxsub:
+        if nsub > 1:
+            s[:] = s_b
+            t[:] = t_b
+            Rp[:, :] = R_b
+            lam[:, :] = l_b
+            if cold:
+                home_state(s, t, Rp, lam, geo, ws, home_jac)
+            else:
+                ws.flags[FACTORISED] = 0
+                ws.flags[TIPS_VALID] = tips_ok
+                ws.tips[:] = tips_b
+                ws.tip_r0[:] = tip_r0_b
+        near = dist / nsub <= CHORD_REACH
+        ok = True
+        for k in range(1, nsub + 1):
+            frac = k / nsub
+            for a in range(6):
+                x[a] = start[a] + frac * (target[a] - start[a])
+            ls = load0 + frac * (1.0 - load0)
+            if mode == MODE_FK:
+                s[:] = x
+            else:
+                for a in range(3):
+                    t[a] = x[a]
+                rotation_from_angles(x[3:6], Rp)
+            code, it, step = newton(mode, s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws)
+            total += it
+            if code != OK:
+                ok = False
+                break
+        if ok:
+            return OK, total, nsub, step
+        nsub *= 2
+    return code, total, nsub // 2, step
+
+
+@njit(cache=True)
+def postprocess(s, t, Rp, lam, ls, geo, load, ws, stress_out, rail_out, wrench_out):
+    """Closure residual (mm, rad), flexure stresses, rail forces and the net platform wrench."""
+    clamp_targets(s, t, Rp, geo, ws)
+    integrate_chains(ws.r0, geo.clamp_frames, lam, geo.segments, geo.steps, 0, ws.Y, ws.rk, ws.stress,
+                     geo.rk_weights, True)
+    gmax = 0.0
+    for i in range(6):
+        gmax = nanmax(gmax, closure(ws.Y, i, ws.P[i], ws.Rt[i], 0, ws.g, ws.J, ws.MAt, ws.A))
+        stress_out[i, 0] = ws.stress[i, 0]
+        stress_out[i, 1] = ws.stress[i, 1]
+        rail_out[i] = lam[i, 0] * geo.rails[i, 0] + lam[i, 1] * geo.rails[i, 1] + lam[i, 2] * geo.rails[i, 2]
+    equilibrium(lam, s, t, Rp, geo, load, ls, ws.wrench)
+    for a in range(6):
+        wrench_out[a] = ws.wrench[a]
+    return gmax
+
+
+@njit(cache=True)
+def reachable(pose, geo, R):
+    """A straight leg (of the chain's length) reaches its platform joint from its rail line."""
+    B, Edir, p, home, seg = geo.base, geo.rails, geo.joints, geo.home, geo.segments
+    rotation_from_angles(pose[3:6], R)
+    for i in range(6):
+        length = 0.0
+        for j in range(seg.shape[1]):
+            length += seg[i, j, _rod.SEG_LENGTH]
+        ww = 0.0
+        we = 0.0
+        for a in range(3):
+            w = home[a] + pose[a] + R[a, 0] * p[i, 0] + R[a, 1] * p[i, 1] + R[a, 2] * p[i, 2] - B[i, a]
+            ww += w * w
+            we += w * Edir[i, a]
+        if not (ww - we * we < length * length):
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def solve_batch(mode, targets, warm, post, geo, load, tol, maxit, maxsub, home_jac, state,
+                values, codes, iters, subs, resid, stress, rail, wrench, lams):
+    """Solve a flat batch in order; see :class:`NonlinearModel` for warm starts and continuation.
+
+    ``state`` (:class:`SolverState`) is carried from pose to pose (and across calls by a
+    Tracker).  ``post``: also compute the closure residual, flexure stresses and net platform
+    wrench of each solution (one more integration); else ``resid`` is the last Newton
+    correction and only ``values``, ``codes``, ``iters``, ``subs``, ``rail``, ``lams`` are
+    written.  Releases the GIL (chunks of a batch run on threads).
+    """
+    ws, s, t, Rp, lam, prev, have = state
+    Edir = geo.rails
+    n = targets.shape[0]
+    zero = np.zeros(6)
+    for k in range(n):
+        if mode != MODE_FK and not reachable(targets[k], geo, ws.R_tmp):
+            codes[k] = UNREACHABLE
+            have[0] = 0
+            for a in range(6):
+                values[k, a] = np.nan
+            continue
+        target = targets[k]
+        code = NOT_CONVERGED
+        total = 0
+        nsub = 0
+        near = False
+        step = np.inf
+        if warm and have[0] == 1:
+            d_prev = 0.0
+            d_home = 0.0
+            for a in range(6):
+                d_prev = max(d_prev, abs(target[a] - prev[a]))
+                d_home = max(d_home, abs(target[a]))
+            near = d_prev < d_home
+        if near:
+            code, total, nsub, step = solve_point(mode, target, prev, 1.0, False, s, t, Rp, lam,
+                                                  geo, load, tol, maxit, maxsub, ws, home_jac)
+        if code != OK:
+            home_state(s, t, Rp, lam, geo, ws, home_jac)
+            code, it, nsub, step = solve_point(mode, target, zero, 0.0, True, s, t, Rp, lam,
+                                               geo, load, tol, maxit, maxsub, ws, home_jac)
+            total += it
+        codes[k] = code
+        iters[k] = total
+        subs[k] = nsub
+        if post:
+            resid[k] = postprocess(s, t, Rp, lam, 1.0, geo, load, ws, stress[k], rail[k], wrench[k])
+        else:
+            resid[k] = step
+            for i in range(6):
+                rail[k, i] = lam[i, 0] * Edir[i, 0] + lam[i, 1] * Edir[i, 1] + lam[i, 2] * Edir[i, 2]
+        lams[k] = lam
+        if mode == MODE_FK:
+            for a in range(3):
+                values[k, a] = t[a]
+            angles_from_rotation(Rp, values[k, 3:6])
+        else:
+            for a in range(6):
+                values[k, a] = s[a]
+        if code == OK:
+            have[0] = 1
+            prev[:] = target
+        else:
+            have[0] = 0
+    return 0
+
+
+def locality_order(points, bits: int = 4):
+    """A solving order for a batch of scattered points (poses or inputs), or None to keep theirs.
+
+    The Morton (Z-order) curve through a ``2**bits`` grid on the batch's bounding box (each
+    column scaled to its range): consecutive points along it are mostly near each other, so
+    each warm-starts from a near solution — on 10⁴ uniform poses within ±6 mm/±3° the median
+    step between consecutive poses falls from 6.5 to 1.8 mm and equilibrium IK runs 1.3× faster.
+    The given order is kept when it is already at least as local (a trajectory): the sum of the
+    scaled steps is compared.  The answer does not depend on the order (it is the residual's;
+    tests compare orders to 1e-9 mm).
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, d)
+
+    Returns
+    -------
+    ndarray of int, shape (n,), or None
+    """
+    n, d = points.shape
+    if n < 3:
+        return None
+    lo = points.min(axis=0)
+    span = points.max(axis=0) - lo
+    span[span == 0.0] = 1.0
+    unit = (points - lo) / span
+    given = np.abs(np.diff(unit, axis=0)).max(axis=1).sum()
+    cells = np.minimum((unit * (1 << bits)).astype(np.int64), (1 << bits) - 1)
+    key = np.zeros(n, dtype=np.int64)
+    for b in range(bits - 1, -1, -1):
+        for c in range(d):
+            key = (key << 1) | ((cells[:, c] >> b) & 1)
+    order = np.argsort(key, kind="stable")
+    along = np.abs(np.diff(unit[order], axis=0)).max(axis=1).sum()
+    return order if along < given else None

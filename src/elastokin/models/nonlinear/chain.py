@@ -1,0 +1,197 @@
+"""The single-chain problem: one chain solved for a slider position and an upper-joint pose
+(:func:`solve_chain`, the chain's wrench and tangent), and the deformed centrelines
+(:func:`centerlines`, integrated again with SciPy as an independent check)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ...errors import ConvergenceError
+from .. import _rod
+from .._kernels import lu_factor, lu_solve
+from .._rod import N_CHAINS, closure, integrate_chains
+from .._status import NOT_CONVERGED, OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR, STATUS_NAMES
+from .state import make_workspace
+
+
+@dataclass(frozen=True)
+class ChainSolution:
+    """One chain solved for a slider position and an upper-joint pose.
+
+    Attributes
+    ----------
+    wrench : ndarray, shape (6,)
+        Wrench the chain exerts on the platform at its upper joint, base axes, N and N·mm.
+    tangent : ndarray, shape (6, 6)
+        ``∂wrench/∂(δP, δφ)``: the upper joint moved by ``δP`` (mm) and rotated by the small
+        spatial rotation ``δφ`` (rad), slider fixed.  N/mm, N/rad, N·mm/mm, N·mm/rad.
+    d_wrench_ds : ndarray, shape (6,)
+        ``∂wrench/∂s`` (N/mm, N·mm/mm), upper joint fixed.
+    base_wrench : ndarray, shape (6,)
+        ``(n, m0)``: force and moment the chain exerts on the slider at the lower clamp.
+    rail_force : float
+        ``n · e``, N.
+    iterations : int
+    """
+
+    wrench: np.ndarray
+    tangent: np.ndarray
+    d_wrench_ds: np.ndarray
+    base_wrench: np.ndarray
+    rail_force: float
+    iterations: int
+
+
+@njit(cache=True)
+def chain_newton(i, s_i, P, Rt, lam_i, geo, tol, maxit):
+    """Newton on the six closure equations of chain ``i`` alone, λ updated in place.
+
+    The chain is integrated in every lane of :func:`integrate_chains` (lane 0 is read), with
+    the exact tangent (the state's grid).
+
+    Returns
+    -------
+    code, iterations, J (6×6, ∂g/∂λ at the solution), MAt (3×3), r0 (3,)
+    """
+    ws = make_workspace()
+    Y, g, J, MAt, piv = ws.Y, ws.g, ws.J, ws.MAt, ws.H_piv
+    seg = geo.segments
+    r0 = np.empty((N_CHAINS, 3))
+    R0i = np.empty((N_CHAINS, 3, 3))
+    segi = np.empty((N_CHAINS, seg.shape[1], seg.shape[2]))
+    lams = np.empty((N_CHAINS, 6))
+    for c in range(N_CHAINS):
+        for a in range(3):
+            r0[c, a] = geo.base[i, a] + s_i * geo.rails[i, a]
+        R0i[c] = geo.clamp_frames[i]
+        segi[c] = seg[i]
+    Jout = np.zeros((6, 6))
+    code = NOT_CONVERGED
+    it = 0
+    for it in range(1, maxit + 1):
+        for c in range(N_CHAINS):
+            lams[c] = lam_i
+        integrate_chains(r0, R0i, lams, segi, geo.steps, 6, Y, ws.rk, ws.stress, geo.rk_weights)
+        gmax = closure(Y, 0, P, Rt, 6, g, J, MAt, ws.A)
+        Jout[:, :] = J
+        if lu_factor(J, piv, 6) < SINGULAR_PIVOT_NONLINEAR:
+            code = SINGULAR
+            break
+        for a in range(6):
+            g[a] = -g[a]
+        lu_solve(J, piv, g, 6)
+        step = 0.0
+        for a in range(6):
+            lam_i[a] += g[a]
+            step = max(step, abs(g[a]))
+        if gmax <= tol and step <= 1e3 * tol:
+            code = OK
+            break
+    return code, it, Jout, MAt.copy(), r0[0].copy()
+
+
+def solve_chain(geo, leg_axes, leg, s, joint_position, platform_rotation, *, tolerance, max_iterations,
+                max_substeps, initial=None) -> ChainSolution:
+    """One chain for a slider position and an upper-joint pose: :meth:`NonlinearModel.solve_chain`.
+
+    Newton on the six closure equations in ``λ = (n, m0)``; if it fails from ``initial``
+    (default: unstressed), the upper joint is stepped from the chain's straight, unstressed
+    configuration in 2, 4, … sub-steps (up to ``max_substeps``).  ``leg_axes`` (6, 3): unit
+    home leg axes.  Tangents: ``δλ = −J⁻¹ (G δq + c δs)`` with ``G = [[−I, 0], [0, −MAt]]`` for
+    the joint's own ``(δP, δφ)`` and ``c = [e ; 0]``, carried to the joint by
+    ``wrench = −[n ; m0 + (r0 − P) × n]``.
+    """
+    from scipy.spatial.transform import Rotation
+
+    leg = int(leg)
+    s = float(s)
+    P = np.array(joint_position, dtype=float)
+    Rp = np.array(platform_rotation, dtype=float)
+    R0 = geo.clamp_frames[leg]
+    rail = geo.rails[leg]
+    maxit = 10 * max_iterations
+    lam = np.zeros(6) if initial is None else np.array(initial, dtype=float)
+    code, it, J, MAt, r0 = chain_newton(leg, s, P, Rp @ R0, lam, geo, tolerance, maxit)
+    total = it
+    nsub = 2
+    P0 = geo.base[leg] + s * rail + geo.segments[leg, :, _rod.SEG_LENGTH].sum() * leg_axes[leg]
+    rotvec = Rotation.from_matrix(Rp).as_rotvec()
+    while code != OK and nsub <= max_substeps:
+        lam = np.zeros(6)
+        for k in range(1, nsub + 1):
+            frac = k / nsub
+            Rk = Rotation.from_rotvec(frac * rotvec).as_matrix()
+            code, it, J, MAt, r0 = chain_newton(leg, s, P0 + frac * (P - P0), Rk @ R0, lam, geo, tolerance, maxit)
+            total += it
+            if code != OK:
+                break
+        nsub *= 2
+    if code != OK:
+        raise ConvergenceError(f"chain {leg + 1} did not close ({STATUS_NAMES[code]}) in {total} iterations, "
+                               f"even with continuation in up to {max_substeps} sub-steps")
+    n, m0 = lam[:3], lam[3:]
+    d = r0 - P
+    wrench = -np.r_[n, m0 + np.cross(d, n)]
+    G = np.zeros((6, 6))
+    G[:3, :3] = -np.eye(3)
+    G[3:, 3:] = -MAt
+    c = np.r_[rail, 0.0, 0.0, 0.0]
+    dlam_dq = -np.linalg.solve(J, G)
+    dlam_ds = -np.linalg.solve(J, c)
+    D = -np.block([[np.eye(3), np.zeros((3, 3))], [skew(d), np.eye(3)]])
+    tangent = D @ dlam_dq
+    tangent[3:, :3] -= skew(n)  # λ fixed: δ(−(r0 − P) × n) = δP × n = −[n]× δP
+    dwds = D @ dlam_ds
+    dwds[3:] += -np.cross(rail, n)
+    return ChainSolution(wrench=wrench, tangent=tangent, d_wrench_ds=dwds, base_wrench=lam.copy(),
+                         rail_force=float(n @ rail), iterations=int(total))
+
+
+def centerlines(geo, solve, pose, actuators, points: int = 21) -> np.ndarray:
+    """Deformed centreline of each chain: :meth:`NonlinearModel.centerlines`.
+
+    ``solve(leg, s, joint, R_platform)`` returns the leg's :class:`ChainSolution`; its rod
+    equations (``r' = (1 + n·d3/EA) d3``, ``R' = R [C⁻¹ Rᵀ m]×``, ``m = m0 + n × (r − r0)``)
+    are integrated again with SciPy's adaptive DOP853 (rtol 1e-10), an integrator independent
+    of the kernels'.  Returns (6, 3·points, 3) points, base frame, mm.
+    """
+    from scipy.integrate import solve_ivp
+
+    from ...transforms import rotation_matrix
+
+    pose = np.asarray(pose, dtype=float)
+    actuators = np.asarray(actuators, dtype=float)
+    R_platform = rotation_matrix(pose[3:])
+    seg = geo.segments
+    out = np.empty((6, 3 * points, 3))
+    for i in range(6):
+        joint = geo.home + pose[:3] + R_platform @ geo.joints[i]
+        sol = solve(i, actuators[i], joint, R_platform)
+        n, m0 = sol.base_wrench[:3], sol.base_wrench[3:]
+        r0 = geo.base[i] + actuators[i] * geo.rails[i]
+        state = np.r_[r0, geo.clamp_frames[i].ravel()]
+        k = 0
+        for j in range(3):
+            L, EA, EI, GJ = (seg[i, j, c] for c in (_rod.SEG_LENGTH, _rod.SEG_EA, _rod.SEG_EI, _rod.SEG_GJ))
+            compliance = np.array([1.0 / EI, 1.0 / EI, 1.0 / GJ])
+
+            def rhs(_, y, EA=EA, compliance=compliance, n=n, m0=m0, r0=r0):
+                r, R = y[:3], y[3:].reshape(3, 3)
+                m = m0 + np.cross(n, r - r0)
+                kappa = compliance * (R.T @ m)
+                return np.r_[(1.0 + n @ R[:, 2] / EA) * R[:, 2], (R @ skew(kappa)).ravel()]
+
+            grid = np.linspace(0.0, L, points)
+            res = solve_ivp(rhs, (0.0, L), state, t_eval=grid, rtol=1e-10, atol=1e-12, method="DOP853")
+            out[i, k:k + points] = res.y[:3].T
+            state = res.y[:, -1]
+            k += points
+    return out
+
+
+def skew(v):
+    """``[v]×`` (3, 3) of a (3,) vector."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])

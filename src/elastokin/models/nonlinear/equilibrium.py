@@ -1,0 +1,283 @@
+"""Platform equilibrium and assembly: clamp targets, chain evaluation, per-chain elimination.
+
+Chain i's unknowns are its base wrench ``λ_i = (n_i, m0_i)``, its equations the closure
+``g_i = 0``; the platform's six equilibrium equations are exactly linear in λ.  Newton
+eliminates each chain block first, ``δλ_i = −J_i⁻¹ (g_i + ∂g_i/∂x δx)``
+(:func:`eliminate_chains`, shared by inverse and forward), leaving a 6×6 system in the primary
+unknowns ``x`` (``s`` for inverse kinematics, the pose for forward), assembled by
+:func:`assemble_inverse` / :func:`assemble_forward`.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from .._kernels import lu_factor, lu_solve
+from .._rod import N_CHAINS, closure, integrate_chains
+from .._status import OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR
+from .policy import COARSE, FULL, PREDICT, refreshes, same_steps
+from .state import FACTORISED, LOAD_COM, LOAD_WEIGHT, LOAD_WRENCH, TIPS_VALID
+
+
+@njit(cache=True, inline="always")
+def nanmax(a, b):
+    """max(a, b) that propagates NaN (Python's max drops a NaN second argument)."""
+    return b if not (b <= a) else a
+
+
+@njit(cache=True, inline="always")
+def cross_into(a, b, out, sign):
+    """``out += sign · (a × b)`` for (3,) vectors."""
+    out[0] += sign * (a[1] * b[2] - a[2] * b[1])
+    out[1] += sign * (a[2] * b[0] - a[0] * b[2])
+    out[2] += sign * (a[0] * b[1] - a[1] * b[0])
+
+
+@njit(cache=True)
+def clamp_targets(s, t, Rp, geo, ws):
+    """Upper clamps ``P_i = home + t + Rp p_i``, frames ``Rt_i = Rp R0_i``, and lower clamps
+    ``r0_i = B_i + s_i e_i`` of the state (s, t, Rp), into ``ws``."""
+    p, R0 = geo.joints, geo.clamp_frames
+    for i in range(6):
+        for a in range(3):
+            arm = Rp[a, 0] * p[i, 0] + Rp[a, 1] * p[i, 1] + Rp[a, 2] * p[i, 2]
+            ws.arm[i, a] = arm
+            ws.P[i, a] = geo.home[a] + t[a] + arm
+            ws.r0[i, a] = geo.base[i, a] + s[i] * geo.rails[i, a]
+            for b in range(3):
+                ws.Rt[i, a, b] = Rp[a, 0] * R0[i, 0, b] + Rp[a, 1] * R0[i, 1, b] + Rp[a, 2] * R0[i, 2, b]
+
+
+@njit(cache=True)
+def equilibrium(lam, s, t, Rp, geo, load, ls, out):
+    """Net wrench on the platform at P, base frame (N, N·mm): chains plus ``ls`` × load, into out.
+
+    Chain i exerts ``[−n_i ; −(m0_i + (r0_i − P) × n_i)]`` (its base wrench carried to P:
+    with no load along the chain the wrench is the same at every section); the payload's
+    moment about P follows the platform rotation, ``(Rp c) × m g``.  Returns ``max |out|``.
+    """
+    B, Edir, home = geo.base, geo.rails, geo.home
+    wconst = load[LOAD_WRENCH]
+    Fg = load[LOAD_WEIGHT]
+    com = load[LOAD_COM]
+    c0 = Rp[0, 0] * com[0] + Rp[0, 1] * com[1] + Rp[0, 2] * com[2]
+    c1 = Rp[1, 0] * com[0] + Rp[1, 1] * com[1] + Rp[1, 2] * com[2]
+    c2 = Rp[2, 0] * com[0] + Rp[2, 1] * com[1] + Rp[2, 2] * com[2]
+    for a in range(6):
+        out[a] = ls * wconst[a]
+    out[3] += ls * (c1 * Fg[2] - c2 * Fg[1])
+    out[4] += ls * (c2 * Fg[0] - c0 * Fg[2])
+    out[5] += ls * (c0 * Fg[1] - c1 * Fg[0])
+    for i in range(6):
+        d0 = B[i, 0] + s[i] * Edir[i, 0] - home[0] - t[0]
+        d1 = B[i, 1] + s[i] * Edir[i, 1] - home[1] - t[1]
+        d2 = B[i, 2] + s[i] * Edir[i, 2] - home[2] - t[2]
+        n0, n1, n2 = lam[i, 0], lam[i, 1], lam[i, 2]
+        out[0] -= n0
+        out[1] -= n1
+        out[2] -= n2
+        out[3] -= lam[i, 3] + d1 * n2 - d2 * n1
+        out[4] -= lam[i, 4] + d2 * n0 - d0 * n2
+        out[5] -= lam[i, 5] + d0 * n1 - d1 * n0
+    emax = 0.0
+    for a in range(6):
+        emax = max(emax, abs(out[a]))
+    return emax
+
+
+@njit(cache=True, inline="always")
+def evaluate(s, t, Rp, lam, geo, ws, how):
+    """Clamp targets of the state (s, t, Rp), and the chains' upper ends in ``ws.Y``.
+
+    ``how`` (:mod:`.policy`): ``FULL`` the state, and the tangent on its grid (``ws.Yt``);
+    ``CHORD`` the state only; ``COARSE`` state and tangent on the tangent grid (both
+    ``ws.Y`` and ``ws.Yt``); ``PREDICT`` no integration — the
+    *predictor*: the upper ends are those of the last converged state (``ws.tips``, where the
+    chains closed on their clamps), translated with their lower clamps (λ unchanged, a chain's
+    shape does not depend on where its lower clamp is), so the closure residual at a new target
+    costs no integration and a Newton step from it with the stored factorisation is the
+    first-order predictor ``x + (dx/dq) Δq``.
+    """
+    clamp_targets(s, t, Rp, geo, ws)
+    Y, r0 = ws.Y, ws.r0
+    R0, seg, rkb = geo.clamp_frames, geo.segments, geo.rk_weights
+    if how == PREDICT:
+        for c in range(N_CHAINS):
+            for a in range(3):
+                Y[a, c] = ws.tips[a, c] + r0[c, a] - ws.tip_r0[c, a]
+            for a in range(3, 12):
+                Y[a, c] = ws.tips[a, c]
+    elif how == COARSE:
+        integrate_chains(r0, R0, lam, seg, geo.tangent_steps, 6, ws.Yt, ws.rk, ws.stress, rkb)
+        Y[:, :] = ws.Yt
+    elif how == FULL and same_steps(geo.steps, geo.tangent_steps):
+        integrate_chains(r0, R0, lam, seg, geo.steps, 6, Y, ws.rk, ws.stress, rkb)
+        ws.Yt[:] = Y
+    else:
+        integrate_chains(r0, R0, lam, seg, geo.steps, 0, Y, ws.rk, ws.stress, rkb)
+        if how == FULL:
+            integrate_chains(r0, R0, lam, seg, geo.tangent_steps, 6, ws.Yt, ws.rk, ws.stress, rkb)
+
+
+@njit(cache=True)
+def remember(s, geo, ws):
+    """The state just converged closes every chain on its clamp: keep those as its tips."""
+    for c in range(N_CHAINS):
+        for a in range(3):
+            ws.tips[a, c] = ws.P[c, a]
+            ws.tip_r0[c, a] = geo.base[c, a] + s[c] * geo.rails[c, a]
+            for b in range(3):
+                ws.tips[3 + 3 * a + b, c] = ws.Rt[c, a, b]
+    ws.flags[TIPS_VALID] = 1
+
+
+@njit(cache=True)
+def home_state(s, t, Rp, lam, geo, ws, home_jac):
+    """Reset to home (unloaded, λ = 0 exact) with the home Jacobian (:class:`HomeJacobian`)."""
+    s[:] = 0.0
+    t[:] = 0.0
+    Rp[:, :] = 0.0
+    for a in range(3):
+        Rp[a, a] = 1.0
+    lam[:, :] = 0.0
+    ws.JLU[:] = home_jac.JLU
+    ws.JPIV[:] = home_jac.JPIV
+    ws.V[:] = home_jac.V
+    ws.H[:] = home_jac.H
+    ws.H_piv[:] = home_jac.H_piv
+    ws.F7[:] = home_jac.F7
+    ws.F7PIV[:] = home_jac.F7PIV
+    ws.flags[FACTORISED] = 1
+    clamp_targets(s, t, Rp, geo, ws)  # the home clamps: where the straight chains end
+    remember(s, geo, ws)
+
+
+@njit(cache=True)
+def eliminate_chains(how, forward, geo, ws, t, rhs):
+    """Eliminate every chain block from the Newton system (inverse and forward kinematics).
+
+    Per chain: the closure residual ``g_i`` of ``ws.Y``; on a refreshing iteration
+    (:func:`~.policy.refreshes`) the Jacobian ``J_i = ∂g_i/∂λ_i`` from ``ws.Yt``, factorised
+    into ``ws.JLU[i]``, and ``V_i = J_i⁻¹ ∂g_i/∂x`` for the primary unknowns ``x``
+    (``forward``: the pose, 6 columns ``G_i = [[−I, [arm_i]×], [0, −MAt_i]]``; else the
+    slider, one column ``[e_i ; 0]``); always ``U_i = J_i⁻¹ g_i`` and
+    ``rhs −= D_i U_i`` with ``D_i x = −[x_n ; d_i × x_n + x_m]``, ``d_i = r0_i − P``.
+
+    Returns
+    -------
+    code : int
+        ``OK``, or ``SINGULAR`` when a chain Jacobian's relative pivot is below the threshold.
+    gmax : float
+        Largest closure residual (mm, rad), NaN-propagating.
+    """
+    Y, g, MAt, A, U, V, G = ws.Y, ws.g, ws.MAt, ws.A, ws.U, ws.V, ws.G
+    dvec, col = ws.vecs[3], ws.vecs[2]
+    gmax = 0.0
+    for i in range(6):
+        for a in range(3):
+            dvec[a] = ws.r0[i, a] - geo.home[a] - t[a]
+        Ji = ws.JLU[i]
+        if refreshes(how):
+            closure(ws.Yt, i, ws.P[i], ws.Rt[i], 6, g, Ji, MAt, A)  # J_i and MAt from the tangent
+            gmax = nanmax(gmax, closure(Y, i, ws.P[i], ws.Rt[i], 0, g, Ji, MAt, A))
+            if lu_factor(Ji, ws.JPIV[i], 6) < SINGULAR_PIVOT_NONLINEAR:
+                return SINGULAR, gmax
+            G[:, :] = 0.0
+            if forward:
+                ai = ws.arm[i]
+                for a in range(3):
+                    G[a, a] = -1.0
+                    for b in range(3):
+                        G[3 + a, 3 + b] = -MAt[a, b]
+                G[0, 4] = -ai[2]
+                G[0, 5] = ai[1]
+                G[1, 3] = ai[2]
+                G[1, 5] = -ai[0]
+                G[2, 3] = -ai[1]
+                G[2, 4] = ai[0]
+            else:
+                for a in range(3):
+                    G[a, 0] = geo.rails[i, a]
+            for b in range(6 if forward else 1):
+                v = V[i, b]
+                for a in range(6):
+                    v[a] = G[a, b]
+                lu_solve(Ji, ws.JPIV[i], v, 6)
+        else:
+            gmax = nanmax(gmax, closure(Y, i, ws.P[i], ws.Rt[i], 0, g, ws.J, MAt, A))
+        for a in range(6):
+            U[i, a] = g[a]
+        lu_solve(Ji, ws.JPIV[i], U[i], 6)
+        col[:] = 0.0
+        cross_into(dvec, U[i, 0:3], col, 1.0)
+        for a in range(3):
+            rhs[a] -= U[i, a]
+            rhs[3 + a] -= col[a] + U[i, 3 + a]
+    return OK, gmax
+
+
+@njit(cache=True)
+def assemble_inverse(geo, ws, lam, t):
+    """``H = ∂E/∂s`` with the chains eliminated: column i is ``∂E/∂s_i − D_i J_i⁻¹ c_i``.
+
+    ``V[i, 0] = J_i⁻¹ c_i`` (the last refresh's), ``c_i = [e_i ; 0]``; the moment arms
+    ``d_i = r0_i − P`` are the current ones (the equilibrium is about P, which moves with the
+    target: a frozen platform matrix from home made Newton diverge).
+    """
+    H, V = ws.H, ws.V
+    col, d = ws.vecs[0], ws.vecs[1]
+    for i in range(6):
+        v = V[i, 0]
+        for a in range(3):
+            d[a] = ws.r0[i, a] - geo.home[a] - t[a]
+        col[:] = 0.0
+        cross_into(d, v[0:3], col, 1.0)
+        cross_into(geo.rails[i], lam[i, 0:3], col, -1.0)
+        for a in range(3):
+            H[a, i] = v[a]
+            H[3 + a, i] = col[a] + v[3 + a]
+
+
+@njit(cache=True)
+def assemble_forward(geo, ws, lam, t, Rp, load, ls):
+    """``H = ∂E/∂q`` with the chains eliminated: ``K − Σ D_i J_i⁻¹ G_i``, ``V[i] = J_i⁻¹ G_i``.
+
+    ``K``: ``−Σ[n_i]×`` on the translation, ``ls [Fg]×[Rp c]×`` on the rotation (the payload).
+    """
+    H, V = ws.H, ws.V
+    Fg = load[LOAD_WEIGHT]
+    com = load[LOAD_COM]
+    c, d, col = ws.vecs[0], ws.vecs[1], ws.vecs[2]
+    for a in range(6):
+        for b in range(6):
+            H[a, b] = 0.0
+    for a in range(3):
+        c[a] = Rp[a, 0] * com[0] + Rp[a, 1] * com[1] + Rp[a, 2] * com[2]
+    fc = Fg[0] * c[0] + Fg[1] * c[1] + Fg[2] * c[2]  # [F][c] = c Fᵀ − (F·c) I
+    for a in range(3):
+        for b in range(3):
+            H[3 + a, 3 + b] = ls * (c[a] * Fg[b] - (fc if a == b else 0.0))
+    for i in range(6):
+        n0, n1, n2 = lam[i, 0], lam[i, 1], lam[i, 2]
+        H[3, 1] += n2
+        H[3, 2] -= n1
+        H[4, 0] -= n2
+        H[4, 2] += n0
+        H[5, 0] += n1
+        H[5, 1] -= n0
+        for a in range(3):
+            d[a] = ws.r0[i, a] - geo.home[a] - t[a]
+        for b in range(6):
+            v = V[i, b]
+            # K −= D V_b  →  K[:, b] += [v_n ; d × v_n + v_m]
+            col[:] = 0.0
+            cross_into(d, v[0:3], col, 1.0)
+            for a in range(3):
+                H[a, b] += v[a]
+                H[3 + a, b] += col[a] + v[3 + a]
+
+
+@njit(cache=True, inline="always")
+def factor_platform(ws):
+    """LU of the 6×6 platform system ``ws.H``: ``OK`` or ``SINGULAR``."""
+    return SINGULAR if lu_factor(ws.H, ws.H_piv, 6) < SINGULAR_PIVOT_NONLINEAR else OK

@@ -1,0 +1,422 @@
+"""The nonlinear model's public classes: :class:`NonlinearModel` and :class:`Tracker`.
+
+The mechanics, the solvers and their speed are described in the package docstring
+(:mod:`elastokin.models.nonlinear`) and docs/nonlinear.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import ConfigError
+from ...platform import Platform
+from .. import _rod
+from .._parallel import run_chunks
+from .._status import OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR, UNREACHABLE, status_from_codes
+from ..base import KinematicModel
+from . import chain
+from .batch import CHUNK, locality_order, solve_batch
+from .chain import ChainSolution
+from .newton import MODE_EQ, MODE_FK, MODE_FREE, home_jacobian
+from .state import geometry, load_table, make_state
+
+IK_MODES = ("equilibrium", "free-sliders")
+#: Default Runge–Kutta steps per segment: lower flexure, rod, upper flexure (docs/nonlinear.md).
+DEFAULT_STEPS = (6, 1, 6)
+#: Default steps of the tangent (Newton Jacobian) integration, per integrator: a coarser grid
+#: than the state's — the Jacobian only steers Newton (rk6 (1, 1, 1): ≤ 2e-4 relative error at
+#: ±6 mm/±3°, so Newton still contracts ≥ 1000× a step), while the residual, and hence the
+#: answer, is the state's (docs/nonlinear.md, "Speed").
+DEFAULT_TANGENT_STEPS = {"rk6": (1, 1, 1), "rk4": (2, 1, 2)}
+
+__all__ = ["NonlinearModel", "Tracker", "ChainSolution", "IK_MODES", "DEFAULT_STEPS", "DEFAULT_TANGENT_STEPS"]
+
+
+class NonlinearModel(KinematicModel):
+    """Geometrically exact elastic chains (Kirchhoff rods) and a rigid platform.
+
+    Parameters
+    ----------
+    platform : Platform
+    ik_mode : {"equilibrium", "free-sliders"}
+        ``"equilibrium"`` (default): sliders position-controlled, platform free — the inputs
+        that put the platform's static equilibrium (under the chains and the load) exactly at
+        the pose; the inverse of :meth:`forward`.  ``"free-sliders"``: the paper's FEA
+        definition — platform held at the pose, each slider free along its rail (zero rail
+        force); loads do not enter (the holder takes them).
+    payload_mass : float
+        kg (0: no payload).
+    payload_com : array_like, shape (3,)
+        Payload centre of mass, platform frame, mm from P.
+    gravity : array_like, shape (3,)
+        Gravitational acceleration acting on the payload, base frame, m/s² (default −z, 9.81).
+    wrench : array_like, shape (6,)
+        External wrench on the platform at P, base frame and fixed in it (a dead load):
+        ``(fx, fy, fz, mx, my, mz)``, N and N·mm.
+    steps : tuple of 3 int
+        Runge–Kutta steps in the lower flexure, the rod and the upper flexure (default
+        ``(6, 1, 6)`` with ``integrator="rk6"``: discretisation error below 10 nm
+        in s at ±6 mm / ±3°; docs/nonlinear.md).
+    tangent_steps : tuple of 3 int, optional
+        Steps of the integration that gives Newton's Jacobian (the variational equations),
+        default ``(1, 1, 1)`` for ``"rk6"``: coarser than ``steps``, as only the convergence
+        rate depends on it, not the answer (capped at ``steps``; ``tangent_steps=steps`` is
+        exact Newton).
+    tolerance : float
+        Newton stops when the correction of the primary unknowns (mm; rotations as mm at the
+        joints) and every chain's closure residual (mm, rad) are below this — or, after two
+        chord steps in a row, their estimates left after the step (from the contraction rate).
+    max_iterations : int
+        Newton iterations per solve (per chain in free-sliders mode) before a continuation
+        is tried.
+    max_substeps : int
+        Largest number of continuation sub-steps (2, 4, … up to this) before a pose is
+        reported ``"not-converged"``.
+    warm_start : bool
+        A batch whose consecutive poses are close (a trajectory) warm-starts each pose from the
+        previous solution (when that is nearer than home); a single pose starts from home
+        (cold).  Off: every pose starts from home.  Across calls: :meth:`tracker`.
+
+    Notes
+    -----
+    ``extras`` of the results: ``flexure_stress`` (…, 6, 2) max von Mises stress in the lower
+    and upper flexure of each leg, MPa; ``rail_force`` (…, 6) force the chain exerts on its
+    slider along the rail (what the actuator holds), N, positive along ``direction``;
+    ``platform_wrench`` (…, 6) net wrench of chains and load on the platform at P, base frame
+    (≈ 0 for equilibrium IK and forward; for free-sliders IK the wrench the holder supplies);
+    ``substeps`` (…) continuation sub-steps used (1 = plain Newton).
+    ``residual`` is the largest chain-closure residual of the returned state (mm, and rad for
+    the clamp orientation).  ``iterations`` counts the predictor (no integration) as one.
+
+    :meth:`inverse` and :meth:`forward` return the values only (no stresses: one integration
+    fewer per pose, and little Python around the kernel); :meth:`solve_inverse` /
+    :meth:`solve_forward` add the diagnostics and extras.
+    """
+
+    name = "nonlinear"
+
+    def __init__(
+        self,
+        platform: Platform,
+        ik_mode: str = "equilibrium",
+        *,
+        payload_mass: float = 0.0,
+        payload_com=(0.0, 0.0, 0.0),
+        gravity=(0.0, 0.0, -9.81),
+        wrench=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        steps=DEFAULT_STEPS,
+        integrator: str = "rk6",
+        tangent_steps=None,
+        tolerance: float = 1e-10,
+        max_iterations: int = 20,
+        max_substeps: int = 64,
+        warm_start: bool = True,
+    ):
+        super().__init__(platform)
+        if ik_mode not in IK_MODES:
+            raise ConfigError(f"ik_mode must be one of {', '.join(map(repr, IK_MODES))}, got {ik_mode!r}")
+        self.ik_mode = ik_mode
+        self.payload_mass = float(payload_mass)
+        if not self.payload_mass >= 0.0:
+            raise ConfigError(f"payload_mass must be >= 0 kg, got {payload_mass!r}")
+        self.payload_com = _vec(payload_com, 3, "payload_com (mm)")
+        self.gravity = _vec(gravity, 3, "gravity (m/s^2)")
+        self.wrench = _vec(wrench, 6, "wrench (N, N·mm)")
+        steps = tuple(int(k) for k in steps)
+        if len(steps) != 3 or min(steps) < 1:
+            raise ConfigError(f"steps must be 3 positive integers (lower flexure, rod, upper flexure), got {steps!r}")
+        self.steps = steps
+        if integrator not in _rod.TABLEAUX:
+            raise ConfigError(f"integrator must be one of {', '.join(map(repr, _rod.TABLEAUX))}, got {integrator!r}")
+        self.integrator = integrator
+        self.tolerance = float(tolerance)
+        if not self.tolerance > 0.0:
+            raise ConfigError(f"tolerance must be positive, got {tolerance!r}")
+        self.max_iterations = int(max_iterations)
+        self.max_substeps = int(max_substeps)
+        if self.max_iterations < 1 or self.max_substeps < 1:
+            raise ConfigError("max_iterations and max_substeps must be >= 1")
+        self.warm_start = bool(warm_start)
+        if tangent_steps is None:
+            tangent_steps = DEFAULT_TANGENT_STEPS[integrator]
+        tangent_steps = tuple(int(k) for k in tangent_steps)
+        if len(tangent_steps) != 3 or min(tangent_steps) < 1:
+            raise ConfigError(f"tangent_steps must be 3 positive integers, got {tangent_steps!r}")
+        self.tangent_steps = tuple(min(a, b) for a, b in zip(tangent_steps, steps))
+        self._geo = geometry(platform, steps, self.tangent_steps, integrator)
+        self._load = load_table(self.payload_mass, self.payload_com, self.gravity, self.wrench)
+        self._home_jac = {}
+
+    def __repr__(self) -> str:
+        return f"NonlinearModel({self.platform.name!r}, ik_mode={self.ik_mode!r})"
+
+    @property
+    def has_load(self) -> bool:
+        """True when a payload weight or an external wrench acts on the platform."""
+        return bool(np.any(self._load[:2] != 0.0))
+
+    # -- solves --------------------------------------------------------------------------------
+    def _home_jacobian(self, mode):
+        """Factorised Newton Jacobian at home for ``mode`` (design-derived, computed once)."""
+        jac = self._home_jac.get(mode)
+        if jac is None:
+            jac = self._home_jac[mode] = home_jacobian(mode, self._geo, self._load, self.tolerance)
+        return jac
+
+    def _run(self, mode, flat, post=True, state=None):
+        n = flat.shape[0]
+        values = np.empty((n, 6))
+        codes = np.empty(n, dtype=np.int64)
+        iters = np.empty(n, dtype=np.int64)
+        subs = np.empty(n, dtype=np.int64)
+        resid = np.empty(n)
+        stress = np.zeros((n, 6, 2))
+        rail = np.empty((n, 6))
+        wrench = np.zeros((n, 6))
+        lams = np.empty((n, 6, 6))
+        out = values, codes, iters, subs, resid, stress, rail, wrench, lams
+        # a fresh batch of scattered poses is solved in a locality order (each pose then
+        # warm-starts from a near one), in chunks of CHUNK poses on threads; a Tracker's calls
+        # keep their order and their state (the previous call's)
+        order = locality_order(flat) if state is None and self.warm_start else None
+        if order is not None:
+            flat = flat[order]
+            out = tuple(np.empty_like(a) for a in out)
+        flat = np.ascontiguousarray(flat)
+        settings = (self.warm_start, post, self._geo, self._load, self.tolerance, self.max_iterations,
+                    self.max_substeps, self._home_jacobian(mode))
+        if state is not None or n <= CHUNK:  # one call (a Tracker's, or a small batch)
+            solve_batch(mode, flat, *settings, make_state() if state is None else state, *out)
+        else:
+            def solve(lo, hi):
+                solve_batch(mode, flat[lo:hi], *settings, make_state(), *(a[lo:hi] for a in out))
+
+            run_chunks(solve, n, CHUNK)
+        if order is not None:
+            for mine, solved in zip((values, codes, iters, subs, resid, stress, rail, wrench, lams), out):
+                mine[order] = solved
+        return values, codes, iters, subs, resid, stress, rail, wrench, lams
+
+    def _fast(self, mode, x, check_limits, state=None):
+        """Values only (no stresses): the path of :meth:`inverse` / :meth:`forward`.
+
+        Returns None when a pose failed or left the stroke (the caller re-solves with the
+        full path, which names the failure).
+        """
+        a = np.asarray(x, dtype=float)
+        if a.ndim == 0 or a.shape[-1] != 6 or not np.isfinite(a).all():
+            return None
+        flat = np.ascontiguousarray(a.reshape(-1, 6))
+        values, codes, *_ = self._run(mode, flat, post=False, state=state)
+        if codes.any():
+            return None
+        if check_limits:
+            s = flat if mode == MODE_FK else values
+            strokes = self.platform.strokes
+            if ((s < strokes[:, 0]) | (s > strokes[:, 1])).any():
+                return None
+        return values.reshape(a.shape)
+
+    def inverse(self, poses, *, check_limits: bool = True) -> np.ndarray:
+        """Actuator inputs (mm) for poses (mm, deg), shape like ``poses``; no stresses computed.
+
+        A batch whose consecutive poses are close (a trajectory) warm-starts each pose from the
+        previous solution; a single pose starts from home (cold).  To warm-start single poses
+        across calls (a servo loop), use :meth:`tracker`.
+
+        Raises
+        ------
+        UnreachablePoseError, LimitError, ConvergenceError, ConfigError
+        """
+        mode = MODE_EQ if self.ik_mode == "equilibrium" else MODE_FREE
+        out = self._fast(mode, poses, check_limits)
+        return super().inverse(poses, check_limits=check_limits) if out is None else out
+
+    def forward(self, actuators, *, check_limits: bool = True) -> np.ndarray:
+        """Equilibrium poses (mm, deg) for inputs (mm), shape like ``actuators``; no stresses.
+
+        Warm starts as in :meth:`inverse`.
+
+        Raises
+        ------
+        LimitError, ConvergenceError, ConfigError
+        """
+        out = self._fast(MODE_FK, actuators, check_limits)
+        return super().forward(actuators, check_limits=check_limits) if out is None else out
+
+    def tracker(self) -> "Tracker":
+        """A :class:`Tracker`: single poses (or chunks) along a trajectory, each warm-started
+        from the previous call's solution."""
+        return Tracker(self)
+
+    def _pack(self, poses, actuators, codes, iters, subs, resid, stress, rail, wrench, what):
+        status = status_from_codes(codes)
+        reason = np.full(codes.shape[0], "", dtype=object)
+        for k in np.flatnonzero(codes != OK):
+            reason[k] = self._reason(int(codes[k]), int(iters[k]), float(resid[k]), what)
+        bad = codes != OK
+        poses = poses.copy()
+        actuators = actuators.copy()
+        if what == "pose":
+            actuators[bad] = np.nan
+        else:
+            poses[bad] = np.nan
+        return dict(
+            poses=poses,
+            actuators=actuators,
+            status=status,
+            reason=reason,
+            converged=~bad,
+            iterations=iters,
+            residual=resid,
+            extras={"flexure_stress": stress, "rail_force": rail, "platform_wrench": wrench, "substeps": subs},
+        )
+
+    def _reason(self, code, iters, resid, what):
+        if code == UNREACHABLE:
+            return "a leg cannot reach its platform joint from its rail even straight (beyond the workspace)"
+        if code == SINGULAR:
+            return ("a chain or platform Jacobian is singular (smallest relative LU pivot below "
+                    f"{SINGULAR_PIVOT_NONLINEAR:g}); the platform is at or near a singular configuration")
+        return (f"Newton did not reach {self.tolerance:g} in {self.max_iterations} iterations, even with "
+                f"continuation in up to {self.max_substeps} sub-steps from home ({iters} iterations in all, "
+                f"closure residual {resid:.3g}); the {what} may be outside the elastic workspace or need "
+                "more sub-steps")
+
+    def _solve_inverse(self, poses):
+        mode = MODE_EQ if self.ik_mode == "equilibrium" else MODE_FREE
+        values, codes, iters, subs, resid, stress, rail, wrench, _ = self._run(mode, poses)
+        return self._pack(poses, values, codes, iters, subs, resid, stress, rail, wrench, "pose")
+
+    def _solve_forward(self, actuators):
+        values, codes, iters, subs, resid, stress, rail, wrench, _ = self._run(MODE_FK, actuators)
+        return self._pack(values, actuators, codes, iters, subs, resid, stress, rail, wrench, "actuators")
+
+    # -- shapes ------------------------------------------------------------------------------
+    def centerlines(self, pose, actuators, points: int = 21) -> np.ndarray:
+        """Deformed centreline of each chain for a pose and slider inputs, for drawing and checks.
+
+        Each chain is solved for its base wrench (:meth:`solve_chain`), then its rod equations
+        (``r' = (1 + n·d3/EA) d3``, ``R' = R [C⁻¹ Rᵀ m]×``, ``m = m0 + n × (r − r0)``) are
+        integrated again with SciPy's adaptive ``solve_ivp`` (rtol 1e-10) — an integrator
+        independent of the kernels', so the landing point of each curve on its upper joint is
+        a check of both.
+
+        Parameters
+        ----------
+        pose : array_like, shape (6,)
+            mm and degrees.
+        actuators : array_like, shape (6,)
+            mm.
+        points : int
+            Points per segment (lower flexure, rod, upper flexure).
+
+        Returns
+        -------
+        ndarray, shape (6, 3 * points, 3)
+            Centreline points of each leg from the slider to the upper joint, base frame, mm.
+        """
+        return chain.centerlines(self._geo, self.solve_chain, pose, actuators, points)
+
+    # -- the per-chain solution -------------------------------------------------------------
+    def solve_chain(self, leg: int, s: float, joint_position, platform_rotation, *,
+                    initial=None) -> ChainSolution:
+        """Solve one chain for a slider position and an upper-joint pose (the chain's own problem).
+
+        Newton on the six closure equations in ``λ = (n, m0)``; if it fails from ``initial``
+        (default: unstressed), the upper joint is stepped from the chain's straight, unstressed
+        configuration in 2, 4, … sub-steps (up to ``max_substeps``).
+
+        Parameters
+        ----------
+        leg : int
+            0-based leg index.
+        s : float
+            Slider position, mm from home.
+        joint_position : array_like, shape (3,)
+            Upper joint, base frame, mm.
+        platform_rotation : array_like, shape (3, 3)
+            Platform orientation (the upper clamp frame is ``R @ R0_i``).
+        initial : array_like, shape (6,), optional
+            Starting ``(n, m0)``, N and N·mm.
+
+        Returns
+        -------
+        ChainSolution
+
+        Raises
+        ------
+        ConvergenceError
+        """
+        return chain.solve_chain(self._geo, self.platform.leg_axes, leg, s, joint_position, platform_rotation,
+                                 tolerance=self.tolerance, max_iterations=self.max_iterations,
+                                 max_substeps=self.max_substeps, initial=initial)
+
+
+class Tracker:
+    """Follows a trajectory one call at a time, each call warm-started from the previous one.
+
+    The explicit holder of the solver state between calls (the model itself keeps none): the
+    last converged solution and the factorised Jacobian, per direction.  Each pose is solved
+    from the previous call's solution when that is nearer than home (a first-order predictor
+    ``x + (dx/dq)Δq`` costing no integration, then chord steps), else from home.  The answer
+    is the model's: the residual defines it, to the model's ``tolerance``.
+
+    >>> tr = model.tracker()
+    >>> for pose in trajectory:           # servo loop
+    ...     s = tr.inverse(pose)
+
+    Parameters
+    ----------
+    model : NonlinearModel
+    """
+
+    def __init__(self, model: "NonlinearModel"):
+        self.model = model
+        self._state = {}
+
+    def _get(self, mode):
+        st = self._state.get(mode)
+        if st is None:
+            st = self._state[mode] = make_state()
+        return st
+
+    def reset(self) -> None:
+        """Forget the previous solutions (the next call starts from home)."""
+        self._state.clear()
+
+    def inverse(self, poses, *, check_limits: bool = True) -> np.ndarray:
+        """Actuator inputs (mm) for poses (mm, deg) shaped (..., 6), continuing the trajectory.
+
+        Raises
+        ------
+        UnreachablePoseError, LimitError, ConvergenceError, ConfigError
+        """
+        m = self.model
+        mode = MODE_EQ if m.ik_mode == "equilibrium" else MODE_FREE
+        out = m._fast(mode, poses, check_limits, state=self._get(mode))
+        if out is None:
+            self._state.pop(mode, None)
+            return m.inverse(poses, check_limits=check_limits)
+        return out
+
+    def forward(self, actuators, *, check_limits: bool = True) -> np.ndarray:
+        """Equilibrium poses (mm, deg) for inputs (mm) shaped (..., 6), continuing the trajectory.
+
+        Raises
+        ------
+        LimitError, ConvergenceError, ConfigError
+        """
+        m = self.model
+        out = m._fast(MODE_FK, actuators, check_limits, state=self._get(MODE_FK))
+        if out is None:
+            self._state.pop(MODE_FK, None)
+            return m.forward(actuators, check_limits=check_limits)
+        return out
+
+
+def _vec(x, n, what):
+    a = np.asarray(x, dtype=float).reshape(-1)
+    if a.shape != (n,) or not np.all(np.isfinite(a)):
+        raise ConfigError(f"{what} must be {n} finite numbers, got {x!r}")
+    return a
