@@ -4,9 +4,14 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup ccx demo test bench clean
+.PHONY: setup ccx kernels demo test bench clean
 
-setup: $(STAMP) ccx
+setup: $(STAMP) ccx kernels
+
+# Compile (or load) the numba kernels once, so that a user's first nonlinear call takes ~1 s;
+# the cache is cleared automatically when src/elastokin/models/ changes (models/_cache.py).
+kernels: $(STAMP)
+	$(PY) -m elastokin.models._cache
 
 # CalculiX for the FEA checks (Debian/Ubuntu package calculix-ccx); installed when missing and apt-get can.
 ccx:
@@ -33,3 +38,4 @@ bench: setup
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete -o -name 'elastokin-kernels.key' -delete

@@ -19,6 +19,9 @@ Nonlinear model (iterative; what "warm" and "batch" mean there):
   is nearer than home; a batch of scattered poses is solved along a Morton curve, so that the
   previous pose is a near one).  The columns are a *random* batch (independent poses within
   ±6 mm/±3°); the note line gives a *trajectory* batch (consecutive poses ≤ 6 µm apart).
+* all cores: the random batches (1e4 poses; rigid forward 1e6) once more in a child process
+  with ``NUMBA_NUM_THREADS`` = the CPU count (fixed chunks of the batch on threads; the same
+  results bit for bit), beside the one-core figure of the same case: the speed-up.
 * ``nonlinear_rows`` also returns what :func:`calculix_ratio_lines` needs to print the speed-up
   over CalculiX NLGEOM once its seconds per pose are measured (``--calculix-nlgeom SECONDS``).
 """
@@ -29,6 +32,7 @@ import argparse
 import json
 import os
 import platform as _host
+import subprocess
 import sys
 import timeit
 from dataclasses import asdict, dataclass, field
@@ -143,6 +147,51 @@ def nonlinear_rows(platform, sizes=(1000, 10_000), calls=1000, cold_calls=200):
     return rows
 
 
+def random_batch(n):
+    """Independent poses within ±6 mm/±3° (the nonlinear rows' random batch)."""
+    return np.hstack([rng.uniform(-6.0, 6.0, (n, 3)), rng.uniform(-3.0, 3.0, (n, 3))])
+
+
+PARALLEL_CASES = NONLINEAR_CASES + (("rigid", None, "forward"),)
+
+
+def parallel_throughput(platform, n=10_000, n_rigid=1_000_000):
+    """Random-batch throughput (poses/s) of each case of :data:`PARALLEL_CASES` in this process
+    (its ``NUMBA_NUM_THREADS``)."""
+    out = {}
+    for name, ik_mode, direction in PARALLEL_CASES:
+        if ik_mode is None:
+            model = ek.RigidModel(platform)
+            x = model.inverse(poses_within(n_rigid))
+        else:
+            model = ek.NonlinearModel(platform, ik_mode=ik_mode)
+            x = random_batch(n)
+            if direction == "forward":
+                x = model.inverse(x, check_limits=False)
+        fn = getattr(model, direction)
+        out[f"{name} {direction}"] = throughput(lambda a: fn(a, check_limits=False), x)
+    return out
+
+
+def parallel_rows(rows):
+    """The random batches on every core (child process, ``NUMBA_NUM_THREADS`` = CPU count), with
+    their speed-up over the one-core rows."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    env = dict(os.environ, NUMBA_NUM_THREADS=str(cores))
+    proc = subprocess.run([sys.executable, __file__, "--parallel-worker"], env=env, check=True,
+                          capture_output=True, text=True)
+    rates = json.loads(proc.stdout.strip().splitlines()[-1])
+    one_core = {f"{r.model} {r.direction}": max(r.batch.items())[1] for r in rows}
+    out = []
+    for key, rate in rates.items():
+        name, direction = key.rsplit(" ", 1)
+        single = one_core.get(key)
+        note = f"{cores} threads; one core {single:.3g} poses/s: {rate / single:.2f}×" if single else f"{cores} threads"
+        size = 1_000_000 if name == "rigid" else 10_000
+        out.append(Row(f"{name} ({cores} cores)", direction, float("nan"), float("nan"), {size: rate}, note=note))
+    return out
+
+
 def calculix_ratio_lines(rows, calculix_seconds_per_pose, label="CalculiX NLGEOM"):
     """How many times faster per pose each nonlinear row is than ``label`` (seconds per pose).
 
@@ -234,12 +283,19 @@ def main(argv=None) -> int:
                         help="CalculiX large-deflection seconds per pose: print the nonlinear model's speed-up")
     parser.add_argument("--skip-nonlinear", action="store_true", help="closed-form models only")
     parser.add_argument("--skip-fea", action="store_true", help="do not time CalculiX and OpenSees")
+    parser.add_argument("--skip-parallel", action="store_true", help="no all-cores rows")
+    parser.add_argument("--parallel-worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     platform = ek.load_platform()
+    if args.parallel_worker:  # the child of parallel_rows: one JSON line of poses/s
+        print(json.dumps(parallel_throughput(platform)))
+        return 0
     limits = machine_limits()
     rows = closed_form_rows(platform, limits)
     if not args.skip_nonlinear:
         rows += nonlinear_rows(platform)
+    if not args.skip_parallel and not args.skip_nonlinear:
+        rows += parallel_rows(rows)
     extra = []
     fea_times = {} if args.skip_fea else fea_seconds(platform)
     if fea_times:
