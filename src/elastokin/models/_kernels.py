@@ -133,3 +133,16 @@ def rotate_left(phi, R, tmp):
     for a in range(3):
         for b in range(3):
             R[a, b] = tmp[a, b]
+
+
+@njit(cache=True)
+def copy_into(dst, src):
+    """``dst[...] = src`` for C-contiguous arrays of the same size, as one flat loop.
+
+    numba compiles an array-to-array slice assignment with its broadcasting checks and their
+    error-message formatting: ≈ 10 % of the nonlinear kernels' first-call compile time.
+    """
+    d = dst.reshape(dst.size)
+    s = src.reshape(src.size)
+    for k in range(s.size):
+        d[k] = s[k]

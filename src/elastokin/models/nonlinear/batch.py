@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from .. import _rod
-from .._kernels import angles_from_rotation, rotation_from_angles
+from .._kernels import angles_from_rotation, copy_into, rotation_from_angles
 from .._rod import closure, integrate_chains
 from .._status import NOT_CONVERGED, OK, UNREACHABLE
 from .equilibrium import clamp_targets, equilibrium, home_state, nanmax
@@ -58,17 +58,17 @@ def solve_point(mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol,
     step = np.inf
     while nsub <= maxsub:
         if nsub > 1:
-            s[:] = s_b
-            t[:] = t_b
-            Rp[:, :] = R_b
-            lam[:, :] = l_b
+            copy_into(s, s_b)
+            copy_into(t, t_b)
+            copy_into(Rp, R_b)
+            copy_into(lam, l_b)
             if cold:
                 home_state(s, t, Rp, lam, geo, ws, home_jac)
             else:
                 ws.flags[FACTORISED] = 0
                 ws.flags[TIPS_VALID] = tips_ok
-                ws.tips[:] = tips_b
-                ws.tip_r0[:] = tip_r0_b
+                copy_into(ws.tips, tips_b)
+                copy_into(ws.tip_r0, tip_r0_b)
         near = dist / nsub <= CHORD_REACH
         ok = True
         for k in range(1, nsub + 1):
@@ -77,7 +77,7 @@ def solve_point(mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol,
                 x[a] = start[a] + frac * (target[a] - start[a])
             ls = load0 + frac * (1.0 - load0)
             if mode == MODE_FK:
-                s[:] = x
+                copy_into(s, x)
             else:
                 for a in range(3):
                     t[a] = x[a]
@@ -183,7 +183,7 @@ def solve_batch(mode, targets, warm, post, geo, load, tol, maxit, maxsub, home_j
             resid[k] = step
             for i in range(6):
                 rail[k, i] = lam[i, 0] * Edir[i, 0] + lam[i, 1] * Edir[i, 1] + lam[i, 2] * Edir[i, 2]
-        lams[k] = lam
+        copy_into(lams[k], lam)
         if mode == MODE_FK:
             for a in range(3):
                 values[k, a] = t[a]
@@ -193,7 +193,7 @@ def solve_batch(mode, targets, warm, post, geo, load, tol, maxit, maxsub, home_j
                 values[k, a] = s[a]
         if code == OK:
             have[0] = 1
-            prev[:] = target
+            copy_into(prev, target)
         else:
             have[0] = 0
     return 0

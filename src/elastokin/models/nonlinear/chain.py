@@ -11,7 +11,7 @@ from numba import njit
 
 from ...errors import ConvergenceError
 from .. import _rod
-from .._kernels import lu_factor, lu_solve
+from .._kernels import copy_into, lu_factor, lu_solve
 from .._rod import N_CHAINS, closure, integrate_chains
 from .._status import NOT_CONVERGED, OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR, STATUS_NAMES
 from .state import make_workspace
@@ -66,17 +66,17 @@ def chain_newton(i, s_i, P, Rt, lam_i, geo, tol, maxit):
     for c in range(N_CHAINS):
         for a in range(3):
             r0[c, a] = geo.base[i, a] + s_i * geo.rails[i, a]
-        R0i[c] = geo.clamp_frames[i]
-        segi[c] = seg[i]
+        copy_into(R0i[c], geo.clamp_frames[i])
+        copy_into(segi[c], seg[i])
     Jout = np.zeros((6, 6))
     code = NOT_CONVERGED
     it = 0
     for it in range(1, maxit + 1):
         for c in range(N_CHAINS):
-            lams[c] = lam_i
+            copy_into(lams[c], lam_i)
         integrate_chains(r0, R0i, lams, segi, geo.steps, 6, Y, ws.rk, ws.stress, geo.rk_weights)
         gmax = closure(Y, 0, P, Rt, 6, g, J, MAt, ws.A)
-        Jout[:, :] = J
+        copy_into(Jout, J)
         if lu_factor(J, piv, 6) < SINGULAR_PIVOT_NONLINEAR:
             code = SINGULAR
             break

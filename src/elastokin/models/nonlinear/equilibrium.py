@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from .._kernels import lu_factor, lu_solve
+from .._kernels import copy_into, lu_factor, lu_solve
 from .._rod import N_CHAINS, closure, integrate_chains
 from .._status import OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR
 from .policy import COARSE, FULL, PREDICT, refreshes, same_steps
@@ -109,10 +109,10 @@ def evaluate(s, t, Rp, lam, geo, ws, how):
                 Y[a, c] = ws.tips[a, c]
     elif how == COARSE:
         integrate_chains(r0, R0, lam, seg, geo.tangent_steps, 6, ws.Yt, ws.rk, ws.stress, rkb)
-        Y[:, :] = ws.Yt
+        copy_into(Y, ws.Yt)
     elif how == FULL and same_steps(geo.steps, geo.tangent_steps):
         integrate_chains(r0, R0, lam, seg, geo.steps, 6, Y, ws.rk, ws.stress, rkb)
-        ws.Yt[:] = Y
+        copy_into(ws.Yt, Y)
     else:
         integrate_chains(r0, R0, lam, seg, geo.steps, 0, Y, ws.rk, ws.stress, rkb)
         if how == FULL:
@@ -140,13 +140,13 @@ def home_state(s, t, Rp, lam, geo, ws, home_jac):
     for a in range(3):
         Rp[a, a] = 1.0
     lam[:, :] = 0.0
-    ws.JLU[:] = home_jac.JLU
-    ws.JPIV[:] = home_jac.JPIV
-    ws.V[:] = home_jac.V
-    ws.H[:] = home_jac.H
-    ws.H_piv[:] = home_jac.H_piv
-    ws.F7[:] = home_jac.F7
-    ws.F7PIV[:] = home_jac.F7PIV
+    copy_into(ws.JLU, home_jac.JLU)
+    copy_into(ws.JPIV, home_jac.JPIV)
+    copy_into(ws.V, home_jac.V)
+    copy_into(ws.H, home_jac.H)
+    copy_into(ws.H_piv, home_jac.H_piv)
+    copy_into(ws.F7, home_jac.F7)
+    copy_into(ws.F7PIV, home_jac.F7PIV)
     ws.flags[FACTORISED] = 1
     clamp_targets(s, t, Rp, geo, ws)  # the home clamps: where the straight chains end
     remember(s, geo, ws)
