@@ -113,6 +113,11 @@ def trajectory(n, max_step=5e-3):
     return amp * np.sin(freq * u[:, None] + np.arange(6))
 
 
+def random_batch(n):
+    """Independent poses within ±6 mm/±3° (the nonlinear rows' random batch)."""
+    return np.hstack([rng.uniform(-6.0, 6.0, (n, 3)), rng.uniform(-3.0, 3.0, (n, 3))])
+
+
 NONLINEAR_CASES = (
     ("nonlinear equilibrium", "equilibrium", "inverse"),
     ("nonlinear free-sliders", "free-sliders", "inverse"),
@@ -127,7 +132,7 @@ def nonlinear_rows(platform, sizes=(1000, 10_000), calls=1000, cold_calls=200):
     for name, ik_mode, direction in NONLINEAR_CASES:
         model = ek.NonlinearModel(platform, ik_mode=ik_mode)
         path = trajectory(max(sizes[-1], calls + 51))
-        rand = np.hstack([rng.uniform(-6.0, 6.0, (sizes[-1], 3)), rng.uniform(-3.0, 3.0, (sizes[-1], 3))])
+        rand = random_batch(sizes[-1])
         if direction == "forward":
             path = model.inverse(path, check_limits=False)
             rand = model.inverse(rand, check_limits=False)
@@ -145,11 +150,6 @@ def nonlinear_rows(platform, sizes=(1000, 10_000), calls=1000, cold_calls=200):
         rows.append(Row(name, direction, med, p99, batch, note=note, cold_median_us=cold_med, cold_p99_us=cold_p99,
                         batch_trajectory=traj))
     return rows
-
-
-def random_batch(n):
-    """Independent poses within ±6 mm/±3° (the nonlinear rows' random batch)."""
-    return np.hstack([rng.uniform(-6.0, 6.0, (n, 3)), rng.uniform(-3.0, 3.0, (n, 3))])
 
 
 PARALLEL_CASES = NONLINEAR_CASES + (("rigid", None, "forward"),)
