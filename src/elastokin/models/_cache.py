@@ -8,8 +8,7 @@ is loaded) hashes every ``models/**/*.py`` that defines a kernel (mentions ``nji
 ``_status.py`` (its constants are compiled into the kernels), and, when the hash differs from
 the one stored beside the cache files, deletes those files (the next call compiles afresh).
 Pure-Python modules (``model.py``, ``base.py``, …) are not part of the key.  :func:`warm`
-compiles every kernel the CLI and the library use (``make setup`` runs it:
-``python -m elastokin.models._cache``).
+compiles every kernel the CLI and the library use (``make setup`` runs it: target ``kernels``).
 """
 
 from __future__ import annotations
@@ -94,7 +93,3 @@ def warm() -> None:
     model.solve_chain(0, 0.0, platform.upper_joints_home[0], np.eye(3))
     rigid = RigidModel(platform)
     rigid.forward(rigid.inverse(pose))
-
-
-if __name__ == "__main__":
-    warm()

@@ -387,7 +387,7 @@ def _track_stress(W, Y, L, P0, seg, j, stress, sidx, first):
 integrate_chains, make_work = _make_integrator(N_CHAINS)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def closure(Y, c, P_target, R_target, ncol, g, J, MAt, A):
     """Closure residual of chain ``c`` at its upper end, and its derivatives.
 

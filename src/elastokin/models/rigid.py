@@ -123,12 +123,15 @@ class RigidModel(KinematicModel):
         code = np.empty(n, dtype=np.int64)
         iterations = np.empty(n, dtype=np.int64)
         residual = np.empty(n)
+        settings = (*self._geometry, self._start, self.tolerance, self.max_iterations, SINGULAR_PIVOT)
+        if n <= FORWARD_CHUNK:  # one call: no thread hand-off for a single pose
+            _forward_kernel(actuators, *settings, q, code, iterations, residual)
+        else:
+            def solve(lo, hi):
+                _forward_kernel(actuators[lo:hi], *settings, q[lo:hi], code[lo:hi], iterations[lo:hi],
+                                residual[lo:hi])
 
-        def solve(lo, hi):
-            _forward_kernel(actuators[lo:hi], *self._geometry, self._start, self.tolerance, self.max_iterations,
-                            SINGULAR_PIVOT, q[lo:hi], code[lo:hi], iterations[lo:hi], residual[lo:hi])
-
-        run_chunks(solve, n, FORWARD_CHUNK)  # poses are independent: chunks on every core
+            run_chunks(solve, n, FORWARD_CHUNK)  # poses are independent: chunks on every core
         status = status_from_codes(code)
         reason = np.full(n, "", dtype=object)
         for k in np.flatnonzero(code):
