@@ -4,9 +4,14 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup ccx demo lint test docs bench clean
+.PHONY: setup ccx kernels demo lint test docs bench clean
 
-setup: $(STAMP) ccx
+setup: $(STAMP) ccx kernels
+
+# Compile (or load) the numba kernels once, so that a user's first nonlinear call takes ~1 s;
+# the cache is cleared automatically when src/elastokin/models/ changes (models/_cache.py).
+kernels: $(STAMP)
+	$(PY) -c 'from elastokin.models._cache import warm; warm()'
 
 # CalculiX for the FEA checks (Debian/Ubuntu package calculix-ccx); installed when missing and apt-get can.
 ccx:
@@ -41,3 +46,4 @@ bench: setup
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete -o -name 'elastokin-kernels.key' -delete
