@@ -310,6 +310,8 @@ def main(argv=None) -> int:
         extra += calculix_ratio_lines(rows, calculix)
     if not args.skip_sweep:
         extra += sweep_lines()
+    if not args.skip_nonlinear:
+        extra += align_lines(platform)
     print_table(rows, limits, extra)
     out = {
         "machine": {"processor": _host.processor(), "machine": _host.machine(), "python": sys.version.split()[0],
@@ -381,6 +383,38 @@ def sweep_lines(samples=256, poses=20, workers=2):
             f"  {workers}-worker LocalCluster      {t_dask:8.2f} s  {n / t_dask:10.1f} solves/s"
             f"  (+ {t_start:.1f} s cluster start)",
             f"  speed-up {t_in / t_dask:.2f}x, identical numbers: {same}"]
+
+def align_lines(platform, n=100):
+    """Compute per alignment step (issue 15): what a routine spends per setpoint of a dither
+    circle (read-back streams aside) — the checked inverse of the circle (solvable, stroke, stress,
+    slider speed; nonlinear model, batch) and the Newton-step fit, per setpoint, µs; and one warm
+    single-pose IK as a servo loop would call it."""
+    from elastokin.align import fibre_frames
+    from elastokin.align.routines import _newton_step
+
+    model = ek.NonlinearModel(platform)
+    frames = fibre_frames()
+    phi = 2 * np.pi * np.arange(1, n + 1) / n
+    circle = np.zeros((n, 6))
+    circle[:, 0], circle[:, 1] = 0.002 * np.cos(phi), 0.002 * np.sin(phi)
+    times = np.arange(n) / 1000.0
+
+    def check():
+        ek.check(platform, circle, model=model, frames=frames, times=times, actuator_velocity=5.0)
+
+    def step():
+        _newton_step(np.vstack([circle[:, :2], np.zeros(2)]), np.log(np.linspace(1.0, 2.0, n + 1)), 0.002)
+
+    check()
+    t_check = min(timeit.repeat(check, number=5, repeat=5)) / 5 / n
+    t_step = min(timeit.repeat(step, number=50, repeat=5)) / 50 / n
+    tracker, q = model.tracker(), frames.to_platform(circle)
+    tracker.inverse(q[0])
+    k = iter(range(10**9))
+    t_ik = min(timeit.repeat(lambda: tracker.inverse(q[next(k) % n]), number=200, repeat=5)) / 200
+    return [f"\nalignment step (dither circle of {n} setpoints): checked IK {1e6 * t_check:.1f} µs + Newton fit "
+            f"{1e6 * t_step:.2f} µs per setpoint; warm single-pose IK {1e6 * t_ik:.1f} µs (target ≤ 100 µs)"]
+
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -145,13 +145,30 @@ def test_interferometer_shows_the_nominal_controller_missing_the_as_built_platfo
     assert np.linalg.norm(nominal_miss, axis=1).max() > 2.0  # µm at P: far above the 1 nm instrument noise
     assert np.linalg.norm(tool_miss, axis=1).max() > 10.0  # µm at the tool point: the ≈0.2 mrad tilt error
 
-    # the controller that knows the as-built platform misses only by the encoder quantum through
-    # the FK: 0.5 nm × gain < 3, plus 1 nm noise.  Its platform file is used as is.
-    calibrated = as_built  # when ek.calibrate lands: ek.calibrate(...).platform, tolerance its error
+    # the controller that knows the as-built platform exactly misses only by the encoder quantum
+    # through the FK: 0.5 nm × gain < 3, plus 1 nm noise.  Its platform file is used as is.
+    path = tmp_path / "as-built.toml"
+    path.write_text(as_built.to_toml())
+    exact_miss, _, exact_tool = _misses(ek.load_platform(path), as_built, POSES)
+    assert np.abs(exact_miss).max() < 0.01 and np.abs(exact_tool).max() < 0.01  # µm
+
+
+def test_calibrated_controller_misses_by_its_calibration_error(platform, tmp_path):
+    """The controller with the platform ek.calibrate identified from 40 noisy full-pose readings
+    of the machine (0.05 µm, 1 µrad): its miss is the calibration's error, far below the nominal's."""
+    as_built = as_built_platform(platform, **AS_BUILT)
+    plan = ek.calibration_poses(platform, 40, within=(6.0, 3.0), seed=2)
+    rng = np.random.default_rng(2)
+    sigma = np.array([5e-5] * 3 + [np.degrees(1e-6)] * 3)
+    readings = ek.NonlinearModel(as_built).forward(plan.actuators) + rng.normal(0.0, 1.0, (40, 6)) * sigma
+    cal = ek.calibrate(platform, ek.Measurements(plan.actuators, readings), parameters="geometry+stiffness",
+                       sigma_translation=5e-5, sigma_rotation=np.degrees(1e-6))
     path = tmp_path / "calibrated.toml"
-    path.write_text(calibrated.to_toml())
+    path.write_text(cal.platform.to_toml())
     calibrated_miss, _, calibrated_tool = _misses(ek.load_platform(path), as_built, POSES)
-    assert np.abs(calibrated_miss).max() < 0.01 and np.abs(calibrated_tool).max() < 0.01  # µm
+    nominal_miss, _, _ = _misses(platform, as_built, POSES)
+    assert np.linalg.norm(calibrated_miss, axis=1).max() < 0.5            # µm, the calibration's error
+    assert np.linalg.norm(calibrated_miss, axis=1).max() * 10 < np.linalg.norm(nominal_miss, axis=1).max()
 
 
 def test_streamed_circle_is_followed_and_stops_where_stopped(platform):

@@ -94,7 +94,7 @@ def test_html_is_complete_and_self_contained(report_dir):
         assert heading in text
     images = re.findall(r'<img alt="([^"]+)" src="data:image/png;base64,', text)
     assert len(images) == 8 and "calibration" in images
-    assert len(re.findall(r"<figcaption>", text)) == 7
+    assert len(re.findall(r"<figcaption>", text)) == 8
     assert "http://" not in text and "https://" not in text  # opens offline
     for name in images:
         assert (report_dir / f"{name}.png").stat().st_size > 1000
@@ -113,7 +113,8 @@ def test_every_caption_states_its_evidence(report_dir):
     text = (report_dir / "report.html").read_text()
     captions = re.findall(r"<figcaption>(.*?)</figcaption>", text, flags=re.S)
     kinds = ("[independent]", "[model-vs-model]", "[self-consistency]", "[model result]")
-    missing = [c[:60] for c in captions[:-1] if not any(k in c for k in kinds)]  # the last: the drawing
+    drawing = "The platform (base frame, mm)"    # a picture of the design, not a result
+    missing = [c[:60] for c in captions if not c.startswith(drawing) and not any(k in c for k in kinds)]
     assert not missing, missing
 
 

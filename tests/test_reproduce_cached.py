@@ -82,8 +82,11 @@ def test_cached_columns_are_the_cached_numbers(cached_run, platform):
     assert "calculix_nlgeom" in results["forward_check"][0]["reached"]
 
 
-def test_no_cache_forces_a_rerun(cached_run, monkeypatch, capsys):
-    _, out, _ = cached_run
+def test_no_cache_forces_a_rerun(cached_run, monkeypatch, capsys, tmp_path):
+    import shutil
+
+    out = tmp_path / "rerun"       # a copy: the cached run's own results stay for the tests below
+    shutil.copytree(cached_run[1], out)
     monkeypatch.setenv("PATH", str(out))
     code = main(["reproduce", "--out", str(out), "--no-cache", "--quick", "--no-calibration", "--no-views"])
     assert code == 0  # --quick: the solver never runs; --no-cache: nothing read either
@@ -120,7 +123,7 @@ def test_key_covers_version_and_fea_source(platform, monkeypatch):
     base = dict(analysis="forward", values=np.ones((1, 6)), nlgeom=True, platform=platform, mesh=MeshSpec(),
                 solver="calculix", settings={})
     key = FEACache.key(**base)
-    monkeypatch.setattr(ek, "__version__", "0.0.0-other")
+    monkeypatch.setattr("elastokin._version.__version__", "0.0.0-other")
     assert FEACache.key(**base) != key
     monkeypatch.undo()
     monkeypatch.setattr(cache_module, "source_hash", lambda: "0" * 16)

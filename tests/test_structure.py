@@ -12,8 +12,6 @@ import elastokin as ek
 SRC = Path(ek.__file__).parent
 #: Modules over this many lines are too long to read top to bottom (issue 11).
 MAX_LINES = 620
-#: Owned by the nonlinear split (issue 11 part A), checked once it lands.
-NOT_YET_SPLIT = {"elastokin.models.nonlinear"}
 
 
 def _modules() -> dict[str, Path]:
@@ -133,7 +131,7 @@ print(json.dumps(failed))
 
 def test_modules_stay_readable():
     long = {name: n for name, path in MODULES.items()
-            if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_LINES and name not in NOT_YET_SPLIT}
+            if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
     assert not long, f"modules over {MAX_LINES} lines: {long}"
 
 

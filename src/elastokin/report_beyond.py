@@ -54,8 +54,8 @@ def figure_calibration(results):
     ax.legend(fontsize="small")
     caption = (f"The paper's x experiment on an as-built platform (tolerances × {cal['scale']:.3g} of joints "
                f"±20 µm, rails ±0.5 mrad, flexure diameters ±0.4 %, so that the nominal model misses x = 6 mm by "
-               f"19.8 µm), calibrated from {cal['measurements']} x-only interferometer readings (0.05 µm noise). "
-               "[model-vs-model: the machine is the rod model of the as-built platform]")
+               f"19.8 µm), calibrated from {cal['measurements']} x-only interferometer readings (0.05 µm noise); "
+               "the machine is the rod model of the as-built platform [model-vs-model]")
     return "calibration", fig, caption
 
 

@@ -6,15 +6,14 @@ measurements come from an FEA of this platform, never from the model being calib
 
 from __future__ import annotations
 
-from ..manufacturing import as_built_platform
+import numpy as np
+
 from ..platform import Platform
+from .parameters import Parametrisation
 
 
 def as_built(platform: Platform, seed, *, joints: float = 0.02, rails: float = 0.5, diameters: float = 0.4) -> Platform:
     """The platform with uniformly distributed manufacturing errors, home straight and unstressed.
-
-    :func:`elastokin.manufacturing.as_built_platform` in the units of the calibration docs
-    (mm, mrad, percent).
 
     Parameters
     ----------
@@ -35,6 +34,17 @@ def as_built(platform: Platform, seed, *, joints: float = 0.02, rails: float = 0
         Named ``<name>-as-built``; every leg is straight at home (its rod takes the length
         change), P's home is the drawing's.
     """
-    built = as_built_platform(platform, joint=joints, rail=rails * 1e-3, diameter=diameters / 100.0, seed=seed)
-    return built.replace(name=f"{platform.name}-as-built",
-                         description=f"{platform.name} with seeded manufacturing errors")
+    rng = np.random.default_rng(seed)
+    par = Parametrisation.of(platform, "geometry+stiffness")
+    values = par.nominal.copy()
+    k = par.per_leg
+    home = platform.home_position
+    for i in range(6):
+        v = values[i * k:(i + 1) * k]  # a view: base(3) rail(2) platform(3) length diameters(2)
+        v[0:3] += rng.uniform(-joints, joints, 3)
+        v[3:5] = np.degrees(rng.uniform(-rails, rails, 2) * 1e-3)
+        v[5:8] += rng.uniform(-joints, joints, 3)
+        v[8] = np.linalg.norm(home + v[5:8] - v[0:3])  # straight from the moved base joint
+        v[9:11] *= 1.0 + rng.uniform(-diameters, diameters, 2) / 100.0
+    return par.platform_of(values).replace(name=f"{platform.name}-as-built",
+                                            description=f"{platform.name} with seeded manufacturing errors")

@@ -1,4 +1,4 @@
-"""numba's on-disk cache of the model kernels: stale entries cleared, and a warm-up.
+"""numba's on-disk cache of the model kernels: stale entries cleared.
 
 numba keys a cached kernel on its own source file only: after an edit to a kernel it *calls*
 in another module (``_rod.py``, ``_kernels.py``, …) it would load the stale machine code.  So
@@ -7,7 +7,7 @@ the kernels' cache is keyed on the source of every kernel module together:
 is loaded) hashes every ``models/**/*.py`` that defines a kernel (mentions ``njit``) and
 ``_status.py`` (its constants are compiled into the kernels), and, when the hash differs from
 the one stored beside the cache files, deletes those files (the next call compiles afresh).
-Pure-Python modules (``model.py``, ``base.py``, …) are not part of the key.  :func:`warm`
+Pure-Python modules (``model.py``, ``base.py``, …) are not part of the key.  :func:`._warm.warm`
 compiles every kernel the CLI and the library use (``make setup`` runs it: target ``kernels``).
 """
 
@@ -69,27 +69,3 @@ def clear_stale(dispatchers) -> int:
         except OSError:
             continue
     return removed
-
-
-def warm() -> None:
-    """Compile (or load) every model kernel: the three nonlinear solves, with and without
-    diagnostics, a Tracker, the single-chain solve, and the rigid model."""
-    import numpy as np
-
-    from ..platform import load_platform
-    from .nonlinear import NonlinearModel
-    from .rigid import RigidModel
-
-    platform = load_platform()
-    pose = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    for ik_mode in ("equilibrium", "free-sliders"):
-        model = NonlinearModel(platform, ik_mode=ik_mode)
-        s = model.inverse(pose)
-        model.solve_inverse(pose)
-        model.tracker().inverse(pose)
-    model.forward(s)
-    model.solve_forward(s)
-    model.tracker().forward(s)
-    model.solve_chain(0, 0.0, platform.upper_joints_home[0], np.eye(3))
-    rigid = RigidModel(platform)
-    rigid.forward(rigid.inverse(pose))
