@@ -31,7 +31,8 @@ demo: setup
 
 # lint (ruff, rules in pyproject.toml) before the tests: a lint error fails `make test`
 lint: setup
-	$(VENV)/bin/ruff check src tests examples
+	$(VENV)/bin/ruff check src tests bench examples scripts
+	$(VENV)/bin/ruff format --check src tests bench examples scripts
 
 test: lint
 	$(PY) -m pytest -q

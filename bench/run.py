@@ -146,10 +146,24 @@ def nonlinear_rows(platform, sizes=(1000, 10_000), calls=1000, cold_calls=200):
         cold_med, cold_p99 = latency_along(lambda x: fn(x, check_limits=False), rand[: cold_calls + 10], warmup=10)
         batch = {n: throughput(lambda x: fn(x, check_limits=False), rand[:n]) for n in sizes}
         traj = {n: throughput(lambda x: fn(x, check_limits=False), path[:n]) for n in sizes}
-        note = (f"cold (from home) median {cold_med:.0f} µs, p99 {cold_p99:.0f} µs · trajectory batch "
-                + ", ".join(f"{n:.0e}: {v:.3g}" for n, v in traj.items()) + " poses/s")
-        rows.append(Row(name, direction, med, p99, batch, note=note, cold_median_us=cold_med, cold_p99_us=cold_p99,
-                        batch_trajectory=traj))
+        note = (
+            f"cold (from home) median {cold_med:.0f} µs, p99 {cold_p99:.0f} µs · trajectory batch "
+            + ", ".join(f"{n:.0e}: {v:.3g}" for n, v in traj.items())
+            + " poses/s"
+        )
+        rows.append(
+            Row(
+                name,
+                direction,
+                med,
+                p99,
+                batch,
+                note=note,
+                cold_median_us=cold_med,
+                cold_p99_us=cold_p99,
+                batch_trajectory=traj,
+            )
+        )
     return rows
 
 
@@ -179,8 +193,9 @@ def parallel_rows(rows):
     their speed-up over the one-core rows."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     env = dict(os.environ, NUMBA_NUM_THREADS=str(cores))
-    proc = subprocess.run([sys.executable, __file__, "--parallel-worker"], env=env, check=True,
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, __file__, "--parallel-worker"], env=env, check=True, capture_output=True, text=True
+    )
     rates = json.loads(proc.stdout.strip().splitlines()[-1])
     one_core = {f"{r.model} {r.direction}": max(r.batch.items())[1] for r in rows}
     out = []
@@ -207,8 +222,10 @@ def calculix_ratio_lines(rows, calculix_seconds_per_pose, label="CalculiX NLGEOM
         cold = calculix_seconds_per_pose / (r.cold_median_us * 1e-6)
         batch = calculix_seconds_per_pose * max(r.batch.items())[1]
         warm = calculix_seconds_per_pose / (r.single_median_us * 1e-6)
-        lines.append(f"  {r.model} {r.direction}: {cold:.2g}× faster cold, {batch:.2g}× in a random batch, "
-                     f"{warm:.2g}× warm (trajectory)")
+        lines.append(
+            f"  {r.model} {r.direction}: {cold:.2g}× faster cold, {batch:.2g}× in a random batch, "
+            f"{warm:.2g}× warm (trajectory)"
+        )
     return lines
 
 
@@ -262,8 +279,10 @@ def closed_form_rows(platform, limits):
 
 def print_table(rows, limits, extra_lines=()):
     bw, fl = limits
-    print(f"\nelastokin benchmark · {_host.processor() or _host.machine()} · python {sys.version.split()[0]} · "
-          f"numpy {np.__version__} · one core (OMP/BLAS/numba threads = {os.environ.get('OMP_NUM_THREADS', '?')})")
+    print(
+        f"\nelastokin benchmark · {_host.processor() or _host.machine()} · python {sys.version.split()[0]} · "
+        f"numpy {np.__version__} · one core (OMP/BLAS/numba threads = {os.environ.get('OMP_NUM_THREADS', '?')})"
+    )
     print(f"machine limits measured: memory bandwidth {bw / 1e9:.1f} GB/s, matmul {fl / 1e9:.1f} GFLOP/s\n")
     head = f"{'model':<24}{'dir':<9}{'single median':>14}{'p99':>10}  {'batch throughput [poses/s]':<40}{'of machine limit':>18}"
     print(head)
@@ -271,7 +290,9 @@ def print_table(rows, limits, extra_lines=()):
     for r in rows:
         batch = ", ".join(f"{n:.0e}: {v:.3g}" for n, v in r.batch.items())
         frac = " ".join(f"{k[:2]} {v:.0%}" for k, v in r.limit_fraction.items())
-        print(f"{r.model:<24}{r.direction:<9}{r.single_median_us:>11.1f} µs{r.single_p99_us:>7.1f} µs  {batch:<40}{frac:>18}")
+        print(
+            f"{r.model:<24}{r.direction:<9}{r.single_median_us:>11.1f} µs{r.single_p99_us:>7.1f} µs  {batch:<40}{frac:>18}"
+        )
         if r.note:
             print(f"{'':<33}{r.note}")
     for line in extra_lines:
@@ -280,8 +301,12 @@ def print_table(rows, limits, extra_lines=()):
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--calculix-nlgeom", type=float, metavar="SECONDS",
-                        help="CalculiX large-deflection seconds per pose: print the nonlinear model's speed-up")
+    parser.add_argument(
+        "--calculix-nlgeom",
+        type=float,
+        metavar="SECONDS",
+        help="CalculiX large-deflection seconds per pose: print the nonlinear model's speed-up",
+    )
     parser.add_argument("--skip-nonlinear", action="store_true", help="closed-form models only")
     parser.add_argument("--skip-fea", action="store_true", help="do not time CalculiX and OpenSees")
     parser.add_argument("--skip-sweep", action="store_true", help="do not time the Dask tolerance sweep")
@@ -314,8 +339,14 @@ def main(argv=None) -> int:
         extra += align_lines(platform)
     print_table(rows, limits, extra)
     out = {
-        "machine": {"processor": _host.processor(), "machine": _host.machine(), "python": sys.version.split()[0],
-                    "numpy": np.__version__, "bandwidth_GBps": limits[0] / 1e9, "matmul_GFLOPs": limits[1] / 1e9},
+        "machine": {
+            "processor": _host.processor(),
+            "machine": _host.machine(),
+            "python": sys.version.split()[0],
+            "numpy": np.__version__,
+            "bandwidth_GBps": limits[0] / 1e9,
+            "matmul_GFLOPs": limits[1] / 1e9,
+        },
         "rows": [asdict(r) for r in rows],
     }
     if fea_times:
@@ -340,18 +371,26 @@ def calibration_seconds() -> dict:
     platform = ek.load_platform()
     ek.NonlinearModel(platform).forward(data.actuators[:2])  # numba kernels compiled / loaded
     cpu, wall = time.process_time(), time.perf_counter()
-    res = ek.calibrate(platform, data, parameters="geometry+stiffness", sigma_translation=5e-5,
-                       sigma_rotation=np.degrees(1e-6))
-    return {"measurements": len(data), "parameters": len(res.parameters), "cpu_s": time.process_time() - cpu,
-            "wall_s": time.perf_counter() - wall, "evaluations": res.evaluations, "converged": res.converged}
+    res = ek.calibrate(
+        platform, data, parameters="geometry+stiffness", sigma_translation=5e-5, sigma_rotation=np.degrees(1e-6)
+    )
+    return {
+        "measurements": len(data),
+        "parameters": len(res.parameters),
+        "cpu_s": time.process_time() - cpu,
+        "wall_s": time.perf_counter() - wall,
+        "evaluations": res.evaluations,
+        "converged": res.converged,
+    }
 
 
 def calibration_lines(cal: dict) -> list[str]:
     if not cal:
         return []
-    return [f"\ncalibration, {cal['measurements']} measurements, {cal['parameters']} parameters (nonlinear model): "
-            f"{cal['cpu_s']:.1f} s CPU ({cal['wall_s']:.1f} s wall), {cal['evaluations']} evaluations of the data set"]
-
+    return [
+        f"\ncalibration, {cal['measurements']} measurements, {cal['parameters']} parameters (nonlinear model): "
+        f"{cal['cpu_s']:.1f} s CPU ({cal['wall_s']:.1f} s wall), {cal['evaluations']} evaluations of the data set"
+    ]
 
 
 def sweep_lines(samples=256, poses=20, workers=2):
@@ -370,19 +409,30 @@ def sweep_lines(samples=256, poses=20, workers=2):
     r_in = tolerance(platform, Tolerances(), q, cluster=None, **sweep)
     t_in = time.perf_counter() - t0
     t0 = time.perf_counter()
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                      env={"NUMBA_NUM_THREADS": "1"}) as cluster, Client(cluster):
+    with (
+        LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            env={"NUMBA_NUM_THREADS": "1"},
+        ) as cluster,
+        Client(cluster),
+    ):
         t_start = time.perf_counter() - t0
         t0 = time.perf_counter()
         r_dask = tolerance(platform, Tolerances(), q, scheduler=cluster.scheduler_address, **sweep)
         t_dask = time.perf_counter() - t0
     same = bool(np.array_equal(r_in.error, r_dask.error, equal_nan=True))
     n = samples * poses
-    return [f"\ntolerance sweep, nonlinear, {samples} variants x {poses} poses, chunks of 8 variants:",
-            f"  in-process                  {t_in:8.2f} s  {n / t_in:10.1f} solves/s",
-            f"  {workers}-worker LocalCluster      {t_dask:8.2f} s  {n / t_dask:10.1f} solves/s"
-            f"  (+ {t_start:.1f} s cluster start)",
-            f"  speed-up {t_in / t_dask:.2f}x, identical numbers: {same}"]
+    return [
+        f"\ntolerance sweep, nonlinear, {samples} variants x {poses} poses, chunks of 8 variants:",
+        f"  in-process                  {t_in:8.2f} s  {n / t_in:10.1f} solves/s",
+        f"  {workers}-worker LocalCluster      {t_dask:8.2f} s  {n / t_dask:10.1f} solves/s"
+        f"  (+ {t_start:.1f} s cluster start)",
+        f"  speed-up {t_in / t_dask:.2f}x, identical numbers: {same}",
+    ]
+
 
 def align_lines(platform, n=100):
     """Compute per alignment step (issue 15): what a routine spends per setpoint of a dither
@@ -412,8 +462,10 @@ def align_lines(platform, n=100):
     tracker.inverse(q[0])
     k = iter(range(10**9))
     t_ik = min(timeit.repeat(lambda: tracker.inverse(q[next(k) % n]), number=200, repeat=5)) / 200
-    return [f"\nalignment step (dither circle of {n} setpoints): checked IK {1e6 * t_check:.1f} µs + Newton fit "
-            f"{1e6 * t_step:.2f} µs per setpoint; warm single-pose IK {1e6 * t_ik:.1f} µs (target ≤ 100 µs)"]
+    return [
+        f"\nalignment step (dither circle of {n} setpoints): checked IK {1e6 * t_check:.1f} µs + Newton fit "
+        f"{1e6 * t_step:.2f} µs per setpoint; warm single-pose IK {1e6 * t_ik:.1f} µs (target ≤ 100 µs)"
+    ]
 
 
 if __name__ == "__main__":

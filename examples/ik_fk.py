@@ -16,13 +16,18 @@ def main():
         model = ek.MODELS[name](platform)
         s = model.inverse(pose)  # slider inputs s1..s6, mm
         back = model.forward(s)  # the pose they produce, mm and degrees
-        print(f"{name:>9}: s = {np.array2string(s, precision=4)} mm, "
-              f"forward error {np.abs(back - pose).max():.1e} mm/deg")
+        print(
+            f"{name:>9}: s = {np.array2string(s, precision=4)} mm, forward error {np.abs(back - pose).max():.1e} mm/deg"
+        )
         out[name] = s, back
     # a batch with per-pose status and the flexure stresses
     res = ek.NonlinearModel(platform).solve_inverse([[6, 0, 0, 0, 0, 0], [0, 0, 0, 3, 3, 3]])
-    print("status:", [str(v) for v in res.status], "· peak flexure stress [MPa]:",
-          np.round(res.extras["flexure_stress"].max(axis=(1, 2)), 1))
+    print(
+        "status:",
+        [str(v) for v in res.status],
+        "· peak flexure stress [MPa]:",
+        np.round(res.extras["flexure_stress"].max(axis=(1, 2)), 1),
+    )
     out["batch"] = res
     return out
 

@@ -14,8 +14,10 @@ def main(out="circle.csv"):
     limits = ek.MotionLimits(velocity=20.0, acceleration=200.0)  # mm/s (deg/s), mm/s² (deg/s²)
     traj = ek.plan(path, platform, model="nonlinear", limits=limits, rate=1000.0)
     traj.to_csv(out)  # t,x,y,z,rx,ry,rz,s1..s6 (s, mm, deg, mm)
-    print(f"{len(traj.times)} samples over {traj.duration:.3f} s; stroke margin "
-          f"{traj.check.margins['stroke'].min():.3f} mm; wrote {out}")
+    print(
+        f"{len(traj.times)} samples over {traj.duration:.3f} s; stroke margin "
+        f"{traj.check.margins['stroke'].min():.3f} mm; wrote {out}"
+    )
     return traj
 
 

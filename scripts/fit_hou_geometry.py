@@ -93,8 +93,9 @@ def initial_guess():
 
 def fit(template: ek.Platform):
     z0 = initial_guess()
-    lsq = least_squares(residuals, z0, args=(template,), x_scale=np.r_[1.0, [1.0, 1.0, 0.01] * 3, 1.0],
-                        xtol=1e-15, ftol=1e-15)
+    lsq = least_squares(
+        residuals, z0, args=(template,), x_scale=np.r_[1.0, [1.0, 1.0, 0.01] * 3, 1.0], xtol=1e-15, ftol=1e-15
+    )
     weight = np.r_[np.full(30, 1.0 / TOL_EK), np.full(30, 1.0 / TOL_FEA)]
 
     def bounds(y):
@@ -102,8 +103,13 @@ def fit(template: ek.Platform):
         return np.r_[y[-1] - r, y[-1] + r]
 
     y0 = np.r_[lsq.x, np.abs(weight * lsq.fun).max()]
-    mm = minimize(lambda y: y[-1], y0, constraints=[{"type": "ineq", "fun": bounds}], method="SLSQP",
-                  options={"maxiter": 1000, "ftol": 1e-15})
+    mm = minimize(
+        lambda y: y[-1],
+        y0,
+        constraints=[{"type": "ineq", "fun": bounds}],
+        method="SLSQP",
+        options={"maxiter": 1000, "ftol": 1e-15},
+    )
     return mm.x[:-1]
 
 
@@ -119,7 +125,7 @@ def update_toml(path, fitted: ek.Platform) -> None:
     for line in open(path).read().splitlines():
         key = line.split("=")[0].strip()
         if key in queues and queues[key]:
-            comment = line[line.index("#"):] if "#" in line else ""
+            comment = line[line.index("#") :] if "#" in line else ""
             line = f"{line.split('=')[0]}= {fmt(queues[key].pop(0))}" + (f"        {comment}" if comment else "")
         out.append(line)
     open(path, "w").write("\n".join(out) + "\n")
@@ -127,9 +133,11 @@ def update_toml(path, fitted: ek.Platform) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--write", metavar="FILE.toml",
-                    help="update the joint and home coordinates in this platform file in place "
-                    "(comments kept; 7 decimals, 0.1 nm)")
+    ap.add_argument(
+        "--write",
+        metavar="FILE.toml",
+        help="update the joint and home coordinates in this platform file in place (comments kept; 7 decimals, 0.1 nm)",
+    )
     args = ap.parse_args(argv)
     template = ek.load_platform("hou-6pss")
     z = fit(template)
@@ -141,9 +149,11 @@ def main(argv=None) -> int:
     print(f"home z = {fitted.home[2]:.7f} mm")
     for i, leg in enumerate(fitted.legs, start=1):
         b, p = np.array(leg.base_joint), np.array(leg.platform_joint)
-        print(f"leg {i}: base_joint = [{b[0]:.7f}, {b[1]:.7f}, {b[2]:.7f}]  "
-              f"platform_joint = [{p[0]:.7f}, {p[1]:.7f}, {p[2]:.7f}]  "
-              f"(r_up = {np.hypot(*p[:2]):.5f}, r_base = {np.hypot(*b[:2]):.5f} mm)")
+        print(
+            f"leg {i}: base_joint = [{b[0]:.7f}, {b[1]:.7f}, {b[2]:.7f}]  "
+            f"platform_joint = [{p[0]:.7f}, {p[1]:.7f}, {p[2]:.7f}]  "
+            f"(r_up = {np.hypot(*p[:2]):.5f}, r_base = {np.hypot(*b[:2]):.5f} mm)"
+        )
     if args.write:
         update_toml(args.write, fitted)
         print(f"updated {args.write}")

@@ -43,8 +43,9 @@ def main():
             poses.append(q)
             inputs.append(s)
     s = np.array(inputs)
-    fea = ek.fea.forward(truth, s, solver="opensees", mesh=ek.fea.MeshSpec().refined(2), stresses=False,
-                         workers=2, timeout=7200.0)
+    fea = ek.fea.forward(
+        truth, s, solver="opensees", mesh=ek.fea.MeshSpec().refined(2), stresses=False, workers=2, timeout=7200.0
+    )
     reached = np.array(fea.poses)
     noise = rng.normal(size=(N_FIT, 6)) * np.r_[[NOISE_TRANSLATION] * 3, [NOISE_ROTATION] * 3]
     OUT.mkdir(parents=True, exist_ok=True)
@@ -52,8 +53,10 @@ def main():
     Measurements(s[:N_FIT], reached[:N_FIT] + noise).to_csv(OUT / "measurements.csv")
     Measurements(s[N_FIT:], reached[N_FIT:]).to_csv(OUT / "holdout.csv")
     miss = np.abs(reached - poses)
-    print(f"written to {OUT}: nominal model misses the reached poses by up to "
-          f"{1e3 * miss[:, :3].max():.1f} µm and {1e3 * np.radians(miss[:, 3:].max()):.3f} mrad")
+    print(
+        f"written to {OUT}: nominal model misses the reached poses by up to "
+        f"{1e3 * miss[:, :3].max():.1f} µm and {1e3 * np.radians(miss[:, 3:].max()):.3f} mrad"
+    )
 
 
 if __name__ == "__main__":

@@ -13,13 +13,22 @@ import pytest
 
 import elastokin as ek
 from elastokin.align import (
-    GaussianCoupling, SimulatedBench, area_scan, fibre_frames, gradient_search, pivot_drift,
-    random_placement, report_json, simulate_alignment, spiral_search, to_db,
+    GaussianCoupling,
+    SimulatedBench,
+    area_scan,
+    fibre_frames,
+    gradient_search,
+    pivot_drift,
+    random_placement,
+    report_json,
+    simulate_alignment,
+    spiral_search,
+    to_db,
 )
 from elastokin.cli import main
 from elastokin.errors import LimitError
 
-GAP = 0.025   # mm
+GAP = 0.025  # mm
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +80,7 @@ def test_full_recipe_meets_the_targets(platform):
     assert out["first_light"]["found"]
     assert out["final"]["position_error_nm"] <= 20.0
     assert out["final"]["loss_db_vs_optimum"] <= 0.01
-    assert out["elapsed_s"] <= 5.0                                   # simulated seconds
+    assert out["elapsed_s"] <= 5.0  # simulated seconds
     assert set(run.report.stages) == {"first_light", "area_scan", "gradient", "angular", "final"}
 
 
@@ -82,8 +91,10 @@ def test_pivot_holds_with_the_nonlinear_model_only(platform):
     quantisation (1 nm) and solver tolerance remain; the linear and rigid models of the same
     platform miss by µm (measured: linear 6.5 µm, rigid 2.2 µm), far beyond the 0.7 µm
     1-dB width of a 3 µm mode."""
-    drift = {m: pivot_drift(make_bench(platform, [0, 0, GAP, 0, 0, 0], model=m), span=1.0, points=5)
-             for m in ("nonlinear", "linear", "rigid")}
+    drift = {
+        m: pivot_drift(make_bench(platform, [0, 0, GAP, 0, 0, 0], model=m), span=1.0, points=5)
+        for m in ("nonlinear", "linear", "rigid")
+    }
     assert drift["nonlinear"] <= 0.5
     assert drift["linear"] > 2.0 and drift["rigid"] > 1.0
 
@@ -92,7 +103,7 @@ def test_a_scan_beyond_the_stroke_moves_nothing(platform):
     bench = make_bench(platform, [0, 0, GAP, 0, 0, 0])
     before = bench.axes.true_actuators()
     far = np.zeros((3, 6))
-    far[:, 0] = [0.0, 10.0, 20.0]             # 20 mm along x: beyond the sliders' stroke
+    far[:, 0] = [0.0, 10.0, 20.0]  # 20 mm along x: beyond the sliders' stroke
     with pytest.raises(LimitError):
         bench.scan(far, rate=1000.0)
     np.testing.assert_array_equal(bench.axes.true_actuators(), before)
@@ -111,8 +122,7 @@ def test_cli_align_json_and_plot(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert set(out) == {"first_light", "final", "elapsed_s", "moves", "samples"}
     assert set(out["first_light"]) == {"found", "time_s", "power"}
-    assert set(out["final"]) == {"power", "loss_db", "loss_db_vs_optimum", "position_error_nm",
-                                 "angle_error_urad"}
+    assert set(out["final"]) == {"power", "loss_db", "loss_db_vs_optimum", "position_error_nm", "angle_error_urad"}
     assert out["final"]["position_error_nm"] <= 20.0
     assert png.stat().st_size > 10_000
 
@@ -122,9 +132,15 @@ def test_cli_align_no_light_is_exit_3(capsys):
     assert "no first light" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv", [["align"], ["align", "--sim", "--noise", "-1"],
-                                  ["align", "--sim", "--offset", "0", "0", "-0.03", "0", "0", "0"],
-                                  ["align", "--sim", "--mfd", "0", "3"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["align"],
+        ["align", "--sim", "--noise", "-1"],
+        ["align", "--sim", "--offset", "0", "0", "-0.03", "0", "0", "0"],
+        ["align", "--sim", "--mfd", "0", "3"],
+    ],
+)
 def test_cli_align_bad_input_is_exit_2(argv, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err

@@ -8,8 +8,8 @@ import pytest
 from elastokin.align import GaussianCoupling, to_db
 from elastokin.errors import ConfigError
 
-W_S, W_T = 5.2, 1.5          # SMF-28 and an edge coupler: mode-field radii, µm
-LAM = 1.55                   # µm
+W_S, W_T = 5.2, 1.5  # SMF-28 and an edge coupler: mode-field radii, µm
+LAM = 1.55  # µm
 
 
 def mismatch(w1, w2):
@@ -29,7 +29,7 @@ def test_pure_offset_closed_form(d):
 def test_pure_tilt_closed_form(theta):
     c = GaussianCoupling(2 * W_S, 2 * W_T, LAM, refractive_index=1.45)
     k = 2 * math.pi * 1.45 / LAM
-    expected = mismatch(W_S, W_T) * math.exp(-(k * theta) ** 2 * W_S**2 * W_T**2 / (2 * (W_S**2 + W_T**2)))
+    expected = mismatch(W_S, W_T) * math.exp(-((k * theta) ** 2) * W_S**2 * W_T**2 / (2 * (W_S**2 + W_T**2)))
     assert c.efficiency(tilt=(0.0, theta)) == pytest.approx(expected, rel=1e-12)
 
 
@@ -46,8 +46,8 @@ def overlap_numerically(w_s, w_t, lam, gap, offset, tilt, n=1.0, points=1601):
     k = 2 * math.pi * n / lam
     z_r = math.pi * n * w_s**2 / lam
     w_z = w_s * math.sqrt(1 + (gap / z_r) ** 2)
-    inv_r = gap / (gap**2 + z_r**2)            # 1/R(z), 0 at the waist
-    half_width = 6.0 * max(w_z, w_t) + max(map(abs, offset))     # fields < e^-36 at the edge
+    inv_r = gap / (gap**2 + z_r**2)  # 1/R(z), 0 at the waist
+    half_width = 6.0 * max(w_z, w_t) + max(map(abs, offset))  # fields < e^-36 at the edge
     x = np.linspace(-half_width, half_width, points)
     X, Y = np.meshgrid(x, x, indexing="ij")
     e_s = np.exp(-(X**2 + Y**2) / w_z**2 - 1j * k * (X**2 + Y**2) * inv_r / 2)
@@ -83,7 +83,7 @@ def test_one_db_width_of_a_3um_mode():
     """The issue's figure: 1 dB is about ±0.7 µm of lateral error for matched 3 µm modes."""
     c = GaussianCoupling(3.0, 3.0, LAM)
     d = c.one_db_offset()
-    assert d == pytest.approx(1.5 * math.sqrt(0.1 * math.log(10)), rel=1e-12)   # 0.7198 µm
+    assert d == pytest.approx(1.5 * math.sqrt(0.1 * math.log(10)), rel=1e-12)  # 0.7198 µm
     assert to_db(c.efficiency((d, 0.0))) - to_db(c.peak_efficiency) == pytest.approx(1.0, abs=1e-12)
 
 
@@ -99,8 +99,10 @@ def test_efficiency_at_pose_uses_the_package_pose_convention():
     assert batch.shape == (4, 3)
 
 
-@pytest.mark.parametrize("kwargs", [dict(mode_field_diameter_source=0), dict(wavelength=-1.0), dict(gap=-1.0),
-                                    dict(refractive_index=math.nan)])
+@pytest.mark.parametrize(
+    "kwargs",
+    [dict(mode_field_diameter_source=0), dict(wavelength=-1.0), dict(gap=-1.0), dict(refractive_index=math.nan)],
+)
 def test_bad_parameters_are_refused(kwargs):
     with pytest.raises(ConfigError):
         GaussianCoupling(**kwargs)

@@ -38,8 +38,13 @@ def _errors(platform, holdout):
 
 @pytest.fixture(scope="module")
 def full_pose():
-    return ek.calibrate(NOMINAL, ek.read_measurements(MEASUREMENTS), parameters="geometry+stiffness",
-                        sigma_translation=SIGMA_T, sigma_rotation=SIGMA_R)
+    return ek.calibrate(
+        NOMINAL,
+        ek.read_measurements(MEASUREMENTS),
+        parameters="geometry+stiffness",
+        sigma_translation=SIGMA_T,
+        sigma_rotation=SIGMA_R,
+    )
 
 
 def test_full_pose_with_stiffness_reaches_the_targets(full_pose, holdout):
@@ -86,12 +91,33 @@ def test_translations_only_reach_one_micrometre(holdout):
 def test_cli_json_and_atomic_output(tmp_path, capsys, monkeypatch):
     out = tmp_path / "cal.toml"
     report = tmp_path / "cal.html"
-    code = main(["calibrate", "--measurements", str(MEASUREMENTS), "--output", str(out), "--model", "rigid",
-                 "--json", "--report", str(report)])
+    code = main(
+        [
+            "calibrate",
+            "--measurements",
+            str(MEASUREMENTS),
+            "--output",
+            str(out),
+            "--model",
+            "rigid",
+            "--json",
+            "--report",
+            str(report),
+        ]
+    )
     assert code == 0
     doc = json.loads(capsys.readouterr().out)
-    assert set(doc) >= {"converged", "rms_before", "rms_after", "max_before", "max_after", "condition_number",
-                        "unidentifiable", "parameters", "output"}
+    assert set(doc) >= {
+        "converged",
+        "rms_before",
+        "rms_after",
+        "max_before",
+        "max_after",
+        "condition_number",
+        "unidentifiable",
+        "parameters",
+        "output",
+    }
     assert set(doc["rms_after"]) == {"x", "y", "z", "rx", "ry", "rz"} and doc["output"] == str(out)
     assert doc["rms_after"]["x"] < doc["rms_before"]["x"]
     assert ek.load_platform(out).legs[0].base_joint != NOMINAL.legs[0].base_joint

@@ -64,8 +64,9 @@ def test_instrument_frame_is_a_gauge_of_the_free_geometry():
     frame = np.array([0.05, -0.03, 0.02, 0.02, -0.01, 0.03])  # mm, deg
     s, reached, data = _data(40, 3, frame)
     plain = ek.calibrate(NOMINAL, data, model="rigid", sigma_translation=SIGMA_T, sigma_rotation=SIGMA_R)
-    framed = ek.calibrate(NOMINAL, data, model="rigid", fit_frame=True, sigma_translation=SIGMA_T,
-                          sigma_rotation=SIGMA_R)
+    framed = ek.calibrate(
+        NOMINAL, data, model="rigid", fit_frame=True, sigma_translation=SIGMA_T, sigma_rotation=SIGMA_R
+    )
     # rotating / shifting the whole mechanism about P looks exactly like the instrument's offset:
     # six more combinations without effect, and the same fit
     zeros = [sum("no effect" in u for u in r.unidentifiable) for r in (plain, framed)]
@@ -108,6 +109,7 @@ def test_plan_beats_random_poses_and_commands_nominal_inputs():
     q = q[ek.RigidModel(NOMINAL).solve_inverse(q).ok]
     # the same index for random poses: the planned set must see the parameters better
     from elastokin.calibration.fit import _Problem
+
     par = Parametrisation.of(NOMINAL)
     s = ek.RigidModel(NOMINAL).inverse(q)
     prob = _Problem(par, ek.Measurements(s, np.zeros_like(s)), ek.RigidModel, np.r_[[1e-4] * 6])

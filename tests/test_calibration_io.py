@@ -42,19 +42,22 @@ def test_subset_of_columns_in_any_order(tmp_path):
     assert data.subset("xyz").components == ("x",)
 
 
-@pytest.mark.parametrize("text, message", [
-    ("s1,s2,s3,s4,s5,x\n1,2,3,4,5,6\n", "missing column(s) s6"),
-    ("s1,s2,s3,s4,s5,s6,x,q\n1,2,3,4,5,6,7,8\n", "unknown column(s) q"),
-    ("s1,s2,s3,s4,s5,s6,x,x\n1,2,3,4,5,6,7,8\n", "repeated column(s) x"),
-    ("s1,s2,s3,s4,s5,s6\n1,2,3,4,5,6\n", "no pose column"),
-    (f"{HEADER}\n{GOOD_ROW}\n1,2,3\n", "line 3: 3 cells for 12 columns"),
-    (f"{HEADER}\n{GOOD_ROW}\n1,2,,4,5,6,0.1,,,,,\n", "line 3: actuator s3 is empty or NaN"),
-    (f"{HEADER}\n1,2,nan,4,5,6,0.1,,,,,\n", "actuator s3 is empty or NaN"),
-    (f"{HEADER}\n1,2,3,4,5,6,abc,,,,,\n", "column x holds 'abc', not a number"),
-    (f"{HEADER}\n1,2,3,4,5,6,,,,,,\n", "data row 1 measures no pose component"),
-    (f"{HEADER}\n", "has a header but no rows"),
-    ("", "is empty"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("s1,s2,s3,s4,s5,x\n1,2,3,4,5,6\n", "missing column(s) s6"),
+        ("s1,s2,s3,s4,s5,s6,x,q\n1,2,3,4,5,6,7,8\n", "unknown column(s) q"),
+        ("s1,s2,s3,s4,s5,s6,x,x\n1,2,3,4,5,6,7,8\n", "repeated column(s) x"),
+        ("s1,s2,s3,s4,s5,s6\n1,2,3,4,5,6\n", "no pose column"),
+        (f"{HEADER}\n{GOOD_ROW}\n1,2,3\n", "line 3: 3 cells for 12 columns"),
+        (f"{HEADER}\n{GOOD_ROW}\n1,2,,4,5,6,0.1,,,,,\n", "line 3: actuator s3 is empty or NaN"),
+        (f"{HEADER}\n1,2,nan,4,5,6,0.1,,,,,\n", "actuator s3 is empty or NaN"),
+        (f"{HEADER}\n1,2,3,4,5,6,abc,,,,,\n", "column x holds 'abc', not a number"),
+        (f"{HEADER}\n1,2,3,4,5,6,,,,,,\n", "data row 1 measures no pose component"),
+        (f"{HEADER}\n", "has a header but no rows"),
+        ("", "is empty"),
+    ],
+)
 def test_malformed_files_are_errors(tmp_path, text, message):
     with pytest.raises(ek.ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")):
         ek.read_measurements(_write(tmp_path, text))

@@ -43,7 +43,9 @@ def test_actuator_compliance_flag(capsys, platform):
     code, out, _ = run(["ik", "--pose", "6", "0", "0", "0", "0", "0", "--actuator-compliance", "inf", "--json"], capsys)
     assert code == 0
     assert json.loads(out)["actuators"][0] == pytest.approx(6.0, abs=1e-12)
-    code, _, err = run(["ik", "--pose", "6", "0", "0", "0", "0", "0", "--model", "rigid", "--actuator-compliance", "1"], capsys)
+    code, _, err = run(
+        ["ik", "--pose", "6", "0", "0", "0", "0", "0", "--model", "rigid", "--actuator-compliance", "1"], capsys
+    )
     assert code == 2 and "does not apply to --model rigid" in err
 
 
@@ -87,7 +89,9 @@ def test_unreachable_exit_three(capsys):
 
 
 def test_not_converged_exit_one(capsys):
-    code, _, err = run(["fk", "--actuators", "40", "-40", "40", "-40", "40", "-40", "--model", "rigid", "--no-check-limits"], capsys)
+    code, _, err = run(
+        ["fk", "--actuators", "40", "-40", "40", "-40", "40", "-40", "--model", "rigid", "--no-check-limits"], capsys
+    )
     assert code == 1 and err.startswith("elastokin: error:")
 
 
@@ -123,4 +127,3 @@ def test_console_script_is_installed():
     exe = shutil.which("elastokin") or str(__import__("pathlib").Path(sys.executable).with_name("elastokin"))
     proc = subprocess.run([exe, "ik", "--pose", "0", "0", "0", "0", "0", "0", "--json"], capture_output=True, text=True)
     assert proc.returncode == 0 and json.loads(proc.stdout)["actuators"] == [0.0] * 6
-

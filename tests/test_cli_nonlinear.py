@@ -64,8 +64,23 @@ def test_check_nonlinear_stress_margin(capsys, platform, model):
 
 def test_trajectory_nonlinear_csv(tmp_path, capsys, model):
     out = tmp_path / "track.csv"
-    code, _, err = run(["trajectory", "circle", "--radius", "6", "--plane", "xy", "--rate", "200",
-                        "--model", "nonlinear", "-o", str(out)], capsys)
+    code, _, err = run(
+        [
+            "trajectory",
+            "circle",
+            "--radius",
+            "6",
+            "--plane",
+            "xy",
+            "--rate",
+            "200",
+            "--model",
+            "nonlinear",
+            "-o",
+            str(out),
+        ],
+        capsys,
+    )
     assert code == 0, err
     lines = out.read_text().splitlines()
     assert lines[0] == "t,x,y,z,rx,ry,rz,s1,s2,s3,s4,s5,s6"

@@ -57,8 +57,7 @@ def test_simulated_sliders_encoders_and_clock(platform):
 def test_step_noise_is_seeded_and_of_the_given_size(platform):
     ends = []
     for seed in (5, 5, 6):
-        sim = SimulatedPlatform(platform, actuator_velocity=5.0, actuator_acceleration=50.0,
-                                step_noise=1e-4, seed=seed)
+        sim = SimulatedPlatform(platform, actuator_velocity=5.0, actuator_acceleration=50.0, step_noise=1e-4, seed=seed)
         for _ in range(50):
             sim.move_to(np.full(6, 0.5))
             sim.sleep(1.0)
@@ -161,13 +160,18 @@ def test_calibrated_controller_misses_by_its_calibration_error(platform, tmp_pat
     rng = np.random.default_rng(2)
     sigma = np.array([5e-5] * 3 + [np.degrees(1e-6)] * 3)
     readings = ek.NonlinearModel(as_built).forward(plan.actuators) + rng.normal(0.0, 1.0, (40, 6)) * sigma
-    cal = ek.calibrate(platform, ek.Measurements(plan.actuators, readings), parameters="geometry+stiffness",
-                       sigma_translation=5e-5, sigma_rotation=np.degrees(1e-6))
+    cal = ek.calibrate(
+        platform,
+        ek.Measurements(plan.actuators, readings),
+        parameters="geometry+stiffness",
+        sigma_translation=5e-5,
+        sigma_rotation=np.degrees(1e-6),
+    )
     path = tmp_path / "calibrated.toml"
     path.write_text(cal.platform.to_toml())
     calibrated_miss, _, calibrated_tool = _misses(ek.load_platform(path), as_built, POSES)
     nominal_miss, _, _ = _misses(platform, as_built, POSES)
-    assert np.linalg.norm(calibrated_miss, axis=1).max() < 0.5            # µm, the calibration's error
+    assert np.linalg.norm(calibrated_miss, axis=1).max() < 0.5  # µm, the calibration's error
     assert np.linalg.norm(calibrated_miss, axis=1).max() * 10 < np.linalg.norm(nominal_miss, axis=1).max()
 
 
@@ -177,12 +181,23 @@ def test_streamed_circle_is_followed_and_stops_where_stopped(platform):
     sim, ctl = _rig(platform, platform, model="linear")
     ctl.move([1, 0, 0, 0, 0, 0])
     assert ctl.wait()
-    traj = ek.plan(ek.circle(1.0, plane="xy"), platform, model=ctl.model, frames=ctl.frames,
-                   limits=ek.MotionLimits(velocity=5.0, acceleration=50.0), rate=ctl.servo_rate)
+    traj = ek.plan(
+        ek.circle(1.0, plane="xy"),
+        platform,
+        model=ctl.model,
+        frames=ctl.frames,
+        limits=ek.MotionLimits(velocity=5.0, acceleration=50.0),
+        rate=ctl.servo_rate,
+    )
     with pytest.raises(ek.ConfigError, match="starts"):
         ctl.follow(ek.plan(ek.circle(2.0, plane="xy"), platform, model="linear", rate=ctl.servo_rate))
-    too_fast = ek.plan(ek.circle(1.0, plane="xy"), platform, model="linear", rate=ctl.servo_rate,
-                       limits=ek.MotionLimits(velocity=50.0, acceleration=2000.0))  # planned without slider limit
+    too_fast = ek.plan(
+        ek.circle(1.0, plane="xy"),
+        platform,
+        model="linear",
+        rate=ctl.servo_rate,
+        limits=ek.MotionLimits(velocity=50.0, acceleration=2000.0),
+    )  # planned without slider limit
     with pytest.raises(ek.LimitError, match="slider . speed"):
         ctl.follow(too_fast)
     assert not ctl.moving

@@ -13,8 +13,33 @@ from elastokin.device import Controller, SimulatedPlatform
 from elastokin.device.gcs import MAX_LINE, GCSSession
 from elastokin.device.gcs_commands import GCSDevice
 
-REQUIRED = ["*IDN?", "CSV?", "ERR?", "SAI?", "HLP?", "MOV", "MOV?", "MVR", "POS?", "ONT?", "VLS", "VLS?",
-            "TMN?", "TMX?", "SVO?", "FRF?", "STP", "HLT", "#5", "#7", "#24", "SPI", "SPI?", "VMO?", "IFP?"]
+REQUIRED = [
+    "*IDN?",
+    "CSV?",
+    "ERR?",
+    "SAI?",
+    "HLP?",
+    "MOV",
+    "MOV?",
+    "MVR",
+    "POS?",
+    "ONT?",
+    "VLS",
+    "VLS?",
+    "TMN?",
+    "TMX?",
+    "SVO?",
+    "FRF?",
+    "STP",
+    "HLT",
+    "#5",
+    "#7",
+    "#24",
+    "SPI",
+    "SPI?",
+    "VMO?",
+    "IFP?",
+]
 
 
 @pytest.fixture
@@ -62,8 +87,18 @@ def test_lines_split_over_packets_and_several_in_one(rig):
 
 def test_errors_latch_until_read(rig):
     *_, s = rig
-    cases = {"FOO 1\n": 2, "MOV X abc\n": 1, "MOV X\n": 1, "MOV Q 1\n": 15, "POS? Q\n": 15,
-             "MOV X 1 X 2\n": 22, "VLS -1\n": 8, "VLS\n": 24, "SAI? NONE\n": 1, "MOV X nan\n": 1}
+    cases = {
+        "FOO 1\n": 2,
+        "MOV X abc\n": 1,
+        "MOV X\n": 1,
+        "MOV Q 1\n": 15,
+        "POS? Q\n": 15,
+        "MOV X 1 X 2\n": 22,
+        "VLS -1\n": 8,
+        "VLS\n": 24,
+        "SAI? NONE\n": 1,
+        "MOV X nan\n": 1,
+    }
     for line, code in cases.items():
         assert ask(s, line) == "", line
         assert ask(s, "ERR?\n") == f"{code}\n", line
@@ -85,7 +120,7 @@ def test_garbage_and_overlong_lines_are_absorbed(rig):
     rng = np.random.default_rng(7)
     garbage = rng.integers(0, 256, 200_000, dtype=np.uint8).tobytes()
     for k in range(0, len(garbage), 1000):
-        s.receive(garbage[k:k + 1000])
+        s.receive(garbage[k : k + 1000])
         assert len(s._buffer) <= MAX_LINE
     ask(s, "\nERR?\n")
     assert ask(s, b"A" * (3 * MAX_LINE) + b"\n") == "" and ask(s, "ERR?\n") == "3\n"

@@ -32,8 +32,10 @@ def served(platform):
 
 
 def _pipython():
-    return pytest.importorskip("pipython", reason="PIPython is not installed (opt-in test extra: "
-                               "pip install -e '.[interop]'); the interop tests need it")
+    return pytest.importorskip(
+        "pipython",
+        reason="PIPython is not installed (opt-in test extra: pip install -e '.[interop]'); the interop tests need it",
+    )
 
 
 def _connect(server):
@@ -50,8 +52,7 @@ def _fk_bound(ctl, s):
     """Largest pose error (mm, deg) per axis from encoder rounding (±RES/2 on each slider),
     to first order: Σ_j |∂q_i/∂s_j| · RES/2, with the FK Jacobian by central differences."""
     h = 1e-4
-    J = np.column_stack([(ctl.model.forward(s + h * e) - ctl.model.forward(s - h * e)) / (2 * h)
-                         for e in np.eye(6)])
+    J = np.column_stack([(ctl.model.forward(s + h * e) - ctl.model.forward(s - h * e)) / (2 * h) for e in np.eye(6)])
     return np.abs(J).sum(axis=1) * RES / 2 * 1.01 + 1e-10  # 1 %: the Jacobian's own error; 1e-10: print format
 
 
@@ -188,7 +189,7 @@ def test_load_8_clients_1000_queries_each(served):
         try:
             with _client(server) as sock:
                 for i in range(n_queries):
-                    axes = AXES[(k + i) % 6:] or "X"  # each client asks different axes: a mix-up shows
+                    axes = AXES[(k + i) % 6 :] or "X"  # each client asks different axes: a mix-up shows
                     t0 = time.perf_counter()
                     answer = _ask(sock, f"POS? {' '.join(axes)}\n")
                     latencies[k].append(time.perf_counter() - t0)
@@ -227,8 +228,11 @@ def test_elastokin_serve_runs_and_stops_on_ctrl_c():
     import subprocess
     import sys
 
-    proc = subprocess.Popen([sys.executable, "-m", "elastokin", "serve", "--port", "0", "--model", "linear"],
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "elastokin", "serve", "--port", "0", "--model", "linear"],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         line, deadline = "", time.monotonic() + 300  # kernels load from the on-disk cache
         while " on 127.0.0.1:" not in line:

@@ -131,8 +131,15 @@ def test_keep_writes_deck(tmp_path):
 def test_non_converged_increment_is_solver_error():
     # a minimum increment of 0.9 cannot follow a 6 mm move: ccx gives up
     with pytest.raises(ek.SolverError, match="increment size smaller than minimum"):
-        ek.fea.inverse(PLATFORM, X6, solver="calculix", nlgeom=True, increments=(1.0, 0.9, 1.0),
-                       max_increments=3, field_controls=(1e-9, 1e-9))
+        ek.fea.inverse(
+            PLATFORM,
+            X6,
+            solver="calculix",
+            nlgeom=True,
+            increments=(1.0, 0.9, 1.0),
+            max_increments=3,
+            field_controls=(1e-9, 1e-9),
+        )
 
 
 def test_cli_json(capsys):
@@ -140,7 +147,9 @@ def test_cli_json(capsys):
 
     from elastokin.cli import main
 
-    assert main(["fea", "ik", "--pose", "6", "0", "0", "0", "0", "0", "--linear", "--solver", "opensees", "--json"]) == 0
+    assert (
+        main(["fea", "ik", "--pose", "6", "0", "0", "0", "0", "0", "--linear", "--solver", "opensees", "--json"]) == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["model"] == "opensees-linear" and len(out["pose"]) == 6
     assert out["actuators"][1] == pytest.approx(0.58206, abs=1e-5)

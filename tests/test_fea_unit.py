@@ -33,7 +33,9 @@ def test_fea_is_imported_on_first_use():
     assert proc.stdout.strip() == "module 'elastokin' has no attribute 'no_such_name'"
 
 
-@pytest.mark.parametrize("x", [-1.10218211923262e-15, 1 / 3, -123456789.123456789, 1e-300, -1.7976931348623157e308, 0.0])
+@pytest.mark.parametrize(
+    "x", [-1.10218211923262e-15, 1 / 3, -123456789.123456789, 1e-300, -1.7976931348623157e308, 0.0]
+)
 def test_fmt_fits_ccx_field(x):
     s = calculix.fmt(x)
     assert len(s) <= calculix.MAX_FIELD
@@ -74,7 +76,10 @@ SAMPLE_DAT = """
 
 def test_read_dat_sample():
     blocks = calculix.read_dat(SAMPLE_DAT)
-    assert [(b.quantity, b.nset, b.time) for b in blocks] == [("displacements", "NALL", 1.0), ("forces", "NSLIDERS", 2.0)]
+    assert [(b.quantity, b.nset, b.time) for b in blocks] == [
+        ("displacements", "NALL", 1.0),
+        ("forces", "NSLIDERS", 2.0),
+    ]
     np.testing.assert_array_equal(blocks[0].nodes, [1, 2])
     assert blocks[0].values.shape == (2, 3) and blocks[0].values[1, 2] == 1e-7
     assert blocks[1].values[0, 0] == -0.01
@@ -99,7 +104,9 @@ def test_read_frd_section_forces_sample():
 
 
 def test_solver_errors_quoted():
-    out = "iteration 8\n *ERROR: increment size smaller than minimum\n best solution and residuals are in the frd file\n"
+    out = (
+        "iteration 8\n *ERROR: increment size smaller than minimum\n best solution and residuals are in the frd file\n"
+    )
     (msg,) = calculix.solver_errors(out)
     assert "increment size smaller than minimum" in msg and "best solution" in msg
 
@@ -129,8 +136,11 @@ def test_mesh_from_platform():
 
 def test_lumped_weights_total():
     m = fmesh.build_mesh(PLATFORM)
-    expected = sum(np.pi * s.diameter**2 / 4 * s.length * s.material.density * 1e-12 * 9810.0
-                   for leg in PLATFORM.legs for s in leg.segments)
+    expected = sum(
+        np.pi * s.diameter**2 / 4 * s.length * s.material.density * 1e-12 * 9810.0
+        for leg in PLATFORM.legs
+        for s in leg.segments
+    )
     assert m.lumped_weights().sum() == pytest.approx(expected, rel=1e-12)
 
 

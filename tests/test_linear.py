@@ -90,7 +90,9 @@ def test_superposition(model, rng):
 
 def test_ik_fk_identity(model, rng):
     poses = random_poses(rng, 100)
-    np.testing.assert_allclose(model.forward(model.inverse(poses, check_limits=False), check_limits=False), poses, atol=1e-10)
+    np.testing.assert_allclose(
+        model.forward(model.inverse(poses, check_limits=False), check_limits=False), poses, atol=1e-10
+    )
 
 
 def test_mirror_symmetry(model, rng):
@@ -109,17 +111,25 @@ def test_tends_to_the_rigid_linearisation_as_flexures_lose_bending_stiffness(pla
     rigid = ek.RigidModel(platform)
     # rigid linearisation at home, by central differences of the exact rigid inverse
     h = 1e-5
-    J_rigid = np.column_stack([
-        (rigid.inverse(np.eye(6)[k] * h) - rigid.inverse(-np.eye(6)[k] * h)) / (2 * h) for k in range(6)
-    ])
+    J_rigid = np.column_stack(
+        [(rigid.inverse(np.eye(6)[k] * h) - rigid.inverse(-np.eye(6)[k] * h)) / (2 * h) for k in range(6)]
+    )
     J_rigid[:, 3:] *= 180.0 / np.pi  # per rad, like LinearModel.jacobian
     errors = []
     diameters = [1.0, 0.3, 0.1, 0.03]
     for d in diameters:
         legs = tuple(
-            leg.__class__(**{**leg.__dict__,
-                             "lower_flexure": leg.lower_flexure.__class__(leg.lower_flexure.length, d, leg.lower_flexure.material),
-                             "upper_flexure": leg.upper_flexure.__class__(leg.upper_flexure.length, d, leg.upper_flexure.material)})
+            leg.__class__(
+                **{
+                    **leg.__dict__,
+                    "lower_flexure": leg.lower_flexure.__class__(
+                        leg.lower_flexure.length, d, leg.lower_flexure.material
+                    ),
+                    "upper_flexure": leg.upper_flexure.__class__(
+                        leg.upper_flexure.length, d, leg.upper_flexure.material
+                    ),
+                }
+            )
             for leg in platform.legs
         )
         thin = ek.LinearModel(platform.replace(legs=legs), actuator_compliance=math.inf)

@@ -17,8 +17,23 @@ def run(argv, capsys):
 
 def test_trajectory_circle_csv(tmp_path, capsys, platform):
     out = tmp_path / "track.csv"
-    code, stdout, err = run(["trajectory", "circle", "--radius", "6", "--plane", "xy", "--rate", "1000",
-                             "--model", "linear", "-o", str(out)], capsys)
+    code, stdout, err = run(
+        [
+            "trajectory",
+            "circle",
+            "--radius",
+            "6",
+            "--plane",
+            "xy",
+            "--rate",
+            "1000",
+            "--model",
+            "linear",
+            "-o",
+            str(out),
+        ],
+        capsys,
+    )
     assert code == 0 and err == ""
     assert out.read_text().splitlines()[0] == "t,x,y,z,rx,ry,rz,s1,s2,s3,s4,s5,s6"
     tab = ek.read_trajectory_csv(out)
@@ -28,14 +43,39 @@ def test_trajectory_circle_csv(tmp_path, capsys, platform):
     assert "samples" in stdout
 
 
-@pytest.mark.parametrize("argv", [
-    ["line", "--to", "2", "1", "0", "0.5", "0", "0"],
-    ["spiral", "--pitch", "0.5", "--turns", "2", "--speed", "path"],
-    ["raster", "--width", "2", "--height", "1", "--spacing", "0.5", "--plane", "xz"],
-    ["waypoints", "--pose", "0", "0", "0", "0", "0", "0", "--pose", "1", "0", "0", "0", "0", "0",
-     "--pose", "1", "1", "0", "0", "0", "0"],
-    ["circle", "--radius", "1", "--plane", "rxry", "--pivot", "0", "0", "20", "--zero-at-home"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["line", "--to", "2", "1", "0", "0.5", "0", "0"],
+        ["spiral", "--pitch", "0.5", "--turns", "2", "--speed", "path"],
+        ["raster", "--width", "2", "--height", "1", "--spacing", "0.5", "--plane", "xz"],
+        [
+            "waypoints",
+            "--pose",
+            "0",
+            "0",
+            "0",
+            "0",
+            "0",
+            "0",
+            "--pose",
+            "1",
+            "0",
+            "0",
+            "0",
+            "0",
+            "0",
+            "--pose",
+            "1",
+            "1",
+            "0",
+            "0",
+            "0",
+            "0",
+        ],
+        ["circle", "--radius", "1", "--plane", "rxry", "--pivot", "0", "0", "20", "--zero-at-home"],
+    ],
+)
 def test_trajectory_shapes(tmp_path, capsys, argv):
     out, png = tmp_path / "t.csv", tmp_path / "t.png"
     code, _, err = run(["trajectory", *argv, "--model", "rigid", "-o", str(out), "--plot", str(png)], capsys)
@@ -45,8 +85,9 @@ def test_trajectory_shapes(tmp_path, capsys, argv):
 
 def test_trajectory_refused_exit_3_and_nothing_written(tmp_path, capsys):
     out = tmp_path / "bad.csv"
-    code, _, err = run(["trajectory", "line", "--to", "14", "0", "0", "0", "0", "0", "--model", "linear",
-                        "-o", str(out)], capsys)
+    code, _, err = run(
+        ["trajectory", "line", "--to", "14", "0", "0", "0", "0", "0", "--model", "linear", "-o", str(out)], capsys
+    )
     assert code == 3 and "first violating sample #" in err and "stroke" in err
     assert not out.exists()
 
@@ -54,17 +95,23 @@ def test_trajectory_refused_exit_3_and_nothing_written(tmp_path, capsys):
 def test_check_exit_codes(capsys):
     code, out, err = run(["check", "--pose", "6", "0", "0", "0", "0", "0", "--model", "linear"], capsys)
     assert code == 0 and err == "" and "stroke margin [mm]" in out and "stress margin [MPa]" in out
-    code, out, err = run(["check", "--pose", "6", "0", "0", "0", "0", "0", "--pose", "13", "0", "0", "0", "0", "0",
-                          "--model", "linear"], capsys)
+    code, out, err = run(
+        ["check", "--pose", "6", "0", "0", "0", "0", "0", "--pose", "13", "0", "0", "0", "0", "0", "--model", "linear"],
+        capsys,
+    )
     assert code == 3 and "sample #1: stroke: slider" in err and "margin" in err and "VIOLATED" in out
-    code, _, err = run(["check", "--pose", "0", "0", "0", "0", "0", "0", "--model", "linear", "--safety-factor", "0"], capsys)
+    code, _, err = run(
+        ["check", "--pose", "0", "0", "0", "0", "0", "0", "--model", "linear", "--safety-factor", "0"], capsys
+    )
     assert code == 2 and "safety_factor" in err
 
 
 def test_check_json_and_timed_csv(tmp_path, capsys):
     src = tmp_path / "p.csv"
     src.write_text("t,x,y,z,rx,ry,rz\n0,0,0,0,0,0,0\n0.001,0.01,0,0,0,0,0\n")
-    code, out, err = run(["check", "--poses", str(src), "--actuator-velocity", "5", "--model", "linear", "--json"], capsys)
+    code, out, err = run(
+        ["check", "--poses", str(src), "--actuator-velocity", "5", "--model", "linear", "--json"], capsys
+    )
     data = json.loads(out)
     assert code == 3 and not data["passed"] and data["violations"][0]["constraint"] == "actuator_velocity"
     code, _, err = run(["check", "--poses", str(src), "--actuator-velocity", "50", "--model", "linear"], capsys)
@@ -73,8 +120,29 @@ def test_check_json_and_timed_csv(tmp_path, capsys):
 
 def test_workspace_commands(tmp_path, capsys):
     png, csv = tmp_path / "ws.png", tmp_path / "ws.csv"
-    code, out, _ = run(["workspace", "slice", "--grid", "x", "-15", "15", "31", "--grid", "y", "-15", "15", "31",
-                        "--model", "linear", "--plot", str(png), "-o", str(csv)], capsys)
+    code, out, _ = run(
+        [
+            "workspace",
+            "slice",
+            "--grid",
+            "x",
+            "-15",
+            "15",
+            "31",
+            "--grid",
+            "y",
+            "-15",
+            "15",
+            "31",
+            "--model",
+            "linear",
+            "--plot",
+            str(png),
+            "-o",
+            str(csv),
+        ],
+        capsys,
+    )
     assert code == 0 and "reachable" in out and png.exists()
     assert csv.read_text().splitlines()[0] == "x,y,z,rx,ry,rz,stroke_margin,stress_margin,reachable,limiting"
     code, out, _ = run(["workspace", "travel", "--axis", "x", "--axis=-y", "--model", "linear", "--json"], capsys)

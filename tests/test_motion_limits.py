@@ -78,8 +78,9 @@ def test_stress_just_inside_and_outside(strong, allowable, strength):
     sigma = ek.check(strong, d, model=model).stress.max()
     sf = 2.0
     scale = strength / sf / sigma
-    res = ek.check(strong, [d * scale * (1 - EPS), d * scale * (1 + EPS)], model=model,
-                   allowable=allowable, safety_factor=sf)
+    res = ek.check(
+        strong, [d * scale * (1 - EPS), d * scale * (1 + EPS)], model=model, allowable=allowable, safety_factor=sf
+    )
     assert "stress" in res.checked and not res.violated["stroke"].any()
     assert res.ok.tolist() == [True, False]
     v = res.first_violation

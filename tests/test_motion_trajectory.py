@@ -70,7 +70,9 @@ def test_line_in_six_dof_respects_each_axis():
 @pytest.mark.parametrize("speed", ["angular", "path"])
 def test_spiral_constant_pitch_and_speed(speed):
     pitch, r0 = 0.5, 0.25
-    tp = time_parametrize(ek.spiral(pitch, 3, start_radius=r0, speed=speed), MotionLimits(velocity=2.0, acceleration=20.0))
+    tp = time_parametrize(
+        ek.spiral(pitch, 3, start_radius=r0, speed=speed), MotionLimits(velocity=2.0, acceleration=20.0)
+    )
     x, y = tp.poses[:, 0], tp.poses[:, 1]
     phi = np.unwrap(np.arctan2(y, x))
     assert np.abs(np.hypot(x, y) - (r0 + pitch * phi / (2 * np.pi))).max() < 1e-9  # Archimedean, mm

@@ -1,6 +1,5 @@
 """Workspace: mirror symmetry of slices, agreement with the checks, maximum travel by bisection."""
 
-
 import numpy as np
 import pytest
 
@@ -23,8 +22,15 @@ def stroke_only(platform):
 @pytest.mark.parametrize("model", ["linear", "rigid"])
 def test_xy_slice_is_mirror_symmetric(strong, model):
     """Mirror about the xz-plane (legs 1↔6, 2↔5, 3↔4): y → −y at a mirror-symmetric orientation (ry only)."""
-    ws = ek.workspace(strong, axes=("x", "y"), ranges=((-14, 14), (-14, 14)), shape=(41, 41),
-                      at=[0, 0, 1.0, 0, 2.0, 0], model=model, safety_factor=1.5)
+    ws = ek.workspace(
+        strong,
+        axes=("x", "y"),
+        ranges=((-14, 14), (-14, 14)),
+        shape=(41, 41),
+        at=[0, 0, 1.0, 0, 2.0, 0],
+        model=model,
+        safety_factor=1.5,
+    )
     assert 0.1 < ws.fraction < 0.9
     np.testing.assert_array_equal(ws.feasible, ws.feasible[:, ::-1])
     np.testing.assert_array_equal(ws.limiting, ws.limiting[:, ::-1])
@@ -52,8 +58,13 @@ def test_slice_agrees_with_check(platform):
 def test_max_travel_bisects_onto_the_limit(stroke_only):
     platform = stroke_only
     tol = 1e-7
-    tr = ek.max_travel(platform, np.zeros(6), [[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, -1, 0, 0, 0, 0],
-                                               [0, 0, 0, 1, 0, 0]], model="linear", tolerance=tol)
+    tr = ek.max_travel(
+        platform,
+        np.zeros(6),
+        [[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, -1, 0, 0, 0, 0], [0, 0, 0, 1, 0, 0]],
+        model="linear",
+        tolerance=tol,
+    )
     assert tr.bounded.all() and list(tr.limiting) == ["stroke"] * 4
     assert tr.distance[1] == pytest.approx(tr.distance[2], abs=2 * tol)  # mirror symmetry
     inside = ek.check(platform, tr.end, model="linear")

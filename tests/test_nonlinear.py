@@ -114,8 +114,9 @@ def test_fast_paths_agree_with_the_cold_plain_solve(platform, mode):
         solve, fast = cold.solve_inverse, model.inverse
         tracker_call = model.tracker().inverse
     # reference: each pose alone, from home, the plain path (with stresses, continuation)
-    ref = np.array([getattr(solve(q, check_limits=False), "poses" if mode == "forward" else "actuators")
-                    for q in targets])
+    ref = np.array(
+        [getattr(solve(q, check_limits=False), "poses" if mode == "forward" else "actuators") for q in targets]
+    )
     batch = fast(path, check_limits=False)  # a trajectory batch: warm + predictor + chord
     one_by_one = np.array([tracker_call(q, check_limits=False) for q in path])  # servo loop
     shuffled = fast(targets[::-1], check_limits=False)[::-1]  # independent poses, warm from the nearer
@@ -145,6 +146,7 @@ def test_scattered_batch_is_solved_in_a_local_order_with_the_same_answer(platfor
 
 def test_locality_order():
     from elastokin.models.nonlinear import locality_order
+
     rng = np.random.default_rng(3)
     scattered = random_poses(rng, 500)
     order = locality_order(scattered)
@@ -157,8 +159,9 @@ def test_locality_order():
 
 
 def test_fast_inverse_equals_solve_inverse(eq, poses):
-    np.testing.assert_allclose(eq.inverse(poses, check_limits=False),
-                               eq.solve_inverse(poses, check_limits=False).actuators, atol=FAST_TOL)
+    np.testing.assert_allclose(
+        eq.inverse(poses, check_limits=False), eq.solve_inverse(poses, check_limits=False).actuators, atol=FAST_TOL
+    )
 
 
 def test_trajectory_needs_few_iterations(platform):
@@ -198,8 +201,9 @@ def test_ik_fk_identity(eq, poses):
     back = eq.solve_forward(res.actuators, check_limits=False)
     assert back.ok.all()
     np.testing.assert_allclose(back.poses[:, :3], poses[:, :3], atol=1e-9)  # mm
-    np.testing.assert_allclose(back.poses[:, 3:] * np.pi / 180 * 25.0, poses[:, 3:] * np.pi / 180 * 25.0,
-                               atol=1e-9)  # rotations as mm at the 25 mm joint radius
+    np.testing.assert_allclose(
+        back.poses[:, 3:] * np.pi / 180 * 25.0, poses[:, 3:] * np.pi / 180 * 25.0, atol=1e-9
+    )  # rotations as mm at the 25 mm joint radius
     np.testing.assert_allclose(np.abs(back.extras["platform_wrench"]).max(), 0.0, atol=1e-6)  # N, N·mm
 
 
@@ -272,8 +276,9 @@ def test_rigid_limit(platform):
         s_rigid = ek.RigidModel(p).inverse(pose)
         errors.append(np.abs(s_nl - s_rigid).max())
     errors = np.array(errors)
-    full = np.abs(ek.NonlinearModel(platform, ik_mode="free-sliders").inverse(pose)
-                  - ek.RigidModel(platform).inverse(pose)).max()
+    full = np.abs(
+        ek.NonlinearModel(platform, ik_mode="free-sliders").inverse(pose) - ek.RigidModel(platform).inverse(pose)
+    ).max()
     assert errors[-1] < 0.1 * full  # 3.3 µm vs 63 µm on the real platform
     rate = np.polyfit(np.log([0.2, 0.1, 0.05]), np.log(errors), 1)[0]
     assert 0.9 < rate < 1.1  # first order in the flexure length: the effective pivot is inside the flexure
@@ -329,8 +334,10 @@ def test_discretisation_converges_at_the_design_order(platform, integrator, orde
     pose = np.array([[0.0, 0.0, 6.0, 0.0, 0.0, 0.0], [4.0, -4.0, 3.0, 2.0, -2.0, 3.0]])
     ref = ek.NonlinearModel(platform, steps=(32, 4, 32)).inverse(pose)
     ks = np.array([2, 3, 4, 6])
-    err = [np.abs(ek.NonlinearModel(platform, steps=(k, 1, k), integrator=integrator).inverse(pose) - ref).max()
-           for k in ks]
+    err = [
+        np.abs(ek.NonlinearModel(platform, steps=(k, 1, k), integrator=integrator).inverse(pose) - ref).max()
+        for k in ks
+    ]
     slope = -np.polyfit(np.log(ks), np.log(err), 1)[0]
     assert order - 0.6 < slope < order + 1.0
     if integrator == "rk6":
@@ -339,10 +346,10 @@ def test_discretisation_converges_at_the_design_order(platform, integrator, orde
 
 # -- loads --------------------------------------------------------------------------------------
 def test_zero_load_is_unloaded(platform, eq, poses):
-    loaded = ek.NonlinearModel(platform, payload_mass=0.0, payload_com=(5.0, 1.0, 20.0),
-                               wrench=np.zeros(6))
-    np.testing.assert_array_equal(loaded.inverse(poses[:3], check_limits=False),
-                                  eq.inverse(poses[:3], check_limits=False))
+    loaded = ek.NonlinearModel(platform, payload_mass=0.0, payload_com=(5.0, 1.0, 20.0), wrench=np.zeros(6))
+    np.testing.assert_array_equal(
+        loaded.inverse(poses[:3], check_limits=False), eq.inverse(poses[:3], check_limits=False)
+    )
 
 
 def test_payload_on_a_pure_z_pose(platform, eq):
@@ -492,8 +499,11 @@ def test_threads_give_the_single_thread_bits(platform, monkeypatch, mode):
     np.testing.assert_array_equal(runs[0], runs[1])
     exact = ek.NonlinearModel(platform, ik_mode=model.ik_mode, warm_start=False, tangent_steps=DEFAULT_STEPS)
     pick = rng.choice(len(x), 8, replace=False)
-    ref = (exact.solve_forward(x[pick], check_limits=False).poses if mode == "forward"
-           else exact.solve_inverse(x[pick], check_limits=False).actuators)
+    ref = (
+        exact.solve_forward(x[pick], check_limits=False).poses
+        if mode == "forward"
+        else exact.solve_inverse(x[pick], check_limits=False).actuators
+    )
     np.testing.assert_allclose(runs[0][pick], ref, atol=FAST_TOL)
 
 

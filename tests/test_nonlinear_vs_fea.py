@@ -70,7 +70,9 @@ def models(platform):
 def _report(title, poses, errors):
     print(f"\n{title}")
     for pose, row in zip(poses, errors):
-        print("  pose " + " ".join(f"{v:6.2f}" for v in pose) + " | " + " ".join(f"{k} {v:9.4f}" for k, v in row.items()))
+        print(
+            "  pose " + " ".join(f"{v:6.2f}" for v in pose) + " | " + " ".join(f"{k} {v:9.4f}" for k, v in row.items())
+        )
 
 
 #: Batches of 30 poses: two solver processes side by side, and time for a loaded machine.
@@ -84,8 +86,11 @@ def _check_inverse(platform, models, poses, solver, tol, mesh=None):
     for name in ("free", "linear", "rigid"):
         s = models[name].inverse(poses, check_limits=False)
         rows.append(np.abs(s - ref).max(axis=1) * UM)
-    _report(f"free-sliders IK vs {solver} NLGEOM, max |Δs| µm (nonlinear, linear, rigid)", poses,
-            [dict(zip(("nonlinear", "linear", "rigid"), r)) for r in zip(*rows)])
+    _report(
+        f"free-sliders IK vs {solver} NLGEOM, max |Δs| µm (nonlinear, linear, rigid)",
+        poses,
+        [dict(zip(("nonlinear", "linear", "rigid"), r)) for r in zip(*rows)],
+    )
     assert rows[0].max() <= tol * UM, f"max |Δs| = {rows[0].max():.3g} µm vs {solver}"
 
 
@@ -97,9 +102,14 @@ def _check_forward(platform, models, poses, solver, tol_pos, tol_rot, mesh=None)
     drot = np.abs(got[:, 3:] - poses[:, 3:]).max(axis=1) * math.pi / 180
     s_lin = models["linear"].inverse(poses, check_limits=False)
     got_lin = fea.forward(platform, s_lin, solver=solver, nlgeom=True, mesh=mesh, **BATCH).poses
-    _report(f"equilibrium IK → {solver} forward: pose error (µm, µrad), linear inputs beside", poses,
-            [{"pos": a * UM, "rot": b * 1e6, "lin pos": c * UM} for a, b, c in
-             zip(dpos, drot, np.abs(got_lin[:, :3] - poses[:, :3]).max(axis=1))])
+    _report(
+        f"equilibrium IK → {solver} forward: pose error (µm, µrad), linear inputs beside",
+        poses,
+        [
+            {"pos": a * UM, "rot": b * 1e6, "lin pos": c * UM}
+            for a, b, c in zip(dpos, drot, np.abs(got_lin[:, :3] - poses[:, :3]).max(axis=1))
+        ],
+    )
     assert dpos.max() <= tol_pos, f"position error {dpos.max() * UM:.3g} µm"
     assert drot.max() <= tol_rot, f"rotation error {drot.max() * 1e6:.3g} µrad"
 
@@ -129,8 +139,9 @@ def test_loaded_equilibrium_ik_through_opensees_forward(platform):
     poses = np.array([np.zeros(6), REPRESENTATIVE[0]])
     loaded = ek.NonlinearModel(platform, wrench=DEAD_WRENCH)
     s = loaded.inverse(poses, check_limits=False)
-    got = fea.forward(platform, s, solver="opensees", nlgeom=True, mesh=REFERENCE_MESH, wrench=DEAD_WRENCH,
-                      **BATCH).poses
+    got = fea.forward(
+        platform, s, solver="opensees", nlgeom=True, mesh=REFERENCE_MESH, wrench=DEAD_WRENCH, **BATCH
+    ).poses
     np.testing.assert_allclose(got[:, :3], poses[:, :3], atol=OPENSEES_POSE)
     np.testing.assert_allclose(got[:, 3:] * math.pi / 180, poses[:, 3:] * math.pi / 180, atol=OPENSEES_ROT)
     unloaded = ek.NonlinearModel(platform).inverse(poses, check_limits=False)

@@ -36,7 +36,9 @@ def test_builtin_matches_table_one(platform):
     np.testing.assert_allclose(angles, [15, 105, 135, 225, 255, 345], atol=1e-6)
     np.testing.assert_allclose(np.hypot(*platform.base_joints[:, :2].T), 90.75, atol=0.01)
     np.testing.assert_allclose(platform.base_joints[:, 2], 0.0)
-    np.testing.assert_allclose(np.linalg.norm(platform.upper_joints_home - platform.base_joints, axis=1), 100.0, atol=1e-6)
+    np.testing.assert_allclose(
+        np.linalg.norm(platform.upper_joints_home - platform.base_joints, axis=1), 100.0, atol=1e-6
+    )
 
 
 def test_round_trip_through_toml(platform, tmp_path):
@@ -69,13 +71,31 @@ def test_strengths_are_optional(platform):
 BAD = {
     "missing key": (lambda t: t.replace('name = "hou-6pss"', ""), "missing key 'name'"),
     "unknown key": (lambda t: t.replace("[home]", "colour = 3\n[home]"), "unknown key 'colour'"),
-    "unknown leg key": (lambda t: t.replace("[[legs]]\n", "[[legs]]\nstiffnes = 1\n", 1), "unknown key 'stiffnes' in [[legs]] entry 1"),
+    "unknown leg key": (
+        lambda t: t.replace("[[legs]]\n", "[[legs]]\nstiffnes = 1\n", 1),
+        "unknown key 'stiffnes' in [[legs]] entry 1",
+    ),
     "five legs": (lambda t: t[: t.rindex("[[legs]]")], "exactly 6 [[legs]] entries, found 5"),
-    "zero direction": (lambda t: t.replace("direction = [1.0, 0.0, 0.0]", "direction = [0.0, 0.0, 0.0]", 1), "direction has zero length"),
-    "inconsistent home": (lambda t: re.sub(r"position = \[[^\]]*\]", "position = [0.0, 0.0, 83.0]", t), "not straight at home"),
-    "negative modulus": (lambda t: t.replace("youngs_modulus = 130000.0", "youngs_modulus = -1.0"), "youngs_modulus (MPa) must be positive"),
-    "bad poisson": (lambda t: t.replace("poisson_ratio = 0.3\n", "poisson_ratio = 0.7\n"), "poisson_ratio = 0.7 is not physical"),
-    "undefined material": (lambda t: t.replace('material = "duralumin"', 'material = "steel"', 1), "material 'steel' is not defined"),
+    "zero direction": (
+        lambda t: t.replace("direction = [1.0, 0.0, 0.0]", "direction = [0.0, 0.0, 0.0]", 1),
+        "direction has zero length",
+    ),
+    "inconsistent home": (
+        lambda t: re.sub(r"position = \[[^\]]*\]", "position = [0.0, 0.0, 83.0]", t),
+        "not straight at home",
+    ),
+    "negative modulus": (
+        lambda t: t.replace("youngs_modulus = 130000.0", "youngs_modulus = -1.0"),
+        "youngs_modulus (MPa) must be positive",
+    ),
+    "bad poisson": (
+        lambda t: t.replace("poisson_ratio = 0.3\n", "poisson_ratio = 0.7\n"),
+        "poisson_ratio = 0.7 is not physical",
+    ),
+    "undefined material": (
+        lambda t: t.replace('material = "duralumin"', 'material = "steel"', 1),
+        "material 'steel' is not defined",
+    ),
     "bad stroke": (lambda t: t.replace("stroke = [-12.0, 12.0]", "stroke = [1.0, 12.0]", 1), "min <= 0 <= max"),
     "not toml": (lambda t: t + "\n[[legs\n", "not valid TOML"),
 }
@@ -87,7 +107,9 @@ def test_bad_config_is_rejected_with_a_clear_message(case, tmp_path):
     text = edit(GOOD)
     assert text != GOOD
     path = _write(tmp_path, text)
-    with pytest.raises(ek.ConfigError, match=message.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[").replace("]", r"\]")) as info:
+    with pytest.raises(
+        ek.ConfigError, match=message.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[").replace("]", r"\]")
+    ) as info:
         ek.load_platform(path)
     assert str(path) in str(info.value)  # the message names the file
 

@@ -26,8 +26,14 @@ SKIPPED = {
 FEA_COMMANDS = ("fea",)
 #: Long commands (≈ 20 s each on this machine), run with ``pytest -m slow``: a 200 × 200 workspace
 #: grid (40 000 nonlinear IKs) and a 10-turn spiral at path speed (12 600 samples).
-SLOW = {("workspace", "slice"), ("trajectory", "spiral"), ("calibrate", "plan"), ("calibrate", "--measurements"),
-        ("sweep", "tolerance"), ("sweep", "design")}
+SLOW = {
+    ("workspace", "slice"),
+    ("trajectory", "spiral"),
+    ("calibrate", "plan"),
+    ("calibrate", "--measurements"),
+    ("sweep", "tolerance"),
+    ("sweep", "design"),
+}
 #: Files a line reads that an earlier line (in its own folder) would have written: made here first.
 INPUTS = {
     "track.csv": ["trajectory", "circle", "--radius", "1", "--rate", "20", "-o", "track.csv"],
@@ -81,7 +87,7 @@ def test_cli_example(args, code, tmp_path, monkeypatch, capsys):
     for name, make in INPUTS.items():
         if name in args and args[args.index(name) - 1] not in ("-o", "--output"):
             assert main(make) == 0
-    if any(a.startswith("tests/data/") for a in args):   # the repository's data, as from its root
+    if any(a.startswith("tests/data/") for a in args):  # the repository's data, as from its root
         (tmp_path / "tests").symlink_to(DATA.parent)
     assert main(args) == code, capsys.readouterr().err
     for flag in ("-o", "--output", "--plot"):

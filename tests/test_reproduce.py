@@ -56,8 +56,9 @@ def test_circle_errors_recomputed(results, platform):
     # the nonlinear model's own IK through its own FK is reported only as a solver tolerance
     assert set(c["max_error_um"]) == {"linear"} and c["calculix_nlgeom"] is None
     own = plant.forward(plant.inverse(poses, check_limits=False), check_limits=False)
-    assert max(c["ik_fk_residual_um"].values()) == pytest.approx(1e3 * np.abs(own[:, :2] - poses[:, :2]).max(),
-                                                                  abs=1e-6)
+    assert max(c["ik_fk_residual_um"].values()) == pytest.approx(
+        1e3 * np.abs(own[:, :2] - poses[:, :2]).max(), abs=1e-6
+    )
     assert c["evidence"]["ik_fk_residual_um"] == "self-consistency"
 
 
@@ -74,7 +75,9 @@ def test_experiment_readings_and_hypotheses(results, platform):
     # platform, the paper measured +19.8 µm
     assert moves[1]["error_um"]["linear"] == pytest.approx(1e3 * (x6 - 6.0), abs=1e-6)
     assert abs(moves[1]["error_um"]["linear"]) > 10 * abs(moves[1]["paper_error_um"])
-    rms = {n: np.sqrt(np.mean([(m["error_um"][n] - m["paper_error_um"]) ** 2 for m in moves])) for n in exp["hypotheses"]}
+    rms = {
+        n: np.sqrt(np.mean([(m["error_um"][n] - m["paper_error_um"]) ** 2 for m in moves])) for n in exp["hypotheses"]
+    }
     assert exp["rms_misfit_um"] == pytest.approx(rms, rel=1e-12)
     assert exp["closest"] == min(rms, key=rms.get)
 
@@ -89,8 +92,15 @@ def test_stiffness_and_stresses(results, platform):
 
 def test_html_is_complete_and_self_contained(report_dir):
     text = (report_dir / "report.html").read_text()
-    for heading in ("1. Table II", "2. Forward check", "3. Circular track", "4. Experiment",
-                    "5. Flexure stresses and stiffness", "6. The platform", "7. Calibration"):
+    for heading in (
+        "1. Table II",
+        "2. Forward check",
+        "3. Circular track",
+        "4. Experiment",
+        "5. Flexure stresses and stiffness",
+        "6. The platform",
+        "7. Calibration",
+    ):
         assert heading in text
     images = re.findall(r'<img alt="([^"]+)" src="data:image/png;base64,', text)
     assert len(images) == 8 and "calibration" in images
@@ -113,7 +123,7 @@ def test_every_caption_states_its_evidence(report_dir):
     text = (report_dir / "report.html").read_text()
     captions = re.findall(r"<figcaption>(.*?)</figcaption>", text, flags=re.S)
     kinds = ("[independent]", "[model-vs-model]", "[self-consistency]", "[model result]")
-    drawing = "The platform (base frame, mm)"    # a picture of the design, not a result
+    drawing = "The platform (base frame, mm)"  # a picture of the design, not a result
     missing = [c[:60] for c in captions if not c.startswith(drawing) and not any(k in c for k in kinds)]
     assert not missing, missing
 

@@ -85,7 +85,7 @@ def test_cached_columns_are_the_cached_numbers(cached_run, platform):
 def test_no_cache_forces_a_rerun(cached_run, monkeypatch, capsys, tmp_path):
     import shutil
 
-    out = tmp_path / "rerun"       # a copy: the cached run's own results stay for the tests below
+    out = tmp_path / "rerun"  # a copy: the cached run's own results stay for the tests below
     shutil.copytree(cached_run[1], out)
     monkeypatch.setenv("PATH", str(out))
     code = main(["reproduce", "--out", str(out), "--no-cache", "--quick", "--no-calibration", "--no-views"])
@@ -98,8 +98,15 @@ def test_no_cache_forces_a_rerun(cached_run, monkeypatch, capsys, tmp_path):
 
 
 def test_key_covers_every_input(platform):
-    base = dict(analysis="forward", values=np.ones((2, 6)), nlgeom=True, platform=platform, mesh=MeshSpec(),
-                solver="calculix", settings={"workers": 2})
+    base = dict(
+        analysis="forward",
+        values=np.ones((2, 6)),
+        nlgeom=True,
+        platform=platform,
+        mesh=MeshSpec(),
+        solver="calculix",
+        settings={"workers": 2},
+    )
     key = FEACache.key(**base)
     assert FEACache.key(**base) == key
     variants = [
@@ -120,8 +127,15 @@ def test_key_covers_every_input(platform):
 def test_key_covers_version_and_fea_source(platform, monkeypatch):
     import elastokin.fea.cache as cache_module
 
-    base = dict(analysis="forward", values=np.ones((1, 6)), nlgeom=True, platform=platform, mesh=MeshSpec(),
-                solver="calculix", settings={})
+    base = dict(
+        analysis="forward",
+        values=np.ones((1, 6)),
+        nlgeom=True,
+        platform=platform,
+        mesh=MeshSpec(),
+        solver="calculix",
+        settings={},
+    )
     key = FEACache.key(**base)
     monkeypatch.setattr("elastokin._version.__version__", "0.0.0-other")
     assert FEACache.key(**base) != key
@@ -154,8 +168,10 @@ def test_closing_summary_quotes_the_independent_figures(cached_run):
     assert all(line.endswith("]") or line.startswith("FEA columns") for line in lines)
     circle = [line for line in lines if line.startswith("circle r = 6 mm, nonlinear inputs, CalculiX NLGEOM")]
     m = results["circle"]["calculix_nlgeom"]["nonlinear"]["max_error_um"]
-    assert circle == [f"circle r = 6 mm, nonlinear inputs, CalculiX NLGEOM at 12 points: max track error "
-                      f"x {m['x']:.3g} µm, y {m['y']:.3g} µm [independent]"]
+    assert circle == [
+        f"circle r = 6 mm, nonlinear inputs, CalculiX NLGEOM at 12 points: max track error "
+        f"x {m['x']:.3g} µm, y {m['y']:.3g} µm [independent]"
+    ]
     own = [line for line in lines if "own FK" in line]
     assert len(own) == 1 and own[0].endswith("(solver tolerance) [self-consistency]")
     assert lines.index(circle[0]) < lines.index(own[0])

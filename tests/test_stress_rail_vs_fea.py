@@ -61,8 +61,9 @@ def model_clamp_stresses(platform, model, pose, s) -> np.ndarray:
         sol = model.solve_chain(i, s[i], joint, R)
         n, m0 = sol.base_wrench[:3], sol.base_wrench[3:]
         r0 = platform.base_joints[i] + s[i] * platform.directions[i]
-        for k, (r, axis, seg) in enumerate(((r0, platform.leg_axes[i], leg.lower_flexure),
-                                            (joint, R @ platform.leg_axes[i], leg.upper_flexure))):
+        for k, (r, axis, seg) in enumerate(
+            ((r0, platform.leg_axes[i], leg.lower_flexure), (joint, R @ platform.leg_axes[i], leg.upper_flexure))
+        ):
             m = m0 + np.cross(n, r - r0)
             N, T = n @ axis, m @ axis
             Mb = np.linalg.norm(m - T * axis)
@@ -198,7 +199,9 @@ def test_stress_mesh_convergence(platform, inputs, solver):
         rail.append(res.rail_force[0])
     peak = vm[-1].max()
     steps = [np.abs(vm[k + 1] - vm[k]).max() / peak for k in range(2)]
-    print(f"\n{solver}: stress change 16→32 {100 * steps[0]:.3f} %, 32→64 {100 * steps[1]:.3f} % of "
-          f"{peak:.1f} MPa; rail force change 32→64 {np.abs(rail[2] - rail[1]).max():.2e} N")
+    print(
+        f"\n{solver}: stress change 16→32 {100 * steps[0]:.3f} %, 32→64 {100 * steps[1]:.3f} % of "
+        f"{peak:.1f} MPa; rail force change 32→64 {np.abs(rail[2] - rail[1]).max():.2e} N"
+    )
     assert steps[1] <= STRESS_RTOL[solver] / 3  # the default mesh's share of the tolerance
     assert np.abs(rail[2] - rail[1]).max() <= RAIL_ATOL[solver] / 3

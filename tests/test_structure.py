@@ -75,7 +75,7 @@ def test_no_import_cycle():
             if m.startswith(t + "."):
                 continue  # a module importing its parent package (e.g. ``from . import x``) is resolved above
             if state.get(t) == "open":
-                cycles.append(stack[stack.index(t):] + [t])
+                cycles.append(stack[stack.index(t) :] + [t])
             elif t not in state:
                 visit(t)
         stack.pop()
@@ -130,8 +130,11 @@ print(json.dumps(failed))
 
 
 def test_modules_stay_readable():
-    long = {name: n for name, path in MODULES.items()
-            if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
+    long = {
+        name: n
+        for name, path in MODULES.items()
+        if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_LINES
+    }
     assert not long, f"modules over {MAX_LINES} lines: {long}"
 
 
@@ -139,8 +142,20 @@ def test_top_level_api_is_small_and_documented():
     public = set(ek.__all__)
     assert "fea" in dir(ek) and "fea" in public and ek.fea.FEAModel
     # platform loading, the models, check/plan, errors
-    for name in ("load_platform", "Platform", "LinearModel", "NonlinearModel", "RigidModel", "MODELS", "Status",
-                 "check", "plan", "circle", "ElastokinError", "ConfigError"):
+    for name in (
+        "load_platform",
+        "Platform",
+        "LinearModel",
+        "NonlinearModel",
+        "RigidModel",
+        "MODELS",
+        "Status",
+        "check",
+        "plan",
+        "circle",
+        "ElastokinError",
+        "ConfigError",
+    ):
         assert name in public and hasattr(ek, name)
     assert len(public) <= 45, f"{len(public)} top-level names"
     for name in public - {"__version__", "DEFAULT_PLATFORM", "MODELS"}:

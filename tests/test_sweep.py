@@ -24,10 +24,12 @@ def test_as_built_platform_keeps_its_random_stream(platform):
     rng = np.random.default_rng(5)
     built = as_built_platform(platform, joint=0.02, rail=5e-4, diameter=0.004, seed=5)
     for leg_b, leg in zip(built.legs, platform.legs):
-        np.testing.assert_allclose(np.subtract(leg_b.base_joint, leg.base_joint), rng.uniform(-0.02, 0.02, 3),
-                                   atol=1e-12)  # round-off of the subtraction
-        np.testing.assert_allclose(np.subtract(leg_b.platform_joint, leg.platform_joint),
-                                   rng.uniform(-0.02, 0.02, 3), atol=1e-12)
+        np.testing.assert_allclose(
+            np.subtract(leg_b.base_joint, leg.base_joint), rng.uniform(-0.02, 0.02, 3), atol=1e-12
+        )  # round-off of the subtraction
+        np.testing.assert_allclose(
+            np.subtract(leg_b.platform_joint, leg.platform_joint), rng.uniform(-0.02, 0.02, 3), atol=1e-12
+        )
         rng.uniform(size=4)  # the two rail tilts and the two diameter errors
 
 
@@ -46,8 +48,12 @@ def test_variants_depend_only_on_seed_and_index(platform):
     again = variant_seeds(11, 9)[:5]
     for a, b in zip(seeds, again):
         np.testing.assert_array_equal(draw(platform, Tolerances(), a)[2], draw(platform, Tolerances(), b)[2])
-    dev = np.array([draw(platform, Tolerances(joint=0.01, rail=0.0, length=0.0, diameter=0.0), s)[2] for s in
-                    variant_seeds(2, 150)])
+    dev = np.array(
+        [
+            draw(platform, Tolerances(joint=0.01, rail=0.0, length=0.0, diameter=0.0), s)[2]
+            for s in variant_seeds(2, 150)
+        ]
+    )
     joint = [j for j, (name, _) in enumerate(deviation_columns()) if name.startswith("joint")]
     # σ of a uniform draw scaled to σ = 10 µm; 150 × 36 draws: standard error of σ ≈ 0.07 µm
     assert dev[:, joint].std() == pytest.approx(0.010, abs=0.0004)
@@ -81,16 +87,20 @@ def test_local_cluster_and_a_killed_worker_give_the_in_process_numbers(platform)
     np.testing.assert_array_equal(same.error, reference.error)
 
     killed = []
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            Client(cluster) as client:
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+
         def kill_a_busy_worker(done, total):
             if done == 1:
                 busy = [w for w, tasks in client.processing().items() if tasks]
                 client.run(_exit_worker, workers=busy[:1], wait=False)
                 killed.extend(busy[:1])
 
-        result = linear_sweep(platform, samples=16, chunk_size=1, scheduler=cluster.scheduler_address,
-                              progress=kill_a_busy_worker)
+        result = linear_sweep(
+            platform, samples=16, chunk_size=1, scheduler=cluster.scheduler_address, progress=kill_a_busy_worker
+        )
         assert killed and killed[0] not in client.scheduler_info()["workers"]
     assert result.error.shape == reference.error.shape
     np.testing.assert_array_equal(result.error, reference.error)
@@ -102,15 +112,23 @@ def test_a_failed_variant_is_recorded_not_averaged(platform, tmp_path):
     s[0] = 11.99
     pose = ek.LinearModel(platform).forward(s)
     poses = np.vstack([np.zeros(6), pose])
-    r = tolerance(platform, Tolerances(length=0.02), poses, samples=12, model="linear", seed=4, cluster=None,
-                  output=tmp_path / "f.parquet")
+    r = tolerance(
+        platform,
+        Tolerances(length=0.02),
+        poses,
+        samples=12,
+        model="linear",
+        seed=4,
+        cluster=None,
+        output=tmp_path / "f.parquet",
+    )
     bad = r.status != "ok"
     assert 0 < bad.sum() < 12 and not bad[:, 0].any()
     assert r.failed == bad.sum() and np.isnan(r.error[bad]).all()
     table = pq.read_table(tmp_path / "f.parquet")
     assert table.num_rows == 24 and sorted(set(table["status"].to_pylist())) == ["ok", "stroke"]
     ok_um = 1e3 * np.linalg.norm(r.error[..., :3], axis=-1)[~bad]
-    assert r.error_um["max"] == ok_um.max() and r.error_um["rms"] == pytest.approx(np.sqrt(np.mean(ok_um ** 2)))
+    assert r.error_um["max"] == ok_um.max() and r.error_um["rms"] == pytest.approx(np.sqrt(np.mean(ok_um**2)))
 
 
 def test_sensitivity_ranks_a_planted_dominant_rail_first(platform):
@@ -129,7 +147,7 @@ def test_sensitivity_recovers_a_linear_response_exactly():
     rng = np.random.default_rng(0)
     X = rng.normal(size=(400, 66))
     b = np.zeros(66)
-    b[[0, 40]] = 3.0, 1.0   # joint[1] base_x and rail[3] tilt_a
+    b[[0, 40]] = 3.0, 1.0  # joint[1] base_x and rail[3] tilt_a
     e = (X @ b)[:, None, None]
     ranking, note = sensitivity_ranking(e, X, np.ones((400, 1), bool))
     groups = dict(deviation_columns())
@@ -161,8 +179,23 @@ def test_cli_json_keys_and_exit_codes(tmp_path, capsys):
     from elastokin.cli import main
 
     out = tmp_path / "s.parquet"
-    code = main(["sweep", "tolerance", "--samples", "4", "--cluster", "none", "--model", "linear", "--seed", "3",
-                 "--output", str(out), "--json"])
+    code = main(
+        [
+            "sweep",
+            "tolerance",
+            "--samples",
+            "4",
+            "--cluster",
+            "none",
+            "--model",
+            "linear",
+            "--seed",
+            "3",
+            "--output",
+            str(out),
+            "--json",
+        ]
+    )
     doc = json.loads(capsys.readouterr().out)
     assert code == 0 and set(doc) >= {"engine", "workers", "samples", "poses", "elapsed_s", "error_um", "sensitivity"}
     assert doc["engine"] == "in-process" and doc["samples"] == 4 and set(doc["error_um"]) == {"rms", "p95", "max"}

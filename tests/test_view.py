@@ -52,7 +52,7 @@ def test_magnify_keeps_ends_and_scales_the_deviation_from_the_chord(rng):
 # -- the scene at x = 6 mm ---------------------------------------------------------------------
 def test_x6_legs_start_at_the_sliders_and_end_at_the_upper_joints(platform, x6):
     st = x6["states"]
-    legs = np.array(st["legs"][0])                       # (6, 3 segments, points, 3), magnified x10
+    legs = np.array(st["legs"][0])  # (6, 3 segments, points, 3), magnified x10
     s = np.array(st["actuators"][0])
     T = np.array(st["T_base_platform"][0])
     R, t = T[:9].reshape(3, 3), T[9:]
@@ -114,13 +114,13 @@ def test_page_is_self_contained_and_carries_the_scene(platform, model, tmp_path)
     title = "x = 6 mm </script><!-- test"
     html = ek.view(platform, pose=X6, model=model, title=title, output=tmp_path / "v.html")
     assert (tmp_path / "v.html").read_text(encoding="utf-8") == html
-    assert list(tmp_path.iterdir()) == [tmp_path / "v.html"]       # no temporary file left
+    assert list(tmp_path.iterdir()) == [tmp_path / "v.html"]  # no temporary file left
     sc = scene_of(html)
     assert sc["title"] == title and sc["format"] == "elastokin-view/1"
     # Only the template's own script elements close: data cannot break out.
     assert html.count("</script>") == 5
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//)""", html)
-    assert re.search(r"three\.js authors", html, re.I)               # three's MIT header is kept
+    assert re.search(r"three\.js authors", html, re.I)  # three's MIT header is kept
 
 
 def test_ek_view_is_the_callable_viewer_package():
@@ -139,13 +139,16 @@ def test_write_atomic_replaces_and_refuses_a_missing_folder(tmp_path):
         write_atomic(tmp_path / "missing" / "a.html", "x")
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({}, "exactly one of pose, trajectory or workspace"),
-    ({"pose": X6, "workspace": "ws.csv"}, "exactly one"),
-    ({"pose": X6, "magnify": 0}, "magnify must be a positive"),
-    ({"pose": [1, 2, 3]}, "pose must be 6 finite numbers"),
-    ({"pose": X6, "model": "linear"}, "no deformed leg centrelines"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({}, "exactly one of pose, trajectory or workspace"),
+        ({"pose": X6, "workspace": "ws.csv"}, "exactly one"),
+        ({"pose": X6, "magnify": 0}, "magnify must be a positive"),
+        ({"pose": [1, 2, 3]}, "pose must be 6 finite numbers"),
+        ({"pose": X6, "model": "linear"}, "no deformed leg centrelines"),
+    ],
+)
 def test_view_refuses_bad_requests(platform, kwargs, match):
     with pytest.raises(ek.ConfigError, match=match):
         ek.view(platform, **kwargs)
@@ -154,8 +157,7 @@ def test_view_refuses_bad_requests(platform, kwargs, match):
 # -- trajectory and workspace files as the CLI writes them ------------------------------------
 def test_trajectory_csv_from_the_cli_is_read_as_written(platform, model, tmp_path, capsys):
     track = tmp_path / "line.csv"
-    assert main(["trajectory", "line", "--to", "2", "0", "0", "0", "0", "0", "--rate", "20",
-                 "-o", str(track)]) == 0
+    assert main(["trajectory", "line", "--to", "2", "0", "0", "0", "0", "0", "--rate", "20", "-o", str(track)]) == 0
     table = ek.read_trajectory_csv(track)
     sc = scene_of(ek.view(platform, trajectory=track, model=model, max_frames=4))
     st = sc["states"]
@@ -180,8 +182,10 @@ def test_trajectory_scene_notes_setpoints_from_another_model(platform, model):
 @pytest.fixture(scope="module")
 def ws_csv(tmp_path_factory):
     path = tmp_path_factory.mktemp("ws") / "ws.csv"
-    assert main(["workspace", "slice", "--grid", "x", "-14", "14", "8", "--grid", "y", "-14", "14", "8",
-                 "-o", str(path)]) == 0
+    assert (
+        main(["workspace", "slice", "--grid", "x", "-14", "14", "8", "--grid", "y", "-14", "14", "8", "-o", str(path)])
+        == 0
+    )
     return path
 
 
@@ -206,11 +210,14 @@ def test_cli_view_pose_writes_the_page(tmp_path, capsys):
     assert scene_of(out.read_text(encoding="utf-8"))["magnify"] == 5.0
 
 
-@pytest.mark.parametrize("argv, code, match", [
-    (["--pose", "6", "0", "0", "0", "0", "0", "--magnify", "-1"], 2, "magnify must be a positive"),
-    (["--trajectory", "missing.csv"], 2, "does not exist"),
-    (["--pose", "0", "0", "60", "0", "0", "0"], 3, "cannot be assembled"),
-])
+@pytest.mark.parametrize(
+    "argv, code, match",
+    [
+        (["--pose", "6", "0", "0", "0", "0", "0", "--magnify", "-1"], 2, "magnify must be a positive"),
+        (["--trajectory", "missing.csv"], 2, "does not exist"),
+        (["--pose", "0", "0", "60", "0", "0", "0"], 3, "cannot be assembled"),
+    ],
+)
 def test_cli_view_errors_are_one_sentence_with_exit_codes(tmp_path, capsys, argv, code, match):
     assert main(["view", *argv, "-o", str(tmp_path / "v.html")]) == code
     err = capsys.readouterr().err
@@ -220,8 +227,9 @@ def test_cli_view_errors_are_one_sentence_with_exit_codes(tmp_path, capsys, argv
 
 def test_cli_view_refuses_a_rotation_slice(tmp_path, capsys):
     ws = tmp_path / "rot.csv"
-    assert main(["workspace", "slice", "--grid", "rx", "-1", "1", "3", "--grid", "ry", "-1", "1", "3",
-                 "-o", str(ws)]) == 0
+    assert (
+        main(["workspace", "slice", "--grid", "rx", "-1", "1", "3", "--grid", "ry", "-1", "1", "3", "-o", str(ws)]) == 0
+    )
     assert main(["view", "--workspace", str(ws), "-o", str(tmp_path / "v.html")]) == 2
     assert "translations" in capsys.readouterr().err
 

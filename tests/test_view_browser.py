@@ -85,8 +85,9 @@ class Page:
 
     def project(self, points) -> np.ndarray:
         """Canvas pixel (x, y) of base-frame points (mm), shape (n, 2)."""
-        scale = self.page.evaluate("() => { const c = document.getElementById('view'); "
-                                   "return c.width / c.clientWidth; }")
+        scale = self.page.evaluate(
+            "() => { const c = document.getElementById('view'); return c.width / c.clientWidth; }"
+        )
         xy = self.page.evaluate("(pts) => pts.map((p) => window.elastokinView.project(p))", np.asarray(points).tolist())
         return np.asarray(xy) * scale
 
@@ -112,10 +113,10 @@ def heat_of(px) -> tuple[np.ndarray, np.ndarray]:
     curve = np.array([np.interp(u * (len(stops) - 1), np.arange(len(stops)), stops[:, j]) for j in range(3)]).T
     colours, inverse = np.unique(px.reshape(-1, 3), axis=0, return_inverse=True)
     heat, dist = np.empty(len(colours)), np.empty(len(colours))
-    for a in range(0, len(colours), 4096):                                  # bounded memory
-        d = np.linalg.norm(colours[a:a + 4096, None, :].astype(float) - curve[None], axis=-1)
+    for a in range(0, len(colours), 4096):  # bounded memory
+        d = np.linalg.norm(colours[a : a + 4096, None, :].astype(float) - curve[None], axis=-1)
         k = d.argmin(axis=1)
-        heat[a:a + 4096], dist[a:a + 4096] = u[k], d[np.arange(len(k)), k]
+        heat[a : a + 4096], dist[a : a + 4096] = u[k], d[np.arange(len(k)), k]
     inverse = inverse.reshape(-1)
     return heat[inverse].reshape(px.shape[:2]), dist[inverse].reshape(px.shape[:2])
 
@@ -132,7 +133,7 @@ def x6_page(browser, model, tmp_path_factory):
 def test_x6_opens_from_disk_without_errors_or_network(x6_page):
     x6_page.assert_clean()
     x6_page.screenshot("view-x6.png")
-    assert "× 10" in x6_page.page.inner_text("#info")           # magnification on screen
+    assert "× 10" in x6_page.page.inner_text("#info")  # magnification on screen
     assert "allowable" in x6_page.page.inner_text("#colorbar")
 
 
@@ -140,35 +141,35 @@ def test_x6_canvas_shows_platform_and_legs(x6_page, platform):
     px = x6_page.pixels()
     h, w = px.shape[:2]
     drawn = np.abs(px.astype(int) - BACKGROUND).sum(axis=-1) > 12
-    assert 0.2 < drawn.mean() < 0.9                                      # not blank, not a solid fill
+    assert 0.2 < drawn.mean() < 0.9  # not blank, not a solid fill
     sc = x6_page.page.evaluate("() => window.elastokinView.data")
-    legs = np.array(sc["states"]["legs"][0])                               # (6, 3, m, 3)
+    legs = np.array(sc["states"]["legs"][0])  # (6, 3, m, 3)
     T = np.array(sc["states"]["T_base_platform"][0])
-    centre = T[9:] + np.array([0, 0, -3.0])                               # inside the plate
+    centre = T[9:] + np.array([0, 0, -3.0])  # inside the plate
     where = {"platform": [centre]} | {f"rod {i + 1}": [legs[i, 1, len(legs[0, 1]) // 2]] for i in range(6)}
     for name, pts in where.items():
         x, y = np.round(x6_page.project(pts)[0]).astype(int)
         assert 0 <= x < w and 0 <= y < h, name
-        patch = px[y - 3:y + 4, x - 3:x + 4].astype(int)
+        patch = px[y - 3 : y + 4, x - 3 : x + 4].astype(int)
         assert (np.abs(patch - BACKGROUND).sum(axis=-1) > 12).all(), f"nothing drawn where the {name} is"
 
 
 def test_x6_two_most_loaded_legs_are_the_hottest_in_the_picture(x6_page, model):
-    stress = model.solve_inverse(np.array([X6])).extras["flexure_stress"][0].max(axis=1)   # MPa per leg
+    stress = model.solve_inverse(np.array([X6])).extras["flexure_stress"][0].max(axis=1)  # MPa per leg
     loaded = set(np.argsort(stress)[-2:])
-    assert loaded == {1, 4}                                               # legs 2 and 5
+    assert loaded == {1, 4}  # legs 2 and 5
     px = x6_page.pixels()
     heat, dist = heat_of(px)
-    on_map = dist < 8                  # unlit flexures: exact map colours; edges blend, so keep the close ones
+    on_map = dist < 8  # unlit flexures: exact map colours; edges blend, so keep the close ones
     sc = x6_page.page.evaluate("() => window.elastokinView.data")
     legs = np.array(sc["states"]["legs"][0])
     h, w = heat.shape
     yy, xx = np.mgrid[0:h, 0:w]
     near_leg = np.full((6, h, w), False)
     for i in range(6):
-        for seg in (0, 2):                                                 # lower and upper flexure
+        for seg in (0, 2):  # lower and upper flexure
             for x, y in x6_page.project(legs[i, seg]):
-                near_leg[i] |= (xx - x) ** 2 + (yy - y) ** 2 <= 5 ** 2
+                near_leg[i] |= (xx - x) ** 2 + (yy - y) ** 2 <= 5**2
     leg_heat = np.array([heat[near_leg[i] & on_map].max(initial=0.0) for i in range(6)])
     assert set(np.argsort(leg_heat)[-2:]) == loaded
     # The colour read back is the model's stress on the bar's scale (to one bar step, ~2 %).
@@ -209,7 +210,7 @@ def test_trajectory_play_advances_the_animation(browser, track_html):
         page.page.click("#play")
         page.page.wait_for_function("() => window.elastokinView.state() >= 5", timeout=30_000)
         assert page.page.inner_text("#play") == "Pause"
-        page.page.click("#play")                                          # pause
+        page.page.click("#play")  # pause
         k = page.page.evaluate("() => window.elastokinView.state()")
         page.page.wait_for_timeout(500)
         assert page.page.evaluate("() => window.elastokinView.state()") == k
@@ -228,8 +229,10 @@ def test_trajectory_play_advances_the_animation(browser, track_html):
 
 def test_workspace_slice_points_coloured_by_limit(browser, model, tmp_path):
     csv = tmp_path / "ws.csv"
-    assert main(["workspace", "slice", "--grid", "x", "-15", "15", "16", "--grid", "y", "-15", "15", "16",
-                 "-o", str(csv)]) == 0
+    assert (
+        main(["workspace", "slice", "--grid", "x", "-15", "15", "16", "--grid", "y", "-15", "15", "16", "-o", str(csv)])
+        == 0
+    )
     html = tmp_path / "ws.html"
     ek.view(model.platform, workspace=csv, model=model, output=html)
     page = Page(browser, html)
@@ -242,7 +245,7 @@ def test_workspace_slice_points_coloured_by_limit(browser, model, tmp_path):
             assert f"{name}: {count}" in legend
         px = page.pixels().astype(int)
         for name in ("reachable", "stress"):
-            rgb = np.array([int(LIMIT_COLORS["" if name == "reachable" else name][k:k + 2], 16) for k in (1, 3, 5)])
+            rgb = np.array([int(LIMIT_COLORS["" if name == "reachable" else name][k : k + 2], 16) for k in (1, 3, 5)])
             assert (np.abs(px - rgb).sum(axis=-1) < 30).sum() > 10, f"no {name} points drawn"
     finally:
         page.page.close()

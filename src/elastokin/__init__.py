@@ -71,19 +71,55 @@ from .platform import (
 
 __all__ = [
     # platform descriptions and loading
-    "Platform", "Leg", "Segment", "Material", "DEFAULT_PLATFORM", "builtin_platforms", "load_platform",
+    "Platform",
+    "Leg",
+    "Segment",
+    "Material",
+    "DEFAULT_PLATFORM",
+    "builtin_platforms",
+    "load_platform",
     "platform_from_dict",
     # the models and their results
-    "KinematicModel", "RigidModel", "LinearModel", "NonlinearModel", "MODELS", "IKResult", "FKResult", "Status",
+    "KinematicModel",
+    "RigidModel",
+    "LinearModel",
+    "NonlinearModel",
+    "MODELS",
+    "IKResult",
+    "FKResult",
+    "Status",
     # limits, trajectories, workspace
-    "check", "plan", "MotionLimits", "Frames", "Transform", "line", "circle", "arc", "spiral", "raster",
-    "waypoints", "read_trajectory_csv", "workspace", "max_travel",
+    "check",
+    "plan",
+    "MotionLimits",
+    "Frames",
+    "Transform",
+    "line",
+    "circle",
+    "arc",
+    "spiral",
+    "raster",
+    "waypoints",
+    "read_trajectory_csv",
+    "workspace",
+    "max_travel",
     # calibration: the as-built platform from measurements
-    "Measurements", "read_measurements", "calibrate", "calibration_poses",
+    "Measurements",
+    "read_measurements",
+    "calibrate",
+    "calibration_poses",
     # errors
-    "ElastokinError", "ConfigError", "UnreachablePoseError", "LimitError", "ConvergenceError", "SolverError",
+    "ElastokinError",
+    "ConfigError",
+    "UnreachablePoseError",
+    "LimitError",
+    "ConvergenceError",
+    "SolverError",
     # subpackages imported on first use
-    "fea", "view", "align", "device",
+    "fea",
+    "view",
+    "align",
+    "device",
     "__version__",
 ]
 
@@ -106,8 +142,9 @@ def __getattr__(name):
     if name in _LAZY_SUBPACKAGES:
         return importlib.import_module(f"{__name__}.{name}")
     if name in _MOVED:
-        warnings.warn(f"elastokin.{name} moved to {_MOVED[name]}.{name}; import it from there",
-                      DeprecationWarning, stacklevel=2)
+        warnings.warn(
+            f"elastokin.{name} moved to {_MOVED[name]}.{name}; import it from there", DeprecationWarning, stacklevel=2
+        )
         return getattr(importlib.import_module(_MOVED[name]), name)
     raise AttributeError(f"module 'elastokin' has no attribute {name!r}")
 

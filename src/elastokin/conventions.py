@@ -35,8 +35,10 @@ TRAJECTORY_HEADER = (TIME,) + POSE_AXES + ACTUATORS
 #: the same shape and unit, in every model.
 QUANTITIES = {
     "flexure_stress": ("MPa", "max von Mises stress per leg (lower, upper flexure), shape (..., 6, 2)"),
-    "rail_force": ("N", "force of each chain on its slider along the rail, positive along the rail "
-                   "direction, shape (..., 6)"),
+    "rail_force": (
+        "N",
+        "force of each chain on its slider along the rail, positive along the rail direction, shape (..., 6)",
+    ),
     "platform_wrench": ("N and N*mm", "net wrench on the platform at P, base frame, shape (..., 6)"),
     "substeps": ("", "continuation sub-steps used (1 = plain Newton), shape (...)"),
     "fit_residual": ("mm", "RMS misfit of the upper joints to the fitted rigid platform pose (FEA), shape (...)"),

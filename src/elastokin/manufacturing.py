@@ -52,8 +52,9 @@ def as_built_platform(platform: Platform, *, joint=0.020, rail=0.5e-3, diameter=
     return apply_manufacturing_errors(platform, errors, label=f"seed {seed}")[0]
 
 
-def manufacturing_errors(platform: Platform, *, joint=0.020, rail=0.5e-3, diameter=0.004, length=0.0,
-                         seed=None) -> dict[str, np.ndarray]:
+def manufacturing_errors(
+    platform: Platform, *, joint=0.020, rail=0.5e-3, diameter=0.004, length=0.0, seed=None
+) -> dict[str, np.ndarray]:
     """Draw the errors of :func:`as_built_platform` (same arguments, same random stream).
 
     ``length`` (float or shape (6,), default 0): bound of the uniform rod length errors, mm,
@@ -66,11 +67,17 @@ def manufacturing_errors(platform: Platform, *, joint=0.020, rail=0.5e-3, diamet
         tilts about the two axes perpendicular to each rail, rad; ``diameter`` (6, 2) relative
         diameter errors of the lower and upper flexure; ``length`` (6,) rod length errors, mm.
     """
-    bounds = {name: _bound6(value, name) for name, value in
-              (("joint", joint), ("rail", rail), ("diameter", diameter), ("length", length))}
+    bounds = {
+        name: _bound6(value, name)
+        for name, value in (("joint", joint), ("rail", rail), ("diameter", diameter), ("length", length))
+    }
     rng = np.random.default_rng(seed)
-    errors = {"base_joint": np.empty((6, 3)), "platform_joint": np.empty((6, 3)), "rail": np.empty((6, 2)),
-              "diameter": np.empty((6, 2))}
+    errors = {
+        "base_joint": np.empty((6, 3)),
+        "platform_joint": np.empty((6, 3)),
+        "rail": np.empty((6, 2)),
+        "diameter": np.empty((6, 2)),
+    }
     for i in range(len(platform.legs)):
         a = bounds["joint"][i]
         errors["base_joint"][i] = rng.uniform(-a, a, 3)
@@ -106,22 +113,34 @@ def apply_manufacturing_errors(platform: Platform, errors: dict, *, label: str =
         e2 = np.cross(d, e1)
         d = d + errors["rail"][i][0] * e1 + errors["rail"][i][1] * e2
         d /= np.linalg.norm(d)
-        lower, upper = (dataclasses.replace(f, diameter=float(f.diameter * (1 + e)))
-                        for f, e in zip((leg.lower_flexure, leg.upper_flexure), errors["diameter"][i]))
+        lower, upper = (
+            dataclasses.replace(f, diameter=float(f.diameter * (1 + e)))
+            for f, e in zip((leg.lower_flexure, leg.upper_flexure), errors["diameter"][i])
+        )
         v = np.asarray(platform.home) + top - base
         span = float(np.linalg.norm(v)) + float(errors["length"][i])
         if errors["length"][i] != 0.0:
             vd = float(v @ d)
             if abs(vd) < 1e-6 * span:
-                raise ConfigError(f"leg {i + 1}'s rail is perpendicular to the leg: a rod length error cannot be "
-                                  "taken up along it; set the length error to 0")
+                raise ConfigError(
+                    f"leg {i + 1}'s rail is perpendicular to the leg: a rod length error cannot be "
+                    "taken up along it; set the length error to 0"
+                )
             # root of |v + t d| = span nearest 0, in the form that does not cancel
             offsets[i] = (span**2 - v @ v) / (vd + math.copysign(math.sqrt(vd**2 + span**2 - v @ v), vd))
             base = base - offsets[i] * d
         rod = dataclasses.replace(leg.rod, length=span - lower.length - upper.length)
-        legs.append(dataclasses.replace(
-            leg, base_joint=_floats(base), platform_joint=_floats(top), direction=_floats(d),
-            lower_flexure=lower, rod=rod, upper_flexure=upper))
+        legs.append(
+            dataclasses.replace(
+                leg,
+                base_joint=_floats(base),
+                platform_joint=_floats(top),
+                direction=_floats(d),
+                lower_flexure=lower,
+                rod=rod,
+                upper_flexure=upper,
+            )
+        )
     source = f"{platform.source} as built ({label})" if label else f"{platform.source} as built"
     return platform.replace(legs=tuple(legs), source=source), offsets
 

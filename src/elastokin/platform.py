@@ -301,12 +301,8 @@ def platform_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Platf
     legs_data = _require(data, "legs", "the top level", where)
     if not isinstance(legs_data, list) or len(legs_data) != N_LEGS:
         count = len(legs_data) if isinstance(legs_data, list) else "no"
-        raise ConfigError(
-            f"{where}: a 6-PSS platform needs exactly {N_LEGS} [[legs]] entries, found {count}"
-        )
-    legs = tuple(
-        _leg(i + 1, entry, shared, materials, where) for i, entry in enumerate(legs_data)
-    )
+        raise ConfigError(f"{where}: a 6-PSS platform needs exactly {N_LEGS} [[legs]] entries, found {count}")
+    legs = tuple(_leg(i + 1, entry, shared, materials, where) for i, entry in enumerate(legs_data))
 
     home_data = data.get("home")
     if home_data is None:
@@ -341,9 +337,7 @@ def _material(key, value, where) -> Material:
         raise ConfigError(f"{where}: {ctx} poisson_ratio = {nu} is not physical; it must lie in (-1, 0.5)")
     rho = _positive(_require(value, "density", ctx, where), f"{ctx} density (kg/m^3)", where)
     strengths = {
-        k: _positive(value[k], f"{ctx} {k} (MPa)", where)
-        for k in ("yield_strength", "fatigue_strength")
-        if k in value
+        k: _positive(value[k], f"{ctx} {k} (MPa)", where) for k in ("yield_strength", "fatigue_strength") if k in value
     }
     return Material(key, E, nu, rho, **strengths)
 
@@ -367,7 +361,9 @@ def _leg(number, entry, shared, materials, where) -> Leg:
     upper = _vector(_require(merged, "platform_joint", ctx, where), 3, f"{ctx} platform_joint", where)
     stroke = _vector(_require(merged, "stroke", ctx, where), 2, f"{ctx} stroke", where)
     if not stroke[0] <= 0.0 <= stroke[1] or stroke[0] == stroke[1]:
-        raise ConfigError(f"{where}: {ctx} stroke = {list(stroke)} mm must be [min, max] with min <= 0 <= max, min < max")
+        raise ConfigError(
+            f"{where}: {ctx} stroke = {list(stroke)} mm must be [min, max] with min <= 0 <= max, min < max"
+        )
     if abs(norm - 1.0) > 4 * np.finfo(float).eps:  # a unit vector read back stays bit-identical
         direction = direction / norm
     return Leg(
@@ -474,19 +470,39 @@ def _to_toml(p: Platform) -> str:
         return "[" + ", ".join(num(x) for x in v) + "]"
 
     def seg(s: Segment):
-        return f"{{ length = {num(s.length)}, diameter = {num(s.diameter)}, material = {_toml_string(s.material.name)} }}"
+        return (
+            f"{{ length = {num(s.length)}, diameter = {num(s.diameter)}, material = {_toml_string(s.material.name)} }}"
+        )
 
-    lines = [f"name = {_toml_string(p.name)}", f"description = {_toml_string(p.description)}", "", "[home]",
-             f"position = {vec(p.home)}  # mm", ""]
+    lines = [
+        f"name = {_toml_string(p.name)}",
+        f"description = {_toml_string(p.description)}",
+        "",
+        "[home]",
+        f"position = {vec(p.home)}  # mm",
+        "",
+    ]
     for m in p.materials:
-        lines += [f"[materials.{m.name}]", f"youngs_modulus = {num(m.youngs_modulus)}  # MPa",
-                  f"poisson_ratio = {num(m.poisson_ratio)}", f"density = {num(m.density)}  # kg/m^3"]
-        lines += [f"{k} = {num(getattr(m, k))}  # MPa" for k in ("yield_strength", "fatigue_strength")
-                  if getattr(m, k) is not None]
+        lines += [
+            f"[materials.{m.name}]",
+            f"youngs_modulus = {num(m.youngs_modulus)}  # MPa",
+            f"poisson_ratio = {num(m.poisson_ratio)}",
+            f"density = {num(m.density)}  # kg/m^3",
+        ]
+        lines += [
+            f"{k} = {num(getattr(m, k))}  # MPa"
+            for k in ("yield_strength", "fatigue_strength")
+            if getattr(m, k) is not None
+        ]
         lines.append("")
     for leg in p.legs:
-        lines += ["[[legs]]", f"base_joint = {vec(leg.base_joint)}", f"direction = {vec(leg.direction)}",
-                  f"platform_joint = {vec(leg.platform_joint)}", f"stroke = {vec(leg.stroke)}"]
+        lines += [
+            "[[legs]]",
+            f"base_joint = {vec(leg.base_joint)}",
+            f"direction = {vec(leg.direction)}",
+            f"platform_joint = {vec(leg.platform_joint)}",
+            f"stroke = {vec(leg.stroke)}",
+        ]
         lines += [f"{name} = {seg(s)}" for name, s in zip(_SEGMENT_NAMES, leg.segments)]
         lines.append("")
     return "\n".join(lines)

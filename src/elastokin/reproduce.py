@@ -99,19 +99,40 @@ def fea_requests(models) -> dict[str, FEARequest]:
     """
     reqs = []
     for nlgeom in (False, True):
-        reqs.append(FEARequest(f"table2/{_kind(nlgeom)}", f"Table II, CalculiX {_KIND_LABEL[nlgeom]}", "inverse",
-                               np.array(paper.TABLE2_POSES, dtype=float), nlgeom))
+        reqs.append(
+            FEARequest(
+                f"table2/{_kind(nlgeom)}",
+                f"Table II, CalculiX {_KIND_LABEL[nlgeom]}",
+                "inverse",
+                np.array(paper.TABLE2_POSES, dtype=float),
+                nlgeom,
+            )
+        )
     nonlinear = "nonlinear_equilibrium" in models
     for axis, inputs in _forward_check_inputs(models).items():
         for nlgeom in (False, True):
             column = f"forward check {axis} = 6 mm, CalculiX {_KIND_LABEL[nlgeom]}"
             reqs.append(FEARequest(f"forward-{axis}/{_kind(nlgeom)}/linear-inputs", column, "forward", inputs, nlgeom))
             if nonlinear:
-                reqs.append(FEARequest(f"forward-{axis}/{_kind(nlgeom)}/nonlinear-inputs", column, "forward",
-                                       _forward_check_nonlinear_inputs(models, axis), nlgeom))
+                reqs.append(
+                    FEARequest(
+                        f"forward-{axis}/{_kind(nlgeom)}/nonlinear-inputs",
+                        column,
+                        "forward",
+                        _forward_check_nonlinear_inputs(models, axis),
+                        nlgeom,
+                    )
+                )
     for name, inputs in _circle_inputs(models).items():
-        reqs.append(FEARequest(f"circle/{name}-inputs", f"circle, {name} inputs, CalculiX NLGEOM", "forward",
-                               inputs[::CIRCLE_STRIDE], True))
+        reqs.append(
+            FEARequest(
+                f"circle/{name}-inputs",
+                f"circle, {name} inputs, CalculiX NLGEOM",
+                "forward",
+                inputs[::CIRCLE_STRIDE],
+                True,
+            )
+        )
     return {r.name: r for r in reqs}
 
 
@@ -150,8 +171,15 @@ class _FEA:
         self._pending = {}
 
     def _key(self, req: FEARequest) -> str:
-        return self.cache.key(analysis=req.analysis, values=req.values, nlgeom=req.nlgeom, platform=self.platform,
-                              mesh=self.mesh, solver=self.SOLVER, settings=self.settings)
+        return self.cache.key(
+            analysis=req.analysis,
+            values=req.values,
+            nlgeom=req.nlgeom,
+            platform=self.platform,
+            mesh=self.mesh,
+            solver=self.SOLVER,
+            settings=self.settings,
+        )
 
     def submit(self, req: FEARequest) -> None:
         """Start a batch in the background unless it is cached (or the solver is not to run)."""
@@ -179,14 +207,24 @@ class _FEA:
 
         self.progress(f"CalculiX {_KIND_LABEL[req.nlgeom]} {req.analysis}: {req.column}")
         fn = fea.inverse if req.analysis == "inverse" else fea.forward
-        res = fn(self.platform, req.values, solver=self.SOLVER, nlgeom=req.nlgeom, mesh=self.mesh,
-                 workers=self.settings["workers"])
+        res = fn(
+            self.platform,
+            req.values,
+            solver=self.SOLVER,
+            nlgeom=req.nlgeom,
+            mesh=self.mesh,
+            workers=self.settings["workers"],
+        )
         out = {"actuators": res.actuators, "poses": res.poses, "rail_force": res.rail_force}
         if req.analysis == "forward":
             out["max_von_mises"] = res.max_von_mises
         with self._lock:
-            run = self.cache.put(self._key(req), out, solver_version=res.solver_version,
-                                 seconds_per_pose=res.wall_time_per_pose * self.settings["workers"])
+            run = self.cache.put(
+                self._key(req),
+                out,
+                solver_version=res.solver_version,
+                seconds_per_pose=res.wall_time_per_pose * self.settings["workers"],
+            )
             self.cache.save()
         return run
 
@@ -225,8 +263,15 @@ class _FEA:
             self._pool.shutdown(wait=True, cancel_futures=True)
 
 
-def reproduce(platform: Platform, *, quick: bool = False, use_cache: bool = True, cache_dir: Path | None = None,
-              progress: Callable[[str], None] | None = None, calibration: bool = True) -> dict:
+def reproduce(
+    platform: Platform,
+    *,
+    quick: bool = False,
+    use_cache: bool = True,
+    cache_dir: Path | None = None,
+    progress: Callable[[str], None] | None = None,
+    calibration: bool = True,
+) -> dict:
     """Every number of the reproduction report.
 
     Parameters
@@ -295,7 +340,7 @@ def reproduce(platform: Platform, *, quick: bool = False, use_cache: bool = True
             "independent": "compared with CalculiX, OpenSees, the paper's printed numbers or an analytic result",
             "model-vs-model": "one model's inputs through another model: a prediction, as good as that model",
             "self-consistency": "a model through itself (its IK into its own FK): the solver tolerance, "
-                                "not an accuracy",
+            "not an accuracy",
         },
         "table2": table2,
         "forward_check": forward_check,
@@ -333,15 +378,21 @@ def _forward_check_inputs(models) -> dict:
     """The inputs for x = 6 and y = 6 mm that need no nonlinear model (paper columns, LinearModel)."""
     out = {}
     for axis, row in (("x", 0), ("y", 1)):
-        out[axis] = np.array([paper.TABLE2_ELASTOKINEMATIC[row], paper.TABLE2_FEA[row],
-                              models["linear"].inverse(_axis_pose(axis, 6.0), check_limits=False)])
+        out[axis] = np.array(
+            [
+                paper.TABLE2_ELASTOKINEMATIC[row],
+                paper.TABLE2_FEA[row],
+                models["linear"].inverse(_axis_pose(axis, 6.0), check_limits=False),
+            ]
+        )
     return out
 
 
 def _forward_check_nonlinear_inputs(models, axis) -> np.ndarray:
     pose = _axis_pose(axis, 6.0)
-    return np.array([models[n].inverse(pose, check_limits=False)
-                     for n in ("nonlinear_equilibrium", "nonlinear_free_sliders")])
+    return np.array(
+        [models[n].inverse(pose, check_limits=False) for n in ("nonlinear_equilibrium", "nonlinear_free_sliders")]
+    )
 
 
 def _axis_pose(axis, value) -> np.ndarray:
@@ -350,8 +401,13 @@ def _axis_pose(axis, value) -> np.ndarray:
     return pose
 
 
-FORWARD_CHECK_INPUTS = ("paper_elastokinematic", "paper_fea", "linear", "nonlinear_equilibrium",
-                        "nonlinear_free_sliders")
+FORWARD_CHECK_INPUTS = (
+    "paper_elastokinematic",
+    "paper_fea",
+    "linear",
+    "nonlinear_equilibrium",
+    "nonlinear_free_sliders",
+)
 
 
 def _evidence(through: str, inputs: str) -> str:
@@ -373,13 +429,20 @@ def _forward_check(models, plant, fea) -> list[dict]:
             parts = [fea[f"forward-{axis}/{_kind(nlgeom)}/{which}-inputs"] for which in ("linear", "nonlinear")]
             if all(p is not None for p in parts):
                 reached[f"calculix_{_kind(nlgeom)}"] = np.r_[parts[0]["poses"], parts[1]["poses"]]
-        entry = {"axis": axis, "commanded": commanded.tolist(),
-                 "paper": paper.FORWARD_CHECK[axis], "inputs": {n: stack[k].tolist() for k, n in enumerate(names)},
-                 "reached": {}, "error_um": {}, "evidence": {}}
+        entry = {
+            "axis": axis,
+            "commanded": commanded.tolist(),
+            "paper": paper.FORWARD_CHECK[axis],
+            "inputs": {n: stack[k].tolist() for k, n in enumerate(names)},
+            "reached": {},
+            "error_um": {},
+            "evidence": {},
+        }
         for through, poses in reached.items():
             entry["reached"][through] = {n: poses[k].tolist() for k, n in enumerate(names)}
-            entry["error_um"][through] = {n: 1e3 * float(np.linalg.norm(poses[k, :3] - commanded[:3]))
-                                          for k, n in enumerate(names)}
+            entry["error_um"][through] = {
+                n: 1e3 * float(np.linalg.norm(poses[k, :3] - commanded[:3])) for k, n in enumerate(names)
+            }
             entry["evidence"][through] = {n: _evidence(through, n) for n in names}
         out.append(entry)
     return out
@@ -422,12 +485,20 @@ def _circle(models, plant, fea) -> dict:
         res = fea[f"circle/{name}-inputs"]
         if res is not None:
             e = 1e3 * (res["poses"][:, :2] - poses[::stride, :2])
-            fea_tracks[name] = {"angle_deg": angle[::stride].tolist(), "x_um": e[:, 0].tolist(),
-                                "y_um": e[:, 1].tolist(), "max_error_um": _max_xy(e)}
+            fea_tracks[name] = {
+                "angle_deg": angle[::stride].tolist(),
+                "x_um": e[:, 0].tolist(),
+                "y_um": e[:, 1].tolist(),
+                "max_error_um": _max_xy(e),
+            }
     stresses = own.extras["flexure_stress"]
-    stress_data = {"angle_deg": angle.tolist(), "max_von_mises_MPa": stresses.tolist(),  # (points, leg, lower/upper)
-                   "peak_MPa": float(stresses.max()), "evidence": "model result (nonlinear model)",
-                   "calculix_nlgeom": None}
+    stress_data = {
+        "angle_deg": angle.tolist(),
+        "max_von_mises_MPa": stresses.tolist(),  # (points, leg, lower/upper)
+        "peak_MPa": float(stresses.max()),
+        "evidence": "model result (nonlinear model)",
+        "calculix_nlgeom": None,
+    }
     ref = fea["circle/nonlinear-inputs"]
     if ref is not None and "max_von_mises" in ref:
         model_vm = stresses[::stride]
@@ -452,8 +523,11 @@ def _circle(models, plant, fea) -> dict:
         "error_um": {"linear": {"x": err_lin[:, 0].tolist(), "y": err_lin[:, 1].tolist()}},
         "max_error_um": {"linear": _max_xy(err_lin)},
         "ik_fk_residual_um": _max_xy(1e3 * (own.poses[:, :2] - poses[:, :2])),
-        "evidence": {"calculix_nlgeom": "independent", "linear inputs through the nonlinear model": "model-vs-model",
-                     "ik_fk_residual_um": "self-consistency"},
+        "evidence": {
+            "calculix_nlgeom": "independent",
+            "linear inputs through the nonlinear model": "model-vs-model",
+            "ik_fk_residual_um": "self-consistency",
+        },
         "paper_max_error_um": paper.CIRCLE_MAX_ERROR_UM,
         "_stresses": stress_data,
     }
@@ -462,11 +536,11 @@ def _circle(models, plant, fea) -> dict:
 #: The inputs the experiment of Section V may have used, and where each comes from.
 EXPERIMENT_HYPOTHESES = {
     "linear": "the paper's linear elastokinematic model (LinearModel, c_s = 150.25 mm/N; Section V says "
-              "the inputs \"were given by the elastokinematic model\")",
+    'the inputs "were given by the elastokinematic model")',
     "linear_free_sliders": "the paper's FEA definition in linear theory (LinearModel, c_s = ∞)",
     "rigid": "rigid-leg inverse kinematics (no elasticity)",
     "nonlinear_equilibrium": "inputs exact for the nominal platform's large-deflection mechanics "
-                             "(NonlinearModel, equilibrium IK)",
+    "(NonlinearModel, equilibrium IK)",
 }
 
 
@@ -479,15 +553,32 @@ def _experiment(models, plant) -> dict:
     for item in paper.EXPERIMENT:
         k = "xy".index(item["axis"])
         pose = _axis_pose(item["axis"], item["commanded"])
-        readings = {name: float(plant.forward(models[name].inverse(pose, check_limits=False),
-                                              check_limits=False)[k]) for name in EXPERIMENT_HYPOTHESES}
+        readings = {
+            name: float(plant.forward(models[name].inverse(pose, check_limits=False), check_limits=False)[k])
+            for name in EXPERIMENT_HYPOTHESES
+        }
         measured = 1e3 * (item["measured"] - item["commanded"])
         error = {n: 1e3 * (v - item["commanded"]) for n, v in readings.items()}
-        moves.append({"axis": item["axis"], "commanded": item["commanded"], "paper_measured": item["measured"],
-                      "readings_mm": readings, "paper_error_um": measured, "error_um": error,
-                      "misfit_um": {n: e - measured for n, e in error.items()}})
+        moves.append(
+            {
+                "axis": item["axis"],
+                "commanded": item["commanded"],
+                "paper_measured": item["measured"],
+                "readings_mm": readings,
+                "paper_error_um": measured,
+                "error_um": error,
+                "misfit_um": {n: e - measured for n, e in error.items()},
+            }
+        )
     rms = {n: float(np.sqrt(np.mean([m["misfit_um"][n] ** 2 for m in moves]))) for n in EXPERIMENT_HYPOTHESES}
-    return {"moves": moves, "hypotheses": EXPERIMENT_HYPOTHESES, "rms_misfit_um": rms,
-            "closest": min(rms, key=rms.get),
-            "evidence": {"paper_measured": "independent", "predicted": "model-vs-model",
-                         "nonlinear_equilibrium": "self-consistency (0 by construction)"}}
+    return {
+        "moves": moves,
+        "hypotheses": EXPERIMENT_HYPOTHESES,
+        "rms_misfit_um": rms,
+        "closest": min(rms, key=rms.get),
+        "evidence": {
+            "paper_measured": "independent",
+            "predicted": "model-vs-model",
+            "nonlinear_equilibrium": "self-consistency (0 by construction)",
+        },
+    }

@@ -18,8 +18,22 @@ from .simulation import SimulatedAlignment, random_placement, simulate_alignment
 from .routines import AlignmentResult, Bench, angular_alignment, area_scan, gradient_search, spiral_search
 
 __all__ = [
-    "GaussianCoupling", "axis_efficiency", "to_db", "SimulatedBench", "fibre_frames", "Bench",
-    "AlignmentResult", "AlignReport", "spiral_search", "area_scan", "gradient_search",
-    "angular_alignment", "align", "pivot_drift", "report_json", "SimulatedAlignment",
-    "simulate_alignment", "random_placement",
+    "GaussianCoupling",
+    "axis_efficiency",
+    "to_db",
+    "SimulatedBench",
+    "fibre_frames",
+    "Bench",
+    "AlignmentResult",
+    "AlignReport",
+    "spiral_search",
+    "area_scan",
+    "gradient_search",
+    "angular_alignment",
+    "align",
+    "pivot_drift",
+    "report_json",
+    "SimulatedAlignment",
+    "simulate_alignment",
+    "random_placement",
 ]

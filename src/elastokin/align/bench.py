@@ -48,13 +48,23 @@ class SimulatedBench:
         Seed of the reading noise.
     """
 
-    def __init__(self, device, coupling: GaussianCoupling, *, target_pose, power_noise: float = 1e-3,
-                 dark_power: float = 1e-9, detector_bandwidth: float = 1e4, source_power: float = 1e-3,
-                 seed=None):
+    def __init__(
+        self,
+        device,
+        coupling: GaussianCoupling,
+        *,
+        target_pose,
+        power_noise: float = 1e-3,
+        dark_power: float = 1e-9,
+        detector_bandwidth: float = 1e4,
+        source_power: float = 1e-3,
+        seed=None,
+    ):
         axes = device.axes
         if not hasattr(axes, "true_pose"):
-            raise ConfigError("SimulatedBench needs a controller whose axes are a SimulatedPlatform "
-                              "(it reads the true pose)")
+            raise ConfigError(
+                "SimulatedBench needs a controller whose axes are a SimulatedPlatform (it reads the true pose)"
+            )
         target_pose = np.asarray(target_pose, dtype=float)
         if target_pose.shape != (6,) or not np.isfinite(target_pose).all():
             raise ConfigError(f"target_pose must be 6 finite numbers (mm, deg), got {target_pose!r}")
@@ -68,7 +78,7 @@ class SimulatedBench:
         self.power_noise, self.dark_power = float(power_noise), float(dark_power)
         self.detector_bandwidth, self.source_power = float(detector_bandwidth), float(source_power)
         self._rng = np.random.default_rng(seed)
-        T_P_F = device.frames.T_P_C                           # the fibre's frame on the platform
+        T_P_F = device.frames.T_P_C  # the fibre's frame on the platform
         self._R_P_F, self._p_P_F = np.array(T_P_F.rotation), np.array(T_P_F.translation)
         T_W_H = device.frames.work.inv()
         self._R_W_H, self._p_W_H = np.array(T_W_H.rotation), np.array(T_W_H.translation)
@@ -114,7 +124,7 @@ class SimulatedBench:
             raise ConfigError(f"a scan path must have shape (k, 6), got {path.shape}")
         c = self.device
         if np.abs(path[0] - self.pose()).max() > 1e-9:
-            self.move_to(path[0])                       # approach point to point, then stream
+            self.move_to(path[0])  # approach point to point, then stream
         c.stream(path, rate)
         powers = np.empty(len(path))
         positions = np.empty((len(path), 6))
@@ -190,8 +200,10 @@ class SimulatedBench:
     def _true_power(self) -> float:
         offset_um, tilt, gap_um = self._misalignment()
         if gap_um <= 0.0:
-            raise LimitError(f"the fibre tip would touch the target facet (gap {gap_um:.3g} µm); "
-                             "back off along the optical axis first")
+            raise LimitError(
+                f"the fibre tip would touch the target facet (gap {gap_um:.3g} µm); "
+                "back off along the optical axis first"
+            )
         return self.source_power * float(self.coupling.efficiency(offset_um, tilt, gap_um))
 
     def _read(self) -> float:
@@ -234,14 +246,17 @@ def _rotation(angles_deg) -> np.ndarray:
     """
     cx, cy, cz = (math.cos(math.radians(a)) for a in angles_deg)
     sx, sy, sz = (math.sin(math.radians(a)) for a in angles_deg)
-    return np.array([
-        [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
-        [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
-        [-sy, cy * sx, cy * cx],
-    ])
+    return np.array(
+        [
+            [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+            [-sy, cy * sx, cy * cx],
+        ]
+    )
 
 
 def _angles(R) -> np.ndarray:
     """Fixed-axis angles (rx, ry, rz) in degrees of ``R = Rz · Ry · Rx`` (|ry| < 90°)."""
-    return np.degrees([math.atan2(R[2, 1], R[2, 2]), -math.asin(max(-1.0, min(1.0, R[2, 0]))),
-                       math.atan2(R[1, 0], R[0, 0])])
+    return np.degrees(
+        [math.atan2(R[2, 1], R[2, 2]), -math.asin(max(-1.0, min(1.0, R[2, 0]))), math.atan2(R[1, 0], R[0, 0])]
+    )

@@ -120,8 +120,7 @@ class GaussianCoupling:
     refractive_index: float = 1.0
 
     def __post_init__(self):
-        for name in ("mode_field_diameter_source", "mode_field_diameter_target", "wavelength",
-                     "refractive_index"):
+        for name in ("mode_field_diameter_source", "mode_field_diameter_target", "wavelength", "refractive_index"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"GaussianCoupling: {name} must be a positive number, got {value!r}")
@@ -164,8 +163,9 @@ class GaussianCoupling:
             raise ConfigError("the gap between the facets must be >= 0 µm (the facets would overlap)")
         w_s, w_t = self.waists
         k = self.wavenumber
-        return (axis_efficiency(w_s, w_t, k, gap, offset[..., 0], tilt[..., 0])
-                * axis_efficiency(w_s, w_t, k, gap, offset[..., 1], tilt[..., 1]))
+        return axis_efficiency(w_s, w_t, k, gap, offset[..., 0], tilt[..., 0]) * axis_efficiency(
+            w_s, w_t, k, gap, offset[..., 1], tilt[..., 1]
+        )
 
     def efficiency_at(self, pose) -> np.ndarray:
         """Coupling efficiency with the target at a pose relative to the aligned one.

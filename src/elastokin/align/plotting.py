@@ -32,8 +32,7 @@ def plot_alignment(report: AlignReport, path, *, source_power: float = 1e-3, tit
         xy, p = 1e3 * scan.detail["scan_xy"], scan.detail["scan_power"]
         sc = ax.scatter(xy[:, 0], xy[:, 1], c=-to_db(np.maximum(p, 1e-15) / source_power), s=6, cmap="viridis")
         fig.colorbar(sc, ax=ax, label="coupled power, dB (re launched)")
-    colours = dict(first_light="tab:red", area_scan="0.6", gradient="tab:orange", angular="tab:purple",
-                   final="black")
+    colours = dict(first_light="tab:red", area_scan="0.6", gradient="tab:orange", angular="tab:purple", final="black")
     elapsed = 0.0
     for name, stage in report.stages.items():
         xy = 1e3 * stage.path[:, :2]
@@ -41,8 +40,14 @@ def plot_alignment(report: AlignReport, path, *, source_power: float = 1e-3, tit
             ax.plot(xy[:, 0], xy[:, 1], lw=0.8, color=colours.get(name, "k"), label=name.replace("_", " "))
         t = elapsed + np.linspace(0.0, stage.elapsed_s, len(stage.powers))
         ok = np.isfinite(stage.powers) & (stage.powers > 0)
-        ax_t.plot(t[ok], -to_db(stage.powers[ok] / source_power), ".", ms=2, color=colours.get(name, "k"),
-                  label=name.replace("_", " "))
+        ax_t.plot(
+            t[ok],
+            -to_db(stage.powers[ok] / source_power),
+            ".",
+            ms=2,
+            color=colours.get(name, "k"),
+            label=name.replace("_", " "),
+        )
         elapsed += stage.elapsed_s
     final = 1e3 * report.final_pose[:2]
     ax.plot(*final, "k+", ms=14, mew=2, label="end")

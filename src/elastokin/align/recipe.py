@@ -46,8 +46,15 @@ class AlignReport:
     samples: int
 
 
-def align(bench: Bench, *, threshold: float = 1e-6, spiral: dict | None = None, scan: dict | None = None,
-          gradient: dict | None = None, angular: dict | None = None) -> AlignReport:
+def align(
+    bench: Bench,
+    *,
+    threshold: float = 1e-6,
+    spiral: dict | None = None,
+    scan: dict | None = None,
+    gradient: dict | None = None,
+    angular: dict | None = None,
+) -> AlignReport:
     """First light, area scan, gradient search, angular refinement, final lateral gradient.
 
     Parameters
@@ -74,8 +81,12 @@ def align(bench: Bench, *, threshold: float = 1e-6, spiral: dict | None = None, 
         stages["final"] = gradient_search(bench, **(gradient or {}))
     last = list(stages.values())[-1]
     return AlignReport(
-        stages=stages, found=stages["first_light"].found and last.found, final_pose=last.final_pose,
-        final_power=last.final_power, elapsed_s=bench.now() - t0, moves=bench.moves - moves0,
+        stages=stages,
+        found=stages["first_light"].found and last.found,
+        final_pose=last.final_pose,
+        final_power=last.final_power,
+        elapsed_s=bench.now() - t0,
+        moves=bench.moves - moves0,
         samples=bench.samples - samples0,
     )
 
@@ -125,4 +136,3 @@ def pivot_drift(bench, *, span: float = 1.0, points: int = 21, axes=("rx", "ry")
             worst = max(worst, float(np.linalg.norm(tip - tip0)))
     bench.move_to(start)
     return 1e3 * worst
-

@@ -22,8 +22,14 @@ import numpy as np
 from ..errors import ConfigError
 
 __all__ = [
-    "Bench", "AlignmentResult", "spiral_search", "area_scan", "gradient_search",
-    "angular_alignment", "spiral_path", "raster_path",
+    "Bench",
+    "AlignmentResult",
+    "spiral_search",
+    "area_scan",
+    "gradient_search",
+    "angular_alignment",
+    "spiral_path",
+    "raster_path",
 ]
 
 
@@ -128,10 +134,17 @@ class _Record:
         powers = np.concatenate(self.powers) if self.powers else np.empty(0)
         peak = float(np.nanmax(powers)) if np.isfinite(powers).any() else math.nan
         return AlignmentResult(
-            routine=self.routine, found=bool(found), peak_power=peak,
-            final_pose=np.asarray(final_pose, dtype=float), final_power=float(final_power),
-            elapsed_s=self.bench.now() - self.t0, moves=self.bench.moves - self.moves0,
-            samples=self.bench.samples - self.samples0, path=path, powers=powers, detail=detail,
+            routine=self.routine,
+            found=bool(found),
+            peak_power=peak,
+            final_pose=np.asarray(final_pose, dtype=float),
+            final_power=float(final_power),
+            elapsed_s=self.bench.now() - self.t0,
+            moves=self.bench.moves - self.moves0,
+            samples=self.bench.samples - self.samples0,
+            path=path,
+            powers=powers,
+            detail=detail,
         )
 
 
@@ -195,8 +208,16 @@ def raster_path(center, width, height, line_spacing, speed, rate) -> np.ndarray:
 # -------------------------------------------------------------------------------------------
 # Routines
 # -------------------------------------------------------------------------------------------
-def spiral_search(bench: Bench, *, threshold: float, pitch: float = 0.008, max_radius: float = 0.1,
-                  speed: float = 2.0, rate: float = 1000.0, turns_per_scan: int = 1) -> AlignmentResult:
+def spiral_search(
+    bench: Bench,
+    *,
+    threshold: float,
+    pitch: float = 0.008,
+    max_radius: float = 0.1,
+    speed: float = 2.0,
+    rate: float = 1000.0,
+    turns_per_scan: int = 1,
+) -> AlignmentResult:
     """First light: an Archimedean spiral in the lateral plane until the power crosses ``threshold``.
 
     The spiral is streamed ``turns_per_scan`` turns at a time; after the first reading over
@@ -237,9 +258,19 @@ def spiral_search(bench: Bench, *, threshold: float, pitch: float = 0.008, max_r
     return rec.result(found, final, final_power, threshold=threshold)
 
 
-def area_scan(bench: Bench, *, width: float = 0.03, height: float | None = None, line_spacing: float = 0.0015,
-              pattern: str = "raster", estimator: str = "gaussian", speed: float = 2.0,
-              rate: float = 1000.0, fit_fraction: float = 0.2, rescans: int = 1) -> AlignmentResult:
+def area_scan(
+    bench: Bench,
+    *,
+    width: float = 0.03,
+    height: float | None = None,
+    line_spacing: float = 0.0015,
+    pattern: str = "raster",
+    estimator: str = "gaussian",
+    speed: float = 2.0,
+    rate: float = 1000.0,
+    fit_fraction: float = 0.2,
+    rescans: int = 1,
+) -> AlignmentResult:
     """Scan an area around the current pose and move to the estimated peak.
 
     Parameters
@@ -289,13 +320,22 @@ def area_scan(bench: Bench, *, width: float = 0.03, height: float | None = None,
         final_power = rec.move(final, read=1)
         if inside:
             break
-    return rec.result(inside, final, final_power, estimator=estimator, pattern=pattern,
-                      scan_xy=xy, scan_power=p, attempts=attempt + 1)
+    return rec.result(
+        inside, final, final_power, estimator=estimator, pattern=pattern, scan_xy=xy, scan_power=p, attempts=attempt + 1
+    )
 
 
-def gradient_search(bench: Bench, *, radius: float = 0.002, frequency: float = 10.0, rate: float = 1000.0,
-                    tolerance: float = 5e-6, max_iterations: int = 20, max_step: float | None = None,
-                    track_s: float = 0.0) -> AlignmentResult:
+def gradient_search(
+    bench: Bench,
+    *,
+    radius: float = 0.002,
+    frequency: float = 10.0,
+    rate: float = 1000.0,
+    tolerance: float = 5e-6,
+    max_iterations: int = 20,
+    max_step: float | None = None,
+    track_s: float = 0.0,
+) -> AlignmentResult:
     """Hill climb by circular dither in the lateral plane.
 
     Each iteration streams one circle of ``radius`` about the current point at ``frequency``
@@ -321,7 +361,7 @@ def gradient_search(bench: Bench, *, radius: float = 0.002, frequency: float = 1
     rec = _Record(bench, "gradient_search")
     center = bench.pose().copy()
     n = max(int(round(rate / frequency)), 8)
-    phi = 2.0 * math.pi * np.arange(1, n + 1) / n     # ends where it starts: back at the centre's radius
+    phi = 2.0 * math.pi * np.arange(1, n + 1) / n  # ends where it starts: back at the centre's radius
     ring = np.stack([np.cos(phi), np.sin(phi)], axis=1)
     converged, iterations, steps = False, 0, []
     t_track_end = None
@@ -332,9 +372,10 @@ def gradient_search(bench: Bench, *, radius: float = 0.002, frequency: float = 1
         x, p_ring = rec.scan(circle, rate)
         p_center = rec.move(center, read=max(n // 8, 1))
         if p_center <= 0 or np.any(p_ring <= 0):
-            break   # no light to climb on: first light or an area scan has to come first
-        step = _newton_step(np.vstack([x[:, :2] - center[:2], np.zeros(2)]),
-                            np.log(np.append(p_ring, p_center)), radius)
+            break  # no light to climb on: first light or an area scan has to come first
+        step = _newton_step(
+            np.vstack([x[:, :2] - center[:2], np.zeros(2)]), np.log(np.append(p_ring, p_center)), radius
+        )
         length = float(np.linalg.norm(step))
         if length > max_step:
             step *= max_step / length
@@ -352,8 +393,9 @@ def gradient_search(bench: Bench, *, radius: float = 0.002, frequency: float = 1
     return rec.result(converged, center, final_power, iterations=iterations, steps_mm=np.array(steps))
 
 
-def angular_alignment(bench: Bench, *, span: float = 0.6, points: int = 3, axes=("rx", "ry"),
-                      recentre: dict | None = None) -> AlignmentResult:
+def angular_alignment(
+    bench: Bench, *, span: float = 0.6, points: int = 3, axes=("rx", "ry"), recentre: dict | None = None
+) -> AlignmentResult:
     """Tilt about the pivot (the fibre tip), re-centring laterally at each angle.
 
     For each tilt axis, ``points`` angles over ``±span`` degrees about the current one are
@@ -416,7 +458,7 @@ def _newton_step(dxy, log_p, radius) -> np.ndarray:
     g = np.array([gx, gy])
     if h < 0:
         return -g / (2.0 * h)
-    norm = float(np.linalg.norm(g))   # past the curvature (between peaks, or noise): climb
+    norm = float(np.linalg.norm(g))  # past the curvature (between peaks, or noise): climb
     return g / norm * radius if norm > 0 else np.zeros(2)
 
 
@@ -436,7 +478,7 @@ def _gaussian_peak(xy, p, fallback) -> np.ndarray:
     A = np.stack([np.ones_like(x), x, y, x * x, x * y, y * y], axis=1)
     c, *_ = np.linalg.lstsq(A, np.log(p), rcond=None)
     H = np.array([[2 * c[3], c[4]], [c[4], 2 * c[5]]])
-    if np.linalg.det(H) <= 0 or H[0, 0] >= 0:      # not a maximum: fall back to the best sample
+    if np.linalg.det(H) <= 0 or H[0, 0] >= 0:  # not a maximum: fall back to the best sample
         return np.asarray(fallback, dtype=float)
     return ref + np.linalg.solve(H, -c[1:3])
 

@@ -18,16 +18,15 @@ from .bench import SimulatedBench, fibre_frames
 from .coupling import GaussianCoupling
 from .recipe import AlignReport, align
 
-__all__ = ["SimulatedAlignment", "simulate_alignment", "random_placement", "PLACEMENT_RANGE",
-           "NOMINAL_GAP"]
+__all__ = ["SimulatedAlignment", "simulate_alignment", "random_placement", "PLACEMENT_RANGE", "NOMINAL_GAP"]
 
 #: Half-ranges of a random target placement: lateral x, y (mm), gap (mm), tilt rx, ry (deg).
 PLACEMENT_RANGE = (0.050, 0.050, 0.020, 0.5, 0.5)
 #: Gap between fibre tip and facet at the aligned pose, mm (the working distance).
 NOMINAL_GAP = 0.025
 #: Slider limits of the simulated machine: PILine-class piezo sliders at the issue's 5 mm/s.
-SLIDER_VELOCITY = 5.0          # mm/s
-SLIDER_ACCELERATION = 1000.0   # mm/s²
+SLIDER_VELOCITY = 5.0  # mm/s
+SLIDER_ACCELERATION = 1000.0  # mm/s²
 
 
 @dataclass(frozen=True)
@@ -49,14 +48,24 @@ def random_placement(seed) -> np.ndarray:
     """
     rng = np.random.default_rng(seed)
     x, y, z, rx, ry = PLACEMENT_RANGE
-    return np.array([rng.uniform(-x, x), rng.uniform(-y, y), rng.uniform(-z, z),
-                     rng.uniform(-rx, rx), rng.uniform(-ry, ry), 0.0])
+    return np.array(
+        [rng.uniform(-x, x), rng.uniform(-y, y), rng.uniform(-z, z), rng.uniform(-rx, rx), rng.uniform(-ry, ry), 0.0]
+    )
 
 
-def simulate_alignment(platform: Platform, *, as_built: Platform | None = None, model: str = "nonlinear",
-                       offset=None, seed=0, coupling: GaussianCoupling | None = None,
-                       power_noise: float = 1e-3, gap: float = NOMINAL_GAP,
-                       fibre=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0), **recipe) -> SimulatedAlignment:
+def simulate_alignment(
+    platform: Platform,
+    *,
+    as_built: Platform | None = None,
+    model: str = "nonlinear",
+    offset=None,
+    seed=0,
+    coupling: GaussianCoupling | None = None,
+    power_noise: float = 1e-3,
+    gap: float = NOMINAL_GAP,
+    fibre=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0),
+    **recipe,
+) -> SimulatedAlignment:
     """Align a fibre to a waveguide on a simulated compliant platform.
 
     Parameters
@@ -89,13 +98,18 @@ def simulate_alignment(platform: Platform, *, as_built: Platform | None = None, 
     if offset.shape != (6,) or not np.isfinite(offset).all():
         raise ConfigError(f"offset must be 6 finite numbers (mm, deg), got {offset!r}")
     if gap + offset[2] <= 0:
-        raise ConfigError(f"the target placement puts the facet {1e3 * (gap + offset[2]):.3g} µm from the "
-                          "fibre tip: the gap must stay positive")
-    axes = SimulatedPlatform(as_built or platform, actuator_velocity=SLIDER_VELOCITY,
-                             actuator_acceleration=SLIDER_ACCELERATION)
-    controller = Controller(platform, axes, model=model, frames=fibre_frames(fibre),
-                            velocity=SLIDER_VELOCITY, acceleration=500.0)
+        raise ConfigError(
+            f"the target placement puts the facet {1e3 * (gap + offset[2]):.3g} µm from the "
+            "fibre tip: the gap must stay positive"
+        )
+    axes = SimulatedPlatform(
+        as_built or platform, actuator_velocity=SLIDER_VELOCITY, actuator_acceleration=SLIDER_ACCELERATION
+    )
+    controller = Controller(
+        platform, axes, model=model, frames=fibre_frames(fibre), velocity=SLIDER_VELOCITY, acceleration=500.0
+    )
     target = offset + np.array([0.0, 0.0, gap, 0.0, 0.0, 0.0])
-    bench = SimulatedBench(controller, coupling or GaussianCoupling(), target_pose=target,
-                           power_noise=power_noise, seed=seed)
+    bench = SimulatedBench(
+        controller, coupling or GaussianCoupling(), target_pose=target, power_noise=power_noise, seed=seed
+    )
     return SimulatedAlignment(report=align(bench, **recipe), bench=bench, offset=offset)

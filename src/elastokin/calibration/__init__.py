@@ -16,6 +16,17 @@ from .parameters import PARAMETER_SETS, Parametrisation, instrument_reading
 from .result import CalibrationResult, ParameterEstimate, Residuals
 
 __all__ = [
-    "Measurements", "read_measurements", "calibrate", "CalibrationResult", "ParameterEstimate", "Residuals",
-    "calibration_poses", "CalibrationPlan", "as_built", "Parametrisation", "instrument_reading", "LOSSES", "PARAMETER_SETS",
+    "Measurements",
+    "read_measurements",
+    "calibrate",
+    "CalibrationResult",
+    "ParameterEstimate",
+    "Residuals",
+    "calibration_poses",
+    "CalibrationPlan",
+    "as_built",
+    "Parametrisation",
+    "instrument_reading",
+    "LOSSES",
+    "PARAMETER_SETS",
 ]

@@ -40,11 +40,12 @@ def as_built(platform: Platform, seed, *, joints: float = 0.02, rails: float = 0
     k = par.per_leg
     home = platform.home_position
     for i in range(6):
-        v = values[i * k:(i + 1) * k]  # a view: base(3) rail(2) platform(3) length diameters(2)
+        v = values[i * k : (i + 1) * k]  # a view: base(3) rail(2) platform(3) length diameters(2)
         v[0:3] += rng.uniform(-joints, joints, 3)
         v[3:5] = np.degrees(rng.uniform(-rails, rails, 2) * 1e-3)
         v[5:8] += rng.uniform(-joints, joints, 3)
         v[8] = np.linalg.norm(home + v[5:8] - v[0:3])  # straight from the moved base joint
         v[9:11] *= 1.0 + rng.uniform(-diameters, diameters, 2) / 100.0
-    return par.platform_of(values).replace(name=f"{platform.name}-as-built",
-                                            description=f"{platform.name} with seeded manufacturing errors")
+    return par.platform_of(values).replace(
+        name=f"{platform.name}-as-built", description=f"{platform.name} with seeded manufacturing errors"
+    )

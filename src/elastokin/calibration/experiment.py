@@ -51,8 +51,9 @@ class PaperExperiment:
     machine: str
 
 
-def paper_experiment(platform: Platform, *, seed: int = 13, measurements: int = 120, machine: str = "nonlinear",
-                     noise: float = 0.05e-3) -> PaperExperiment:
+def paper_experiment(
+    platform: Platform, *, seed: int = 13, measurements: int = 120, machine: str = "nonlinear", noise: float = 0.05e-3
+) -> PaperExperiment:
     """Simulate the paper's x-axis interferometer experiment before and after calibration.
 
     Parameters
@@ -89,8 +90,9 @@ def paper_experiment(platform: Platform, *, seed: int = 13, measurements: int = 
     rng = np.random.default_rng(seed)
     read = np.full((measurements, 6), np.nan)
     read[:, 0] = reach(truth, plan.actuators)[:, 0] + rng.normal(0.0, noise, measurements)
-    cal = calibrate(platform, Measurements(plan.actuators, read, source="simulated interferometer"),
-                    sigma_translation=noise)
+    cal = calibrate(
+        platform, Measurements(plan.actuators, read, source="simulated interferometer"), sigma_translation=noise
+    )
     before = np.abs(reach(truth, s_nominal)[:, 0] - path[:, 0])
     after = np.abs(reach(truth, NonlinearModel(cal.platform).inverse(path))[:, 0] - path[:, 0])
     return PaperExperiment(path[:, 0], before, after, float(scale), cal, machine)

@@ -42,10 +42,19 @@ RCOND = 1e-9
 ZERO = 1e-6
 
 
-def calibrate(platform: Platform, measurements: Measurements, *, model: str = "nonlinear",
-              parameters: str = "geometry", fit_frame: bool = False, sigma_translation: float = 1e-4,
-              sigma_rotation: float = 1e-4, loss: str = "linear", min_singular_value: float = 1.0,
-              max_iterations: int = 30) -> CalibrationResult:
+def calibrate(
+    platform: Platform,
+    measurements: Measurements,
+    *,
+    model: str = "nonlinear",
+    parameters: str = "geometry",
+    fit_frame: bool = False,
+    sigma_translation: float = 1e-4,
+    sigma_rotation: float = 1e-4,
+    loss: str = "linear",
+    min_singular_value: float = 1.0,
+    max_iterations: int = 30,
+) -> CalibrationResult:
     """Fit the as-built geometry (and flexure diameters) of a platform to measured poses.
 
     Parameters
@@ -97,8 +106,11 @@ def calibrate(platform: Platform, measurements: Measurements, *, model: str = "n
         raise ConfigError(f"model must be one of {', '.join(sorted(MODELS))}, got {model!r}")
     if loss not in LOSSES:
         raise ConfigError(f"loss must be one of {', '.join(LOSSES)}, got {loss!r}")
-    for name, value in (("sigma_translation", sigma_translation), ("sigma_rotation", sigma_rotation),
-                        ("min_singular_value", min_singular_value)):
+    for name, value in (
+        ("sigma_translation", sigma_translation),
+        ("sigma_rotation", sigma_rotation),
+        ("min_singular_value", min_singular_value),
+    ):
         if not (isinstance(value, (int, float)) and value > 0 and np.isfinite(value)):
             raise ConfigError(f"{name} must be a positive number, got {value!r}")
     measurements.check_stroke(platform)
@@ -109,7 +121,8 @@ def calibrate(platform: Platform, measurements: Measurements, *, model: str = "n
         raise ConfigError(
             f"{measurements.source}: {measurements.count} measured components cannot identify the {needed} "
             f"independent {parameters} parameters{' and frame' if fit_frame else ''}; measure at least {missing} "
-            f"more components (e.g. {-(-missing // 6)} more full poses)")
+            f"more components (e.g. {-(-missing // 6)} more full poses)"
+        )
 
     problem = _Problem(par, measurements, MODELS[model], np.r_[[sigma_translation] * 3, [sigma_rotation] * 3])
     r0 = problem.residual(par.nominal)
@@ -130,8 +143,19 @@ def calibrate(platform: Platform, measurements: Measurements, *, model: str = "n
         last["c_J"], last["J"] = c.copy(), problem.jacobian(theta, r)
         return last["J"] @ V_id
 
-    fit = least_squares(fun, np.zeros(V_id.shape[1]), jac=jac, method="trf", loss=loss, f_scale=ROBUST_SCALE,
-                        x_scale=1.0, xtol=1e-10, ftol=1e-12, gtol=1e-10, max_nfev=max_iterations)
+    fit = least_squares(
+        fun,
+        np.zeros(V_id.shape[1]),
+        jac=jac,
+        method="trf",
+        loss=loss,
+        f_scale=ROBUST_SCALE,
+        x_scale=1.0,
+        xtol=1e-10,
+        ftol=1e-12,
+        gtol=1e-10,
+        max_nfev=max_iterations,
+    )
     theta = problem.values(V_id @ fit.x)
     J = last["J"] if np.array_equal(last.get("c_J"), fit.x) else problem.jacobian(theta, fit.fun)
     sv = np.linalg.svd(J, compute_uv=False)
@@ -146,13 +170,16 @@ def calibrate(platform: Platform, measurements: Measurements, *, model: str = "n
     cov_c = np.linalg.pinv(Jc.T @ Jc) * factor
     cov_z = V_id @ cov_c @ V_id.T + V_held @ V_held.T
     sigma = par.scales * np.sqrt(np.clip(np.diag(cov_z), 0.0, None))
-    table = tuple(ParameterEstimate(n, u, float(a), float(b), float(b - a), float(s))
-                  for n, u, a, b, s in zip(par.names, par.units, par.nominal, theta, sigma))
+    table = tuple(
+        ParameterEstimate(n, u, float(a), float(b), float(b - a), float(s))
+        for n, u, a, b, s in zip(par.names, par.units, par.nominal, theta, sigma)
+    )
     meas = measurements.poses
     calibrated = par.platform_of(theta).replace(
         name=f"{platform.name}-calibrated",
         description=f"{platform.name} calibrated ({parameters}, model {model}) from {len(measurements)} "
-                    f"measurements in {measurements.source}")
+        f"measurements in {measurements.source}",
+    )
     return CalibrationResult(
         platform=calibrated,
         parameters=table,
@@ -232,7 +259,7 @@ def _held_combinations(names, V_held, singular_values, largest) -> tuple[str, ..
         # pivot on the instrument frame first: its gauges then read "frame.rx + …"
         prefer = np.where(np.char.startswith(np.array(names), "frame."), 10.0, 1.0)
         _, _, piv = qr((N * prefer[:, None]).T, pivoting=True)
-        basis = N @ np.linalg.inv(N[piv[:N.shape[1]], :])
+        basis = N @ np.linalg.inv(N[piv[: N.shape[1]], :])
         out += sorted(_name_combination(names, v, 0.0) for v in basis.T)
     order = np.argsort(singular_values[~zero])
     out += [_name_combination(names, v, s) for v, s in zip(V_held[:, ~zero].T[order], singular_values[~zero][order])]

@@ -59,14 +59,17 @@ class Measurements:
             raise ConfigError(f"{where}: poses must have the actuators' shape {s.shape}, got shape {q.shape}")
         bad = np.flatnonzero(~np.isfinite(s).all(axis=1))
         if bad.size:
-            raise ConfigError(f"{where}: row {bad[0] + 1} has a NaN or infinite actuator input; every row needs "
-                              "all six commanded inputs s1..s6 (mm)")
+            raise ConfigError(
+                f"{where}: row {bad[0] + 1} has a NaN or infinite actuator input; every row needs "
+                "all six commanded inputs s1..s6 (mm)"
+            )
         if np.isinf(q).any():
             raise ConfigError(f"{where}: poses contain infinite values; use NaN (an empty cell) for 'not measured'")
         empty = np.flatnonzero(np.isnan(q).all(axis=1))
         if empty.size:
-            raise ConfigError(f"{where}: row {empty[0] + 1} measures no pose component; drop it or fill in "
-                              "what was measured")
+            raise ConfigError(
+                f"{where}: row {empty[0] + 1} measures no pose component; drop it or fill in what was measured"
+            )
         for a in (s, q):
             a.setflags(write=False)
         object.__setattr__(self, "actuators", s)
@@ -134,14 +137,16 @@ def _parse_components(components) -> tuple[str, ...]:
         names, k = [], 0
         while k < len(text):
             step = 2 if text[k] == "r" else 1
-            names.append(text[k:k + step])
+            names.append(text[k : k + step])
             k += step
     else:
         names = list(components)
     unknown = [c for c in names if c not in POSE_COLUMNS]
     if unknown or not names:
-        raise ConfigError(f"measured components must be drawn from {','.join(POSE_COLUMNS)} "
-                          f"(e.g. 'xyzrxryrz' or 'xyz'), got {components!r}")
+        raise ConfigError(
+            f"measured components must be drawn from {','.join(POSE_COLUMNS)} "
+            f"(e.g. 'xyzrxryrz' or 'xyz'), got {components!r}"
+        )
     return tuple(c for c in POSE_COLUMNS if c in names)
 
 
@@ -190,14 +195,18 @@ def read_measurements(path) -> Measurements:
     actuators, poses = [], []
     for (lineno, _), row in zip(lines[1:], rows):
         if len(row) != len(header):
-            raise ConfigError(f"{path} line {lineno}: {len(row)} cells for {len(header)} columns; every row needs "
-                              "one cell per header column (an empty cell for an unmeasured component)")
+            raise ConfigError(
+                f"{path} line {lineno}: {len(row)} cells for {len(header)} columns; every row needs "
+                "one cell per header column (an empty cell for an unmeasured component)"
+            )
         cells = [c.strip() for c in row]
         s = [_number(cells[k], path, lineno, header[k]) for k in s_idx]
         if any(math.isnan(v) for v in s):
             leg = next(j for j, v in enumerate(s) if math.isnan(v))
-            raise ConfigError(f"{path} line {lineno}: actuator s{leg + 1} is empty or NaN; every row needs all six "
-                              "commanded inputs (mm)")
+            raise ConfigError(
+                f"{path} line {lineno}: actuator s{leg + 1} is empty or NaN; every row needs all six "
+                "commanded inputs (mm)"
+            )
         q = [math.nan] * 6
         for j, k in q_idx.items():
             q[j] = _number(cells[k], path, lineno, header[k])

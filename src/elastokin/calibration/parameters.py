@@ -44,15 +44,24 @@ PARAMETER_SETS = ("geometry", "geometry+stiffness")
 #: manufacturing deviation; the Jacobian's columns are scaled by it, so a singular value of 1
 #: means the data see a deviation of that size at the level of one measurement σ.
 GEOMETRY = (
-    ("base_x", "mm", 0.01), ("base_y", "mm", 0.01), ("base_z", "mm", 0.01),
-    ("rail_u", "deg", 0.05), ("rail_v", "deg", 0.05),
-    ("platform_x", "mm", 0.01), ("platform_y", "mm", 0.01), ("platform_z", "mm", 0.01),
+    ("base_x", "mm", 0.01),
+    ("base_y", "mm", 0.01),
+    ("base_z", "mm", 0.01),
+    ("rail_u", "deg", 0.05),
+    ("rail_v", "deg", 0.05),
+    ("platform_x", "mm", 0.01),
+    ("platform_y", "mm", 0.01),
+    ("platform_z", "mm", 0.01),
     ("length", "mm", 0.01),
 )
 STIFFNESS = (("lower_diameter", "mm", 0.01), ("upper_diameter", "mm", 0.01))
 FRAME = (
-    ("frame.x", "mm", 0.1), ("frame.y", "mm", 0.1), ("frame.z", "mm", 0.1),
-    ("frame.rx", "deg", 0.05), ("frame.ry", "deg", 0.05), ("frame.rz", "deg", 0.05),
+    ("frame.x", "mm", 0.1),
+    ("frame.y", "mm", 0.1),
+    ("frame.z", "mm", 0.1),
+    ("frame.rx", "deg", 0.05),
+    ("frame.ry", "deg", 0.05),
+    ("frame.rz", "deg", 0.05),
 )
 
 
@@ -91,8 +100,13 @@ class Parametrisation:
         names, units, nominal, scales = [], [], [], []
         for i, leg in enumerate(platform.legs):
             values = dict(zip(("base_x", "base_y", "base_z"), leg.base_joint))
-            values.update(rail_u=0.0, rail_v=0.0, length=leg.length,
-                          lower_diameter=leg.lower_flexure.diameter, upper_diameter=leg.upper_flexure.diameter)
+            values.update(
+                rail_u=0.0,
+                rail_v=0.0,
+                length=leg.length,
+                lower_diameter=leg.lower_flexure.diameter,
+                upper_diameter=leg.upper_flexure.diameter,
+            )
             values.update(zip(("platform_x", "platform_y", "platform_z"), leg.platform_joint))
             for suffix, unit, scale in per_leg:
                 names.append(f"leg{i + 1}.{suffix}")
@@ -105,8 +119,16 @@ class Parametrisation:
                 units.append(unit)
                 nominal.append(0.0)
                 scales.append(scale)
-        return cls(platform, parameters, bool(fit_frame), tuple(names), tuple(units),
-                   _frozen(nominal), _frozen(scales), _frozen(frame_along(platform.directions)))
+        return cls(
+            platform,
+            parameters,
+            bool(fit_frame),
+            tuple(names),
+            tuple(units),
+            _frozen(nominal),
+            _frozen(scales),
+            _frozen(frame_along(platform.directions)),
+        )
 
     @property
     def size(self) -> int:
@@ -135,7 +157,7 @@ class Parametrisation:
         values : array_like, shape (m,)
             In :attr:`units`.
         """
-        v = np.asarray(values, dtype=float)[:self.n_platform].reshape(6, self.per_leg)
+        v = np.asarray(values, dtype=float)[: self.n_platform].reshape(6, self.per_leg)
         F = self.rail_frames
         tilt = np.tan(np.radians(v[:, 3:5]))
         e = self.platform.directions + tilt[:, :1] * F[:, :, 0] + tilt[:, 1:] * F[:, :, 1]
@@ -151,15 +173,23 @@ class Parametrisation:
                 lower = dataclasses.replace(lower, diameter=float(v[i, 9]))
                 top = dataclasses.replace(top, diameter=float(v[i, 10]))
             rod = dataclasses.replace(leg.rod, length=float(span[i]) - lower.length - top.length)
-            legs.append(dataclasses.replace(
-                leg, base_joint=tuple(base[i].tolist()), direction=tuple(e[i].tolist()),
-                platform_joint=tuple(upper[i].tolist()), lower_flexure=lower, rod=rod, upper_flexure=top))
+            legs.append(
+                dataclasses.replace(
+                    leg,
+                    base_joint=tuple(base[i].tolist()),
+                    direction=tuple(e[i].tolist()),
+                    platform_joint=tuple(upper[i].tolist()),
+                    lower_flexure=lower,
+                    rod=rod,
+                    upper_flexure=top,
+                )
+            )
         return self.platform.replace(legs=tuple(legs))
 
     def frame_of(self, values) -> np.ndarray:
         """The instrument-frame offset ``(x, y, z, rx, ry, rz)`` (mm, deg), zeros without ``fit_frame``."""
         v = np.asarray(values, dtype=float)
-        return v[self.n_platform:].copy() if self.fit_frame else np.zeros(6)
+        return v[self.n_platform :].copy() if self.fit_frame else np.zeros(6)
 
 
 def straight_leg(base, direction, upper, length) -> np.ndarray:
@@ -184,8 +214,10 @@ def straight_leg(base, direction, upper, length) -> np.ndarray:
     disc = we * we - np.sum(w * w, axis=1) + length * length
     if not np.all(disc > 0.0):
         leg = int(np.flatnonzero(~(disc > 0.0))[0])
-        raise ConfigError(f"leg {leg + 1}: a leg of {length[leg]:.6g} mm cannot reach its platform joint from its "
-                          "rail; the parameters are far outside the platform's geometry")
+        raise ConfigError(
+            f"leg {leg + 1}: a leg of {length[leg]:.6g} mm cannot reach its platform joint from its "
+            "rail; the parameters are far outside the platform's geometry"
+        )
     root = np.sqrt(disc)
     alpha = np.where(np.abs(we - root) < np.abs(we + root), we - root, we + root)
     return base + alpha[:, None] * direction

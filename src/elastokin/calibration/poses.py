@@ -55,9 +55,18 @@ class CalibrationPlan:
     index: str = "product of singular values (D-optimal, unit prior)"
 
 
-def calibration_poses(platform: Platform, count: int, *, measured="xyzrxryrz", within=(5.0, 2.5),
-                      parameters: str = "geometry", model: str = "nonlinear", seed=0,
-                      sigma_translation: float = 1e-4, sigma_rotation: float = 1e-4) -> CalibrationPlan:
+def calibration_poses(
+    platform: Platform,
+    count: int,
+    *,
+    measured="xyzrxryrz",
+    within=(5.0, 2.5),
+    parameters: str = "geometry",
+    model: str = "nonlinear",
+    seed=0,
+    sigma_translation: float = 1e-4,
+    sigma_rotation: float = 1e-4,
+) -> CalibrationPlan:
     """Measurement poses inside the limits that maximise the product of singular values.
 
     Parameters
@@ -100,8 +109,10 @@ def calibration_poses(platform: Platform, count: int, *, measured="xyzrxryrz", w
     res = MODELS[model](platform).solve_inverse(cand)
     ok = res.ok
     if ok.sum() < count:
-        raise LimitError(f"only {int(ok.sum())} of {n} random poses within ±{within[0]:g} mm / ±{within[1]:g}° "
-                         f"are inside the stroke, fewer than the {count} asked for; reduce 'within' or 'count'")
+        raise LimitError(
+            f"only {int(ok.sum())} of {n} random poses within ±{within[0]:g} mm / ±{within[1]:g}° "
+            f"are inside the stroke, fewer than the {count} asked for; reduce 'within' or 'count'"
+        )
     cand, s = cand[ok], res.actuators[ok]
     mask = np.isin(("x", "y", "z", "rx", "ry", "rz"), names)
     zeros = np.where(mask, 0.0, np.nan) * np.ones((len(s), 1))

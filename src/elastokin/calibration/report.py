@@ -54,13 +54,23 @@ def report_html(result: CalibrationResult) -> str:
     e = html.escape
     res_rows = "".join(
         f"<tr><td>{c} [{DISPLAY[c][1]}]</td>"
-        + "".join(f"<td>{DISPLAY[c][0] * v:.4g}</td>" for v in (
-            result.residuals_before.rms[c], result.residuals_after.rms[c],
-            result.residuals_before.max[c], result.residuals_after.max[c]))
-        + "</tr>" for c in result.residuals_before.rms)
+        + "".join(
+            f"<td>{DISPLAY[c][0] * v:.4g}</td>"
+            for v in (
+                result.residuals_before.rms[c],
+                result.residuals_after.rms[c],
+                result.residuals_before.max[c],
+                result.residuals_after.max[c],
+            )
+        )
+        + "</tr>"
+        for c in result.residuals_before.rms
+    )
     par_rows = "".join(
         f"<tr><td>{e(p.name)}</td><td>{e(p.unit)}</td><td>{p.nominal:.8g}</td><td>{p.identified:.8g}</td>"
-        f"<td>{p.change:+.4g}</td><td>{p.sigma:.2g}</td></tr>" for p in result.parameters)
+        f"<td>{p.change:+.4g}</td><td>{p.sigma:.2g}</td></tr>"
+        for p in result.parameters
+    )
     held = "".join(f"<li>{e(u)}</li>" for u in result.unidentifiable)
     return f"""<!doctype html>
 <html><head><meta charset="utf-8"><title>Calibration of {e(result.platform.name)}</title>

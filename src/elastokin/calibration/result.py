@@ -119,8 +119,10 @@ class CalibrationResult:
 
     def largest_changes(self, count: int = 10) -> list:
         """The ``count`` parameters that changed most relative to their 1σ."""
+
         def key(p):
             return abs(p.change) / p.sigma if p.sigma > 0 else math.inf
+
         return sorted(self.parameters, key=key, reverse=True)[:count]
 
     def to_dict(self) -> dict:
@@ -134,8 +136,12 @@ class CalibrationResult:
             "units": dict(zip(POSE_COLUMNS, POSE_UNITS)),
             "condition_number": float(self.condition_number),
             "unidentifiable": list(self.unidentifiable),
-            "parameters": [dict(name=p.name, unit=p.unit, nominal=p.nominal, identified=p.identified,
-                                change=p.change, sigma=p.sigma) for p in self.parameters],
+            "parameters": [
+                dict(
+                    name=p.name, unit=p.unit, nominal=p.nominal, identified=p.identified, change=p.change, sigma=p.sigma
+                )
+                for p in self.parameters
+            ],
             "singular_values": self.singular_values,
             "message": self.message,
             "model": self.model,

@@ -15,12 +15,37 @@ import sys
 from .._version import __version__
 from ..errors import ElastokinError
 from . import (
-    align, calibrate, check, fea, kinematics, reproduce, serve, stiffness, sweep, table2, trajectory, view, workspace,
+    align,
+    calibrate,
+    check,
+    fea,
+    kinematics,
+    reproduce,
+    serve,
+    stiffness,
+    sweep,
+    table2,
+    trajectory,
+    view,
+    workspace,
 )
 
 #: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = [kinematics, stiffness, check, trajectory, workspace, view, fea, reproduce, table2, calibrate, sweep,
-            serve, align]
+COMMANDS = [
+    kinematics,
+    stiffness,
+    check,
+    trajectory,
+    workspace,
+    view,
+    fea,
+    reproduce,
+    table2,
+    calibrate,
+    sweep,
+    serve,
+    align,
+]
 
 CONVENTIONS = """\
 conventions:

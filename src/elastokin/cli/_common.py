@@ -109,7 +109,7 @@ def read_csv(path, columns) -> np.ndarray:
 def write_csv(path, header, rows, extra=None):
     """Write rows (n, k) with a header; numbers with 1e-9 mm resolution (``%.10g`` or better)."""
     extra = extra or {}
-    with (sys.stdout if str(path) == "-" else open(path, "w", newline="")) as fh:
+    with sys.stdout if str(path) == "-" else open(path, "w", newline="") as fh:
         writer = csv.writer(fh, lineterminator="\n")
         writer.writerow(list(header) + list(extra))
         for k, row in enumerate(rows):

@@ -23,24 +23,50 @@ exit codes: 0 aligned, 3 no first light within the search radius, 2 malformed in
 
 def register(sub):
     p = sub.add_parser(
-        "align", help="fibre-to-waveguide alignment: first light, area scan, gradient and angular search",
+        "align",
+        help="fibre-to-waveguide alignment: first light, area scan, gradient and angular search",
         description="Align a fibre to a waveguide facet with the platform: the full recipe, on a simulated bench.",
-        epilog=EPILOG, formatter_class=c.formatter(),
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
     )
     p.add_argument("--sim", action="store_true", help="run on the simulated bench (the only bench so far)")
     c.add_platform_arg(p)
-    p.add_argument("--as-built", metavar="FILE", default=None,
-                   help="the simulated machine as it really is (default: the --platform file itself)")
+    p.add_argument(
+        "--as-built",
+        metavar="FILE",
+        default=None,
+        help="the simulated machine as it really is (default: the --platform file itself)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the target placement and the noise (default 0)")
-    p.add_argument("--offset", nargs=6, type=float, metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-                   help="target placement from the aligned pose: mm (z adds to the 25 µm gap), deg")
-    p.add_argument("--mfd", nargs=2, type=float, metavar=("SOURCE", "TARGET"), default=(10.4, 3.0),
-                   help="mode-field diameters of fibre and waveguide, µm (default 10.4 3)")
+    p.add_argument(
+        "--offset",
+        nargs=6,
+        type=float,
+        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+        help="target placement from the aligned pose: mm (z adds to the 25 µm gap), deg",
+    )
+    p.add_argument(
+        "--mfd",
+        nargs=2,
+        type=float,
+        metavar=("SOURCE", "TARGET"),
+        default=(10.4, 3.0),
+        help="mode-field diameters of fibre and waveguide, µm (default 10.4 3)",
+    )
     p.add_argument("--wavelength", type=float, metavar="UM", default=1.55, help="wavelength, µm (default 1.55)")
-    p.add_argument("--noise", type=float, metavar="REL", default=1e-3,
-                   help="relative noise of a power reading (default 0.001 = 0.1 %%)")
-    p.add_argument("--model", default="nonlinear", choices=("nonlinear", "linear", "rigid"),
-                   help="the controller's kinematic model (default: nonlinear)")
+    p.add_argument(
+        "--noise",
+        type=float,
+        metavar="REL",
+        default=1e-3,
+        help="relative noise of a power reading (default 0.001 = 0.1 %%)",
+    )
+    p.add_argument(
+        "--model",
+        default="nonlinear",
+        choices=("nonlinear", "linear", "rigid"),
+        help="the controller's kinematic model (default: nonlinear)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw the area-scan map and the path of the search")
     p.set_defaults(handler=run)
@@ -57,8 +83,15 @@ def run(args) -> int:
     platform = c.load_platform_arg(args)
     as_built = load_platform(args.as_built) if args.as_built else None
     coupling = GaussianCoupling(args.mfd[0], args.mfd[1], args.wavelength)
-    run_ = simulate_alignment(platform, as_built=as_built, model=args.model, offset=args.offset,
-                              seed=args.seed, coupling=coupling, power_noise=args.noise)
+    run_ = simulate_alignment(
+        platform,
+        as_built=as_built,
+        model=args.model,
+        offset=args.offset,
+        seed=args.seed,
+        coupling=coupling,
+        power_noise=args.noise,
+    )
     out = report_json(run_.report, run_.bench)
     if args.plot:
         plotting.plot_alignment(run_.report, args.plot, source_power=run_.bench.source_power)
@@ -66,14 +99,20 @@ def run(args) -> int:
         c.print_json(out)
     else:
         f, first = out["final"], out["first_light"]
-        print(f"first light: {'found' if first['found'] else 'NOT found'} after {first['time_s']:.3f} s "
-              f"(simulated), {1e6 * first['power']:.3g} µW")
-        print(f"final: {1e6 * f['power']:.4g} µW, loss {f['loss_db']:.3f} dB, "
-              f"{f['loss_db_vs_optimum']:.4f} dB from the optimum at this gap")
+        print(
+            f"first light: {'found' if first['found'] else 'NOT found'} after {first['time_s']:.3f} s "
+            f"(simulated), {1e6 * first['power']:.3g} µW"
+        )
+        print(
+            f"final: {1e6 * f['power']:.4g} µW, loss {f['loss_db']:.3f} dB, "
+            f"{f['loss_db_vs_optimum']:.4f} dB from the optimum at this gap"
+        )
         print(f"truth: lateral error {f['position_error_nm']:.1f} nm, angle error {f['angle_error_urad']:.0f} µrad")
         print(f"recipe: {out['elapsed_s']:.2f} s simulated, {out['moves']} moves, {out['samples']} samples")
     if not out["first_light"]["found"]:
-        print("elastokin: error: no first light within the search radius; widen it or check the placement",
-              file=sys.stderr)
+        print(
+            "elastokin: error: no first light within the search radius; widen it or check the placement",
+            file=sys.stderr,
+        )
         return 3
     return 0

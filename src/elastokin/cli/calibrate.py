@@ -33,43 +33,84 @@ exit codes: 2 malformed or inconsistent file, or too few measured components for
 parameters; 1 the fit did not converge (the output file is then not written).
 """
 
-SCALE = {"x": (1e3, "µm"), "y": (1e3, "µm"), "z": (1e3, "µm"),
-         "rx": (math.pi / 180 * 1e6, "µrad"), "ry": (math.pi / 180 * 1e6, "µrad"), "rz": (math.pi / 180 * 1e6, "µrad")}
+SCALE = {
+    "x": (1e3, "µm"),
+    "y": (1e3, "µm"),
+    "z": (1e3, "µm"),
+    "rx": (math.pi / 180 * 1e6, "µrad"),
+    "ry": (math.pi / 180 * 1e6, "µrad"),
+    "rz": (math.pi / 180 * 1e6, "µrad"),
+}
 
 
 def register(sub):
-    p = sub.add_parser("calibrate", help="identify the as-built platform from measured poses (plan: where to measure)",
-                       description=DESCRIPTION, formatter_class=c.formatter())
+    p = sub.add_parser(
+        "calibrate",
+        help="identify the as-built platform from measured poses (plan: where to measure)",
+        description=DESCRIPTION,
+        formatter_class=c.formatter(),
+    )
     c.add_platform_arg(p)
     p.add_argument("--measurements", metavar="FILE.csv", help="measured poses at commanded inputs (see above)")
     p.add_argument("--output", metavar="CALIBRATED.toml", help="calibrated platform file (written only on success)")
     p.add_argument("--stiffness", action="store_true", help="also fit each flexure's diameter (lower and upper, mm)")
     p.add_argument("--fit-frame", action="store_true", help="also fit the instrument's rigid offset (3 mm + 3 deg)")
-    p.add_argument("--model", default="nonlinear", choices=["nonlinear", "linear", "rigid"],
-                   help="model whose forward solve is fitted (default: nonlinear)")
-    p.add_argument("--loss", default="linear", choices=["linear", "soft_l1", "huber"],
-                   help="robust loss for outliers (soft_l1, huber: linear beyond 3 sigma; default linear)")
-    p.add_argument("--sigma-translation", type=float, default=1e-4, metavar="MM",
-                   help="measurement sigma of x, y, z, mm (default 1e-4 = 0.1 µm)")
-    p.add_argument("--sigma-rotation", type=float, default=1e-4, metavar="DEG",
-                   help="measurement sigma of rx, ry, rz, deg (default 1e-4 ≈ 1.7 µrad)")
+    p.add_argument(
+        "--model",
+        default="nonlinear",
+        choices=["nonlinear", "linear", "rigid"],
+        help="model whose forward solve is fitted (default: nonlinear)",
+    )
+    p.add_argument(
+        "--loss",
+        default="linear",
+        choices=["linear", "soft_l1", "huber"],
+        help="robust loss for outliers (soft_l1, huber: linear beyond 3 sigma; default linear)",
+    )
+    p.add_argument(
+        "--sigma-translation",
+        type=float,
+        default=1e-4,
+        metavar="MM",
+        help="measurement sigma of x, y, z, mm (default 1e-4 = 0.1 µm)",
+    )
+    p.add_argument(
+        "--sigma-rotation",
+        type=float,
+        default=1e-4,
+        metavar="DEG",
+        help="measurement sigma of rx, ry, rz, deg (default 1e-4 ≈ 1.7 µrad)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object (mm and deg) instead of tables")
     p.add_argument("--report", metavar="cal.html", help="also write an HTML report with the residual figure")
     p.set_defaults(handler=run)
 
     actions = p.add_subparsers(dest="action", metavar="plan", required=False)
-    q = actions.add_parser("plan", help="measurement poses that maximise observability, with their inputs",
-                           description="Measurement poses inside the stroke that maximise the product of the "
-                           "calibration Jacobian's singular values (D-optimal), and the nominal inputs to command. "
-                           "Output CSV header: x,y,z,rx,ry,rz (mm, deg),s1..s6 (mm).",
-                           formatter_class=c.formatter())
+    q = actions.add_parser(
+        "plan",
+        help="measurement poses that maximise observability, with their inputs",
+        description="Measurement poses inside the stroke that maximise the product of the "
+        "calibration Jacobian's singular values (D-optimal), and the nominal inputs to command. "
+        "Output CSV header: x,y,z,rx,ry,rz (mm, deg),s1..s6 (mm).",
+        formatter_class=c.formatter(),
+    )
     c.add_platform_arg(q)
     q.add_argument("--count", type=int, required=True, help="number of poses")
     q.add_argument("--output", required=True, metavar="poses.csv", help="CSV file ('-' for stdout)")
-    q.add_argument("--measured", default="xyzrxryrz", metavar="COMPONENTS",
-                   help="components the instrument reads, e.g. xyzrxryrz (default), xyz, x")
-    q.add_argument("--within", type=float, nargs=2, default=(5.0, 2.5), metavar=("MM", "DEG"),
-                   help="draw candidates within ±MM and ±DEG (default 5 2.5)")
+    q.add_argument(
+        "--measured",
+        default="xyzrxryrz",
+        metavar="COMPONENTS",
+        help="components the instrument reads, e.g. xyzrxryrz (default), xyz, x",
+    )
+    q.add_argument(
+        "--within",
+        type=float,
+        nargs=2,
+        default=(5.0, 2.5),
+        metavar=("MM", "DEG"),
+        help="draw candidates within ±MM and ±DEG (default 5 2.5)",
+    )
     q.add_argument("--stiffness", action="store_true", help="plan for geometry+stiffness parameters")
     q.add_argument("--seed", type=int, default=0, help="seed of the random candidates (default 0)")
     q.set_defaults(handler=run_plan)
@@ -81,12 +122,21 @@ def run(args) -> int:
             raise ConfigError(f"calibrate needs --{flag}; see `elastokin calibrate --help`")
     platform = c.load_platform_arg(args)
     data = read_measurements(args.measurements)
-    res = calibrate(platform, data, model=args.model, parameters="geometry+stiffness" if args.stiffness else "geometry",
-                    fit_frame=args.fit_frame, sigma_translation=args.sigma_translation,
-                    sigma_rotation=args.sigma_rotation, loss=args.loss)
+    res = calibrate(
+        platform,
+        data,
+        model=args.model,
+        parameters="geometry+stiffness" if args.stiffness else "geometry",
+        fit_frame=args.fit_frame,
+        sigma_translation=args.sigma_translation,
+        sigma_rotation=args.sigma_rotation,
+        loss=args.loss,
+    )
     if not res.converged:
-        raise ConvergenceError(f"the calibration did not converge ({res.message}); {args.output} not written — "
-                               "check the data for outliers (--loss soft_l1) or fit fewer parameters")
+        raise ConvergenceError(
+            f"the calibration did not converge ({res.message}); {args.output} not written — "
+            "check the data for outliers (--loss soft_l1) or fit fewer parameters"
+        )
     atomic_write(args.output, res.platform.to_toml())
     if args.report:
         from ..calibration.report import report_html
@@ -95,22 +145,33 @@ def run(args) -> int:
     if args.json:
         c.print_json({**res.to_dict(), "output": str(args.output)})
         return 0
-    print(f"calibrated {platform.name} from {len(data)} measurements ({res.n_measured} components), "
-          f"model {res.model}: written {args.output}")
+    print(
+        f"calibrated {platform.name} from {len(data)} measurements ({res.n_measured} components), "
+        f"model {res.model}: written {args.output}"
+    )
     rows = []
     for comp in res.residuals_before.rms:
         k, unit = SCALE[comp]
         b, a = res.residuals_before, res.residuals_after
-        rows.append([f"{comp} [{unit}]", f"{k * b.rms[comp]:.4g}", f"{k * a.rms[comp]:.4g}",
-                     f"{k * b.max[comp]:.4g}", f"{k * a.max[comp]:.4g}"])
+        rows.append(
+            [
+                f"{comp} [{unit}]",
+                f"{k * b.rms[comp]:.4g}",
+                f"{k * a.rms[comp]:.4g}",
+                f"{k * b.max[comp]:.4g}",
+                f"{k * a.max[comp]:.4g}",
+            ]
+        )
     print(c.table(rows, ["residual", "RMS before", "RMS after", "max before", "max after"]))
     print()
     rows = [[p.name, p.unit, f"{p.nominal:.7g}", f"{p.change:+.4g}", f"{p.sigma:.2g}"] for p in res.largest_changes(10)]
     print("largest parameter changes (relative to their 1 sigma):")
     print(c.table(rows, ["parameter", "unit", "nominal", "change", "1 sigma"]))
     print()
-    print(f"condition number {res.condition_number:.4g} (identified directions); "
-          f"{len(res.unidentifiable)} combinations held at nominal:")
+    print(
+        f"condition number {res.condition_number:.4g} (identified directions); "
+        f"{len(res.unidentifiable)} combinations held at nominal:"
+    )
     for name in res.unidentifiable:
         print(f"  {name}")
     return 0
@@ -118,16 +179,21 @@ def run(args) -> int:
 
 def run_plan(args) -> int:
     platform = c.load_platform_arg(args)
-    plan = calibration_poses(platform, args.count, measured=args.measured, within=tuple(args.within),
-                             parameters="geometry+stiffness" if args.stiffness else "geometry", seed=args.seed)
+    plan = calibration_poses(
+        platform,
+        args.count,
+        measured=args.measured,
+        within=tuple(args.within),
+        parameters="geometry+stiffness" if args.stiffness else "geometry",
+        seed=args.seed,
+    )
     rows = np.hstack([plan.poses, plan.actuators])
     text = "\n".join([",".join(POSE_COLUMNS + ACTUATOR_COLUMNS)] + [",".join(f"{v:.12g}" for v in r) for r in rows])
     if args.output == "-":
         print(text)
     else:
         atomic_write(args.output, text + "\n")
-    print(f"{len(rows)} poses, observability {plan.observability:.4g} ({plan.index}) -> {args.output}",
-          file=sys.stderr)
+    print(f"{len(rows)} poses, observability {plan.observability:.4g} ({plan.index}) -> {args.output}", file=sys.stderr)
     return 0
 
 

@@ -27,15 +27,32 @@ exit codes: 0 every pose within every limit, 3 a limit violated (violations on s
 # -- options shared by the motion subcommands ---------------------------------------------------
 def add_frames_args(p):
     g = p.add_argument_group("frames (docs/motion.md)")
-    g.add_argument("--work", nargs=6, type=float, metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-                   help="work frame W in the home frame (origin at P at home, base axes): mm, deg")
-    g.add_argument("--tool", nargs=6, type=float, metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-                   help="tool frame T in the platform frame P: mm, deg")
-    g.add_argument("--pivot", nargs=3, type=float, metavar=("X", "Y", "Z"),
-                   help="pivot point (rotations act about it), tool frame, mm (default 0 0 0: P)")
-    g.add_argument("--zero-at-home", action="store_true",
-                   help="put the work frame at the command frame's home pose, so home reads 0 0 0 0 0 0 "
-                   "(PI's pivot convention)")
+    g.add_argument(
+        "--work",
+        nargs=6,
+        type=float,
+        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+        help="work frame W in the home frame (origin at P at home, base axes): mm, deg",
+    )
+    g.add_argument(
+        "--tool",
+        nargs=6,
+        type=float,
+        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+        help="tool frame T in the platform frame P: mm, deg",
+    )
+    g.add_argument(
+        "--pivot",
+        nargs=3,
+        type=float,
+        metavar=("X", "Y", "Z"),
+        help="pivot point (rotations act about it), tool frame, mm (default 0 0 0: P)",
+    )
+    g.add_argument(
+        "--zero-at-home",
+        action="store_true",
+        help="put the work frame at the command frame's home pose, so home reads 0 0 0 0 0 0 (PI's pivot convention)",
+    )
 
 
 def frames_from_args(args) -> Frames:
@@ -49,10 +66,18 @@ def frames_from_args(args) -> Frames:
 
 def add_limit_args(p):
     g = p.add_argument_group("stress limit")
-    g.add_argument("--allowable", choices=("yield", "fatigue"), default="yield",
-                   help="material strength bounding the flexure stress (default: yield)")
-    g.add_argument("--safety-factor", type=float, default=DEFAULT_SAFETY_FACTOR,
-                   help=f"allowable = strength / safety factor (default {DEFAULT_SAFETY_FACTOR:g})")
+    g.add_argument(
+        "--allowable",
+        choices=("yield", "fatigue"),
+        default="yield",
+        help="material strength bounding the flexure stress (default: yield)",
+    )
+    g.add_argument(
+        "--safety-factor",
+        type=float,
+        default=DEFAULT_SAFETY_FACTOR,
+        help=f"allowable = strength / safety factor (default {DEFAULT_SAFETY_FACTOR:g})",
+    )
 
 
 def add_motion_model_args(p):
@@ -63,17 +88,32 @@ def add_motion_model_args(p):
 # -- the subcommand -------------------------------------------------------------------------------
 def register(sub):
     p = sub.add_parser(
-        "check", help="check poses against every limit: solvability, stroke, flexure stress, slider speed",
+        "check",
+        help="check poses against every limit: solvability, stroke, flexure stress, slider speed",
         description="Evaluate every limit at every pose and report each violated quantity with its margin.",
-        epilog=EPILOG, formatter_class=c.formatter(),
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
     )
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--pose", nargs=6, type=float, action="append", metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-                     help="a pose (mm, deg); repeat for several")
-    src.add_argument("--poses", metavar="FILE.csv",
-                     help="poses with header x,y,z,rx,ry,rz (a 't' column in s enables --actuator-velocity)")
-    p.add_argument("--actuator-velocity", type=float, metavar="MM_S",
-                   help="slider speed limit along the sequence of poses, mm/s (needs a 't' column)")
+    src.add_argument(
+        "--pose",
+        nargs=6,
+        type=float,
+        action="append",
+        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+        help="a pose (mm, deg); repeat for several",
+    )
+    src.add_argument(
+        "--poses",
+        metavar="FILE.csv",
+        help="poses with header x,y,z,rx,ry,rz (a 't' column in s enables --actuator-velocity)",
+    )
+    p.add_argument(
+        "--actuator-velocity",
+        type=float,
+        metavar="MM_S",
+        help="slider speed limit along the sequence of poses, mm/s (needs a 't' column)",
+    )
     add_motion_model_args(p)
     add_frames_args(p)
     add_limit_args(p)
@@ -93,17 +133,26 @@ def run(args) -> int:
         raise ConfigError("--actuator-velocity needs timed poses: --poses FILE.csv with a 't' column (s)")
     platform = c.load_platform_arg(args)
     model = c.build_model(args, platform)
-    res = check(platform, poses, model=model, frames=frames_from_args(args), times=times,
-                actuator_velocity=args.actuator_velocity, allowable=args.allowable,
-                safety_factor=args.safety_factor)
+    res = check(
+        platform,
+        poses,
+        model=model,
+        frames=frames_from_args(args),
+        times=times,
+        actuator_velocity=args.actuator_velocity,
+        allowable=args.allowable,
+        safety_factor=args.safety_factor,
+    )
     if args.json:
         c.print_json(_json(res, platform))
     else:
         print(f"limit check · model {res.model} · platform {platform.name}")
         names = [n for n in CONSTRAINTS if n in res.checked and n != "solvable"]
         headers = ["#", "status"] + [f"{n} margin [{UNITS[n]}]" for n in names]
-        rows = [[str(k), "ok" if res.ok[k] else "VIOLATED"] + [f"{res.margins[n][k]:.6g}" for n in names]
-                for k in range(len(poses))]
+        rows = [
+            [str(k), "ok" if res.ok[k] else "VIOLATED"] + [f"{res.margins[n][k]:.6g}" for n in names]
+            for k in range(len(poses))
+        ]
         print(c.table(rows, headers))
         for note in res.notes:
             print(f"note: {note}")
@@ -130,9 +179,16 @@ def _json(res, platform) -> dict:
             for k in range(res.ok.size)
         ],
         "violations": [
-            {"sample": v.index, "constraint": v.constraint, "quantity": v.quantity,
-             "value": c.json_number(v.value), "limit": c.json_number(v.limit),
-             "margin": c.json_number(v.margin), "unit": v.unit, "detail": v.detail}
+            {
+                "sample": v.index,
+                "constraint": v.constraint,
+                "quantity": v.quantity,
+                "value": c.json_number(v.value),
+                "limit": c.json_number(v.limit),
+                "margin": c.json_number(v.margin),
+                "unit": v.unit,
+                "detail": v.detail,
+            }
             for v in res.violations
         ],
     }

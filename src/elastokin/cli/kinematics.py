@@ -16,27 +16,42 @@ exit codes: 0 ok, 1 not converged, 2 malformed input, 3 unreachable pose or stro
 
 def register(sub):
     ik = sub.add_parser(
-        "ik", help="inverse kinematics: pose (mm, deg) -> actuator inputs (mm)",
+        "ik",
+        help="inverse kinematics: pose (mm, deg) -> actuator inputs (mm)",
         description="Actuator inputs s1..s6 (mm) that put the platform at a pose.",
-        epilog=EPILOG, formatter_class=c.formatter(),
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
     )
     src = ik.add_mutually_exclusive_group(required=True)
-    src.add_argument("--pose", nargs=6, type=float, metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-                     help="one pose: mm, mm, mm, deg, deg, deg")
+    src.add_argument(
+        "--pose",
+        nargs=6,
+        type=float,
+        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+        help="one pose: mm, mm, mm, deg, deg, deg",
+    )
     src.add_argument("--poses", metavar="FILE.csv", help="a batch of poses (header x,y,z,rx,ry,rz)")
     _common_args(ik)
     ik.set_defaults(handler=run_ik)
 
     fk = sub.add_parser(
-        "fk", help="forward kinematics: actuator inputs (mm) -> pose (mm, deg)",
+        "fk",
+        help="forward kinematics: actuator inputs (mm) -> pose (mm, deg)",
         description="The pose (mm, deg) the platform takes for actuator inputs s1..s6 (mm).",
-        epilog=EPILOG, formatter_class=c.formatter(),
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
     )
     src = fk.add_mutually_exclusive_group(required=True)
-    src.add_argument("--actuators", nargs=6, type=float, metavar=("S1", "S2", "S3", "S4", "S5", "S6"),
-                     help="one set of slider inputs, mm")
-    src.add_argument("--inputs", dest="actuator_file", metavar="FILE.csv",
-                     help="a batch of actuator inputs (header s1,...,s6)")
+    src.add_argument(
+        "--actuators",
+        nargs=6,
+        type=float,
+        metavar=("S1", "S2", "S3", "S4", "S5", "S6"),
+        help="one set of slider inputs, mm",
+    )
+    src.add_argument(
+        "--inputs", dest="actuator_file", metavar="FILE.csv", help="a batch of actuator inputs (header s1,...,s6)"
+    )
     _common_args(fk)
     fk.set_defaults(handler=run_fk)
 
@@ -45,10 +60,17 @@ def _common_args(p):
     c.add_platform_arg(p)
     c.add_model_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
-    p.add_argument("--output", metavar="FILE.csv",
-                   help="write x,y,z,rx,ry,rz,s1..s6 (mm, deg, mm) and a status column to a CSV file")
-    p.add_argument("--no-check-limits", dest="check_limits", action="store_false",
-                   help="do not refuse inputs outside the sliders' stroke")
+    p.add_argument(
+        "--output",
+        metavar="FILE.csv",
+        help="write x,y,z,rx,ry,rz,s1..s6 (mm, deg, mm) and a status column to a CSV file",
+    )
+    p.add_argument(
+        "--no-check-limits",
+        dest="check_limits",
+        action="store_false",
+        help="do not refuse inputs outside the sliders' stroke",
+    )
 
 
 def run_ik(args) -> int:
@@ -70,8 +92,12 @@ def _run(args, values, inverse, single) -> int:
     solve = model.solve_inverse if inverse else model.solve_forward
     res = solve(values, check_limits=args.check_limits)
     if args.output:
-        c.write_csv(args.output, POSE_AXES + ACTUATORS,
-                    np.hstack([res.poses, res.actuators]), extra={"status": list(res.status)})
+        c.write_csv(
+            args.output,
+            POSE_AXES + ACTUATORS,
+            np.hstack([res.poses, res.actuators]),
+            extra={"status": list(res.status)},
+        )
     if args.json:
         records = [_record(res, k) for k in range(len(values))]
         units = {"pose": list(POSE_UNITS), "actuators": "mm", "residual": "mm"}
@@ -102,4 +128,3 @@ def _record(res, k) -> dict:
     for key, value in res.extras.items():
         rec[key] = np.asarray(value[k]).tolist()
     return rec
-

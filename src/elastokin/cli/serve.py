@@ -23,26 +23,49 @@ exit codes: 0 stopped, 2 malformed input (platform file, address in use).
 
 
 def register(subparsers):
-    p = subparsers.add_parser("serve", help="GCS 2.0 TCP server for a simulated platform (PIPython)",
-                              description=__doc__, epilog=EPILOG, formatter_class=c.formatter())
-    p.add_argument("--platform", default=DEFAULT_PLATFORM, metavar="NAME|FILE",
-                   help=f"platform the controller believes in (default: {DEFAULT_PLATFORM})")
-    p.add_argument("--as-built", default=None, metavar="NAME|FILE",
-                   help="platform the simulated machine really is (default: --platform)")
+    p = subparsers.add_parser(
+        "serve",
+        help="GCS 2.0 TCP server for a simulated platform (PIPython)",
+        description=__doc__,
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
+    )
+    p.add_argument(
+        "--platform",
+        default=DEFAULT_PLATFORM,
+        metavar="NAME|FILE",
+        help=f"platform the controller believes in (default: {DEFAULT_PLATFORM})",
+    )
+    p.add_argument(
+        "--as-built",
+        default=None,
+        metavar="NAME|FILE",
+        help="platform the simulated machine really is (default: --platform)",
+    )
     from ..models import MODELS
 
-    p.add_argument("--model", default="nonlinear", choices=sorted(MODELS),
-                   help="controller model for setpoints and encoder poses (default: nonlinear)")
+    p.add_argument(
+        "--model",
+        default="nonlinear",
+        choices=sorted(MODELS),
+        help="controller model for setpoints and encoder poses (default: nonlinear)",
+    )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default: 127.0.0.1, loopback only)")
     p.add_argument("--port", type=int, default=50000, help="TCP port (default: 50000; 0 = any free port)")
-    p.add_argument("--actuator-velocity", type=float, default=10.0, metavar="MM_S",
-                   help="slider speed limit, mm/s (default 10)")
-    p.add_argument("--actuator-acceleration", type=float, default=100.0, metavar="MM_S2",
-                   help="slider acceleration limit, mm/s^2 (default 100)")
-    p.add_argument("--encoder-resolution", type=float, default=1e-6, metavar="MM",
-                   help="encoder quantum, mm (default 1e-6)")
-    p.add_argument("--servo-rate", type=float, default=1000.0, metavar="HZ",
-                   help="setpoints per second (default 1000)")
+    p.add_argument(
+        "--actuator-velocity", type=float, default=10.0, metavar="MM_S", help="slider speed limit, mm/s (default 10)"
+    )
+    p.add_argument(
+        "--actuator-acceleration",
+        type=float,
+        default=100.0,
+        metavar="MM_S2",
+        help="slider acceleration limit, mm/s^2 (default 100)",
+    )
+    p.add_argument(
+        "--encoder-resolution", type=float, default=1e-6, metavar="MM", help="encoder quantum, mm (default 1e-6)"
+    )
+    p.add_argument("--servo-rate", type=float, default=1000.0, metavar="HZ", help="setpoints per second (default 1000)")
     p.set_defaults(handler=run)
 
 
@@ -57,9 +80,13 @@ def build_server(args):
     as_built = load_platform(args.as_built) if args.as_built else platform
     if not 0 <= args.port <= 65535:
         raise ConfigError(f"--port must be in 0..65535, got {args.port}")
-    sim = SimulatedPlatform(as_built, actuator_velocity=args.actuator_velocity,
-                            actuator_acceleration=args.actuator_acceleration,
-                            encoder_resolution=args.encoder_resolution, realtime=True)
+    sim = SimulatedPlatform(
+        as_built,
+        actuator_velocity=args.actuator_velocity,
+        actuator_acceleration=args.actuator_acceleration,
+        encoder_resolution=args.encoder_resolution,
+        realtime=True,
+    )
     ctl = Controller(platform, sim, model=args.model, frames=Frames().zeroed(), servo_rate=args.servo_rate)
     ctl.model.solve_inverse(np.zeros(6))  # compile / load the model's kernels before clients arrive
     device = GCSDevice(ctl, sensor=sim.pose_sensor())
@@ -67,16 +94,20 @@ def build_server(args):
     try:
         return GCSServer(device, host=args.host, port=args.port)
     except OSError as exc:
-        raise ConfigError(f"cannot listen on {args.host}:{args.port} ({exc.strerror}); "
-                          "choose another --port or --host") from None
+        raise ConfigError(
+            f"cannot listen on {args.host}:{args.port} ({exc.strerror}); choose another --port or --host"
+        ) from None
 
 
 def run(args) -> int:
     logging.basicConfig(level=logging.INFO, format="elastokin serve: %(message)s", stream=sys.stderr)
     server = build_server(args)
     host, port = server.address
-    print(f"elastokin serve: GCS 2.0 on {host}:{port}, axes X Y Z U V W (mm, deg); Ctrl-C stops",
-          file=sys.stderr, flush=True)
+    print(
+        f"elastokin serve: GCS 2.0 on {host}:{port}, axes X Y Z U V W (mm, deg); Ctrl-C stops",
+        file=sys.stderr,
+        flush=True,
+    )
     try:
         server.serve_forever()
     except KeyboardInterrupt:

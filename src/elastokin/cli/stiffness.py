@@ -26,13 +26,15 @@ def run(args) -> int:
     platform = c.load_platform_arg(args)
     k = LinearModel(platform).stiffness()
     if args.json:
-        c.print_json({
-            "platform": platform.name,
-            "stiffness": k.platform,
-            "units": "N/mm | N/rad ; N/rad | N*mm/rad  ([translation, rotation] order)",
-            "leg_axial_N_per_mm": k.leg_axial,
-            "leg_lateral_N_per_mm": k.leg_lateral,
-        })
+        c.print_json(
+            {
+                "platform": platform.name,
+                "stiffness": k.platform,
+                "units": "N/mm | N/rad ; N/rad | N*mm/rad  ([translation, rotation] order)",
+                "leg_axial_N_per_mm": k.leg_axial,
+                "leg_lateral_N_per_mm": k.leg_lateral,
+            }
+        )
         return 0
     print(f"platform stiffness at P, sliders locked · platform {platform.name}")
     print("rows/cols: x y z [mm] , rx ry rz [rad]; units N/mm | N/rad ; N/rad | N·mm/rad")
@@ -42,6 +44,3 @@ def run(args) -> int:
     legs = [[f"{i + 1}", f"{a:.6g}", f"{b:.6g}"] for i, (a, b) in enumerate(zip(k.leg_axial, k.leg_lateral))]
     print(c.table(legs, ["leg", "axial [N/mm]", "lateral [N/mm]"]))
     return 0
-
-
-

@@ -16,30 +16,56 @@ status), 2 malformed input, 3 a commanded pose the nominal platform cannot reach
 """
 
 #: Default commanded poses (mm, deg): home, ±5 mm along x, y, z and ±2° about x, y, z.
-DEFAULT_POSES = np.vstack([np.zeros(6)] + [s * a * np.eye(6)[j] for j, a in enumerate((5, 5, 5, 2, 2, 2))
-                                           for s in (1.0, -1.0)])
+DEFAULT_POSES = np.vstack(
+    [np.zeros(6)] + [s * a * np.eye(6)[j] for j, a in enumerate((5, 5, 5, 2, 2, 2)) for s in (1.0, -1.0)]
+)
 
 
 def register(sub):
-    p = sub.add_parser("sweep", help="tolerance and design sweeps (Dask or in-process), Parquet output",
-                       description="Large sweeps of as-built or design variants, run on dask.distributed.",
-                       epilog=EPILOG, formatter_class=c.formatter())
+    p = sub.add_parser(
+        "sweep",
+        help="tolerance and design sweeps (Dask or in-process), Parquet output",
+        description="Large sweeps of as-built or design variants, run on dask.distributed.",
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
+    )
     kinds = p.add_subparsers(dest="kind", metavar="KIND", required=True)
-    t = kinds.add_parser("tolerance", help="pose error of seeded as-built variants and which tolerance drives it",
-                         description="Drive seeded as-built variants with the nominal model's inputs; report the "
-                         "translational pose error at P (µm) and the share of its variance per tolerance "
-                         "(first-order regression decomposition, docs/sweep.md).",
-                         epilog=EPILOG, formatter_class=c.formatter())
+    t = kinds.add_parser(
+        "tolerance",
+        help="pose error of seeded as-built variants and which tolerance drives it",
+        description="Drive seeded as-built variants with the nominal model's inputs; report the "
+        "translational pose error at P (µm) and the share of its variance per tolerance "
+        "(first-order regression decomposition, docs/sweep.md).",
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
+    )
     t.add_argument("--samples", type=int, required=True, metavar="N", help="number of as-built variants")
     t.add_argument("--seed", type=int, default=0, help="seed of the variants (default 0)")
-    t.add_argument("--poses", metavar="FILE.csv", help="commanded poses, header x,y,z,rx,ry,rz (mm, deg); "
-                   "default: home, ±5 mm along x, y, z, ±2° about x, y, z")
-    for name, unit, default in (("joint", "mm", 0.010), ("rail", "deg", 0.02), ("length", "mm", 0.010),
-                                ("diameter", "relative", 0.004)):
-        t.add_argument(f"--{name}", type=float, nargs="+", metavar="SIGMA", default=[default],
-                       help=f"σ of the {name} errors, {unit}: one value or six (legs 1-6) (default {default:g})")
-    t.add_argument("--model", default="nonlinear", choices=("nonlinear", "linear", "rigid"),
-                   help="model of the nominal inverse and each variant's forward (default nonlinear)")
+    t.add_argument(
+        "--poses",
+        metavar="FILE.csv",
+        help="commanded poses, header x,y,z,rx,ry,rz (mm, deg); default: home, ±5 mm along x, y, z, ±2° about x, y, z",
+    )
+    for name, unit, default in (
+        ("joint", "mm", 0.010),
+        ("rail", "deg", 0.02),
+        ("length", "mm", 0.010),
+        ("diameter", "relative", 0.004),
+    ):
+        t.add_argument(
+            f"--{name}",
+            type=float,
+            nargs="+",
+            metavar="SIGMA",
+            default=[default],
+            help=f"σ of the {name} errors, {unit}: one value or six (legs 1-6) (default {default:g})",
+        )
+    t.add_argument(
+        "--model",
+        default="nonlinear",
+        choices=("nonlinear", "linear", "rigid"),
+        help="model of the nominal inverse and each variant's forward (default nonlinear)",
+    )
     t.add_argument("--chunk-size", type=int, default=8, metavar="K", help="variants per Dask task (default 8)")
     _execution_args(t)
     t.add_argument("--output", metavar="FILE.parquet", help="one row per variant x pose, parameters in metadata")
@@ -50,19 +76,37 @@ def register(sub):
 
     from ..sweep.design import GRID_PARAMETERS
 
-    d = kinds.add_parser("design", help="travel, stress margin, stiffness and linear-model error over a design grid",
-                         description="Evaluate every design of a grid (the product of the --grid values): "
-                         "travel from home along +-each axis (mm, deg), worst flexure stress and margin (MPa) "
-                         "over the poses, stiffness at P (N/mm, N*mm/rad), linear model's error (µm).",
-                         epilog="grid parameters (mm):\n" + "\n".join(f"  {k:<17} {v}" for k, v in
-                                                                       GRID_PARAMETERS.items()) + "\n" + EPILOG,
-                         formatter_class=c.formatter())
-    d.add_argument("--grid", nargs=4, action="append", required=True, metavar=("NAME", "MIN", "MAX", "COUNT"),
-                   help="a design parameter, its range (mm) and number of values; repeat for a product grid")
-    d.add_argument("--poses", metavar="FILE.csv", help="poses of the stress check and linear-model error "
-                   "(default as for 'sweep tolerance')")
-    d.add_argument("--model", default="nonlinear", choices=("nonlinear", "linear"),
-                   help="model of the travel search and stress check (default nonlinear)")
+    d = kinds.add_parser(
+        "design",
+        help="travel, stress margin, stiffness and linear-model error over a design grid",
+        description="Evaluate every design of a grid (the product of the --grid values): "
+        "travel from home along +-each axis (mm, deg), worst flexure stress and margin (MPa) "
+        "over the poses, stiffness at P (N/mm, N*mm/rad), linear model's error (µm).",
+        epilog="grid parameters (mm):\n"
+        + "\n".join(f"  {k:<17} {v}" for k, v in GRID_PARAMETERS.items())
+        + "\n"
+        + EPILOG,
+        formatter_class=c.formatter(),
+    )
+    d.add_argument(
+        "--grid",
+        nargs=4,
+        action="append",
+        required=True,
+        metavar=("NAME", "MIN", "MAX", "COUNT"),
+        help="a design parameter, its range (mm) and number of values; repeat for a product grid",
+    )
+    d.add_argument(
+        "--poses",
+        metavar="FILE.csv",
+        help="poses of the stress check and linear-model error (default as for 'sweep tolerance')",
+    )
+    d.add_argument(
+        "--model",
+        default="nonlinear",
+        choices=("nonlinear", "linear"),
+        help="model of the travel search and stress check (default nonlinear)",
+    )
     _execution_args(d)
     d.add_argument("--output", required=True, metavar="FILE.parquet", help="one row per design")
     d.add_argument("--json", action="store_true", help="print one JSON object")
@@ -71,8 +115,12 @@ def register(sub):
 
 
 def _execution_args(p):
-    p.add_argument("--cluster", default="local", choices=("local", "none"),
-                   help="'local': a Dask LocalCluster started for the run (default); 'none': in-process")
+    p.add_argument(
+        "--cluster",
+        default="local",
+        choices=("local", "none"),
+        help="'local': a Dask LocalCluster started for the run (default); 'none': in-process",
+    )
     p.add_argument("--scheduler", metavar="URL", help="address of a running Dask scheduler (overrides --cluster)")
     p.add_argument("--workers", type=int, metavar="K", help="local cluster workers (default: one per core)")
     p.add_argument("--progress", action="store_true", help="progress bar on stderr")
@@ -90,9 +138,20 @@ def run_tolerance(args) -> int:
     platform = c.load_platform_arg(args)
     tolerances = Tolerances(**{k: _sigma(getattr(args, k), k) for k in ("joint", "rail", "length", "diameter")})
     poses = c.read_csv(args.poses, c.POSE_COLUMNS) if args.poses else DEFAULT_POSES
-    result = tolerance(platform, tolerances, poses, samples=args.samples, model=args.model, seed=args.seed,
-                       cluster=None if args.cluster == "none" else "local", scheduler=args.scheduler,
-                       workers=args.workers, chunk_size=args.chunk_size, output=args.output, progress=args.progress)
+    result = tolerance(
+        platform,
+        tolerances,
+        poses,
+        samples=args.samples,
+        model=args.model,
+        seed=args.seed,
+        cluster=None if args.cluster == "none" else "local",
+        scheduler=args.scheduler,
+        workers=args.workers,
+        chunk_size=args.chunk_size,
+        output=args.output,
+        progress=args.progress,
+    )
     if args.plot:
         _plot(result.sensitivity, args.plot)
     if args.json:
@@ -101,15 +160,23 @@ def run_tolerance(args) -> int:
         c.print_json(doc)
         return 0
     e = result.error_um
-    print(f"tolerance sweep · {result.samples} variants x {len(result.poses)} poses · model {args.model} · "
-          f"{result.engine} ({result.workers} workers) · {result.elapsed_s:.1f} s")
+    print(
+        f"tolerance sweep · {result.samples} variants x {len(result.poses)} poses · model {args.model} · "
+        f"{result.engine} ({result.workers} workers) · {result.elapsed_s:.1f} s"
+    )
     print(f"  translational error at P: rms {e['rms']:.3f} µm, p95 {e['p95']:.3f} µm, max {e['max']:.3f} µm")
     if result.failed:
-        print(f"  {result.failed} variant x pose rows did not solve (kept in the file with their status, "
-              "left out of the statistics)")
+        print(
+            f"  {result.failed} variant x pose rows did not solve (kept in the file with their status, "
+            "left out of the statistics)"
+        )
     if result.sensitivity:
-        print(c.table([[d["parameter"], f"{100 * d['share']:.1f} %"] for d in result.sensitivity[:10]],
-                      ["tolerance", "share of error variance"]))
+        print(
+            c.table(
+                [[d["parameter"], f"{100 * d['share']:.1f} %"] for d in result.sensitivity[:10]],
+                ["tolerance", "share of error variance"],
+            )
+        )
     else:
         print(f"  sensitivity: {result.sensitivity_note}")
     return 0
@@ -138,7 +205,9 @@ def _grid(specs) -> dict:
         try:
             lo, hi, count = float(lo), float(hi), int(n)
         except ValueError:
-            raise ConfigError(f"--grid {name} {lo} {hi} {n}: MIN, MAX must be numbers (mm) and COUNT an integer") from None
+            raise ConfigError(
+                f"--grid {name} {lo} {hi} {n}: MIN, MAX must be numbers (mm) and COUNT an integer"
+            ) from None
         if count < 1 or name in grid:
             raise ConfigError(f"--grid {name}: COUNT must be >= 1 and each NAME given once")
         grid[name] = np.linspace(lo, hi, count)
@@ -150,20 +219,47 @@ def run_design(args) -> int:
 
     platform = c.load_platform_arg(args)
     poses = c.read_csv(args.poses, c.POSE_COLUMNS) if args.poses else DEFAULT_POSES
-    result = design(platform, _grid(args.grid), poses, model=args.model,
-                    cluster=None if args.cluster == "none" else "local", scheduler=args.scheduler,
-                    workers=args.workers, output=args.output, progress=args.progress)
+    result = design(
+        platform,
+        _grid(args.grid),
+        poses,
+        model=args.model,
+        cluster=None if args.cluster == "none" else "local",
+        scheduler=args.scheduler,
+        workers=args.workers,
+        output=args.output,
+        progress=args.progress,
+    )
     cols = result.columns
     failed = int((cols["status"] != "ok").sum())
     if args.json:
-        c.print_json({"engine": result.engine, "workers": result.workers, "designs": result.designs,
-                      "poses": len(poses), "elapsed_s": result.elapsed_s, "failed": failed, "output": args.output})
+        c.print_json(
+            {
+                "engine": result.engine,
+                "workers": result.workers,
+                "designs": result.designs,
+                "poses": len(poses),
+                "elapsed_s": result.elapsed_s,
+                "failed": failed,
+                "output": args.output,
+            }
+        )
         return 0
-    print(f"design sweep · {result.designs} designs x {len(poses)} poses · {result.engine} "
-          f"({result.workers} workers) · {result.elapsed_s:.1f} s · wrote {args.output}")
+    print(
+        f"design sweep · {result.designs} designs x {len(poses)} poses · {result.engine} "
+        f"({result.workers} workers) · {result.elapsed_s:.1f} s · wrote {args.output}"
+    )
     names = [spec[0] for spec in args.grid]
-    rows = [[*(f"{cols[n][k]:g}" for n in names), f"{cols['travel_pos_x_mm'][k]:.3f}",
-             f"{cols['stress_margin_MPa'][k]:.1f}", f"{cols['kx_N_per_mm'][k]:.1f}",
-             f"{cols['linear_error_um'][k]:.2f}", str(cols["status"][k])] for k in range(result.designs)]
+    rows = [
+        [
+            *(f"{cols[n][k]:g}" for n in names),
+            f"{cols['travel_pos_x_mm'][k]:.3f}",
+            f"{cols['stress_margin_MPa'][k]:.1f}",
+            f"{cols['kx_N_per_mm'][k]:.1f}",
+            f"{cols['linear_error_um'][k]:.2f}",
+            str(cols["status"][k]),
+        ]
+        for k in range(result.designs)
+    ]
     print(c.table(rows, [*names, "travel +x mm", "stress margin MPa", "kx N/mm", "linear err µm", "status"]))
     return 0

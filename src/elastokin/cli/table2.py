@@ -40,8 +40,7 @@ def run(args) -> int:
     platform = c.load_platform_arg(args)
     cols = compute(platform)
     if args.json:
-        c.print_json({"platform": platform.name, "poses": paper.TABLE2_POSES,
-                      **{k: v for k, v in cols.items()}})
+        c.print_json({"platform": platform.name, "poses": paper.TABLE2_POSES, **{k: v for k, v in cols.items()}})
         return 0
     print(f"Table II — inverse kinematics, actuator inputs s1..s6 [mm] · platform {platform.name}")
     heads = ["pose (x y z mm, rx ry rz deg)", "column"] + [f"s{i} [mm]" for i in range(1, 7)]

@@ -18,26 +18,42 @@ exit codes: 0 ok, 2 malformed input, 3 a pose the platform cannot assemble, 1 so
 
 def register(sub):
     p = sub.add_parser(
-        "view", help="interactive 3-D view (one offline HTML file): pose, trajectory or workspace slice",
+        "view",
+        help="interactive 3-D view (one offline HTML file): pose, trajectory or workspace slice",
         description="Write a self-contained HTML page showing the platform with its deformed, "
         "stress-coloured legs at a pose, along a trajectory (animation) or over a workspace slice.",
-        epilog=EPILOG, formatter_class=c.formatter(),
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
     )
     c.add_platform_arg(p)
     what = p.add_mutually_exclusive_group(required=True)
-    what.add_argument("--pose", nargs=6, type=float, metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-                      help="one pose: mm and deg")
+    what.add_argument(
+        "--pose", nargs=6, type=float, metavar=("X", "Y", "Z", "RX", "RY", "RZ"), help="one pose: mm and deg"
+    )
     what.add_argument("--trajectory", metavar="TRACK.csv", help="trajectory CSV (elastokin trajectory -o)")
     what.add_argument("--workspace", metavar="WS.csv", help="workspace slice CSV (elastokin workspace slice -o)")
-    p.add_argument("--model", default="nonlinear", choices=("nonlinear",),
-                   help="model whose deformed legs are drawn (default: nonlinear)")
-    p.add_argument("--magnify", type=float, default=10.0,
-                   help="bending magnification of the drawn legs, 1 = true shape (default 10)")
-    p.add_argument("--max-frames", type=int, default=60,
-                   help="trajectory: key frames solved and animated, spread evenly (default 60)")
+    p.add_argument(
+        "--model",
+        default="nonlinear",
+        choices=("nonlinear",),
+        help="model whose deformed legs are drawn (default: nonlinear)",
+    )
+    p.add_argument(
+        "--magnify",
+        type=float,
+        default=10.0,
+        help="bending magnification of the drawn legs, 1 = true shape (default 10)",
+    )
+    p.add_argument(
+        "--max-frames",
+        type=int,
+        default=60,
+        help="trajectory: key frames solved and animated, spread evenly (default 60)",
+    )
     p.add_argument("--title", help="page title (default: platform and what is shown)")
-    p.add_argument("-o", "--output", default="view.html", metavar="FILE.html",
-                   help="where to write the page (default view.html)")
+    p.add_argument(
+        "-o", "--output", default="view.html", metavar="FILE.html", help="where to write the page (default view.html)"
+    )
     add_frames_args(p)
     add_limit_args(p)
     p.set_defaults(handler=run)
@@ -45,9 +61,19 @@ def register(sub):
 
 def run(args) -> int:
     platform = c.load_platform_arg(args)
-    text = view_page(platform, pose=args.pose, trajectory=args.trajectory, workspace=args.workspace,
-                      model=args.model, magnify=args.magnify, output=args.output, frames=frames_from_args(args),
-                      allowable=args.allowable, safety_factor=args.safety_factor, max_frames=args.max_frames,
-                      title=args.title)
+    text = view_page(
+        platform,
+        pose=args.pose,
+        trajectory=args.trajectory,
+        workspace=args.workspace,
+        model=args.model,
+        magnify=args.magnify,
+        output=args.output,
+        frames=frames_from_args(args),
+        allowable=args.allowable,
+        safety_factor=args.safety_factor,
+        max_frames=args.max_frames,
+        title=args.title,
+    )
     print(f"wrote {args.output} ({len(text.encode('utf-8')) / 1e6:.2f} MB): open it in a browser, no network needed")
     return 0

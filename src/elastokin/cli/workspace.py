@@ -23,34 +23,63 @@ POSE6 = ("X", "Y", "Z", "RX", "RY", "RZ")
 
 def register(sub):
     p = sub.add_parser(
-        "workspace", help="reachable set: 2-D slices (plot, CSV) and maximum travel along directions",
+        "workspace",
+        help="reachable set: 2-D slices (plot, CSV) and maximum travel along directions",
         description="The reachable set of the platform under the stroke, stress and solvability limits.",
-        epilog=EPILOG, formatter_class=c.formatter(),
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
     )
     kinds = p.add_subparsers(dest="kind", metavar="KIND", required=True)
 
-    s = kinds.add_parser("slice", help="a 2-D grid of poses, e.g. x-y at fixed z and orientation",
-                         description="Check every pose of a 2-D grid (two coordinates varied, four held).",
-                         epilog=EPILOG, formatter_class=c.formatter())
-    s.add_argument("--grid", nargs=4, action="append", metavar=("AXIS", "MIN", "MAX", "N"),
-                   help="a varied coordinate (x, y, z, rx, ry, rz), its range (mm or deg) and points; give "
-                   "twice (default: --grid x -15 15 200 --grid y -15 15 200)")
+    s = kinds.add_parser(
+        "slice",
+        help="a 2-D grid of poses, e.g. x-y at fixed z and orientation",
+        description="Check every pose of a 2-D grid (two coordinates varied, four held).",
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
+    )
+    s.add_argument(
+        "--grid",
+        nargs=4,
+        action="append",
+        metavar=("AXIS", "MIN", "MAX", "N"),
+        help="a varied coordinate (x, y, z, rx, ry, rz), its range (mm or deg) and points; give "
+        "twice (default: --grid x -15 15 200 --grid y -15 15 200)",
+    )
     s.add_argument("--at", nargs=6, type=float, metavar=POSE6, help="pose of the held coordinates (default 0)")
     s.add_argument("--plot", metavar="FILE.png", help="save the slice coloured by limiting constraint")
-    s.add_argument("-o", "--output", metavar="FILE.csv",
-                   help="write x,y,z,rx,ry,rz, reachable, limiting and the margins per grid pose")
+    s.add_argument(
+        "-o",
+        "--output",
+        metavar="FILE.csv",
+        help="write x,y,z,rx,ry,rz, reachable, limiting and the margins per grid pose",
+    )
     _common(s)
     s.set_defaults(handler=run_slice)
 
-    t = kinds.add_parser("travel", help="maximum travel from a pose along directions (as PI's qTRA)",
-                         description="Largest move from --from along each direction within every limit, "
-                         "by a scan and bisection on the limit checks.",
-                         epilog=EPILOG, formatter_class=c.formatter())
+    t = kinds.add_parser(
+        "travel",
+        help="maximum travel from a pose along directions (as PI's qTRA)",
+        description="Largest move from --from along each direction within every limit, "
+        "by a scan and bisection on the limit checks.",
+        epilog=EPILOG,
+        formatter_class=c.formatter(),
+    )
     t.add_argument("--from", dest="start", nargs=6, type=float, metavar=POSE6, help="start pose (default 0)")
-    t.add_argument("--direction", nargs=6, type=float, action="append", metavar=POSE6,
-                   help="a direction in pose coordinates (mm, deg per unit); repeat for several")
-    t.add_argument("--axis", action="append", metavar="[-]AXIS",
-                   help="a unit direction along one axis, e.g. --axis x or --axis=-rz; repeat")
+    t.add_argument(
+        "--direction",
+        nargs=6,
+        type=float,
+        action="append",
+        metavar=POSE6,
+        help="a direction in pose coordinates (mm, deg per unit); repeat for several",
+    )
+    t.add_argument(
+        "--axis",
+        action="append",
+        metavar="[-]AXIS",
+        help="a unit direction along one axis, e.g. --axis x or --axis=-rz; repeat",
+    )
     t.add_argument("--max-distance", type=float, default=50.0, help="search bound (default 50)")
     t.add_argument("--tolerance", type=float, default=1e-6, help="bisection tolerance (default 1e-6)")
     _common(t)
@@ -86,8 +115,17 @@ def run_slice(args) -> int:
     model = c.build_model(args, platform)
     axes, ranges, shape = _grid(args)
     t0 = time.perf_counter()
-    ws = workspace(platform, axes=axes, ranges=ranges, shape=shape, at=args.at, model=model,
-                   frames=frames_from_args(args), allowable=args.allowable, safety_factor=args.safety_factor)
+    ws = workspace(
+        platform,
+        axes=axes,
+        ranges=ranges,
+        shape=shape,
+        at=args.at,
+        model=model,
+        frames=frames_from_args(args),
+        allowable=args.allowable,
+        safety_factor=args.safety_factor,
+    )
     elapsed = time.perf_counter() - t0
     if args.plot:
         ws.plot(args.plot)
@@ -95,20 +133,36 @@ def run_slice(args) -> int:
         names = [n for n in ws.check.checked if n != "solvable"]
         rows = np.hstack([ws.poses.reshape(-1, 6)] + [ws.check.margins[n].reshape(-1, 1) for n in names])
         header = list(POSE_AXES) + [f"{n}_margin" for n in names]
-        c.write_csv(args.output, header, rows, extra={
-            "reachable": [int(v) for v in ws.feasible.reshape(-1)],
-            "limiting": list(ws.limiting.reshape(-1)),
-        })
+        c.write_csv(
+            args.output,
+            header,
+            rows,
+            extra={
+                "reachable": [int(v) for v in ws.feasible.reshape(-1)],
+                "limiting": list(ws.limiting.reshape(-1)),
+            },
+        )
     counts = {k: int(v) for k, v in zip(*np.unique(ws.limiting, return_counts=True))}
     if args.json:
-        c.print_json({"model": ws.check.model, "platform": platform.name, "axes": list(axes),
-                      "shape": list(shape), "at": ws.at, "reachable_fraction": ws.fraction,
-                      "extent": {k: [c.json_number(x) for x in v] for k, v in ws.extent.items()},
-                      "limiting_counts": {k or "reachable": v for k, v in counts.items()},
-                      "notes": list(ws.check.notes), "seconds": elapsed})
+        c.print_json(
+            {
+                "model": ws.check.model,
+                "platform": platform.name,
+                "axes": list(axes),
+                "shape": list(shape),
+                "at": ws.at,
+                "reachable_fraction": ws.fraction,
+                "extent": {k: [c.json_number(x) for x in v] for k, v in ws.extent.items()},
+                "limiting_counts": {k or "reachable": v for k, v in counts.items()},
+                "notes": list(ws.check.notes),
+                "seconds": elapsed,
+            }
+        )
         return 0
-    print(f"workspace slice {axes[0]}-{axes[1]} · model {ws.check.model} · platform {platform.name} · "
-          f"{shape[0]}x{shape[1]} poses in {elapsed:.2f} s")
+    print(
+        f"workspace slice {axes[0]}-{axes[1]} · model {ws.check.model} · platform {platform.name} · "
+        f"{shape[0]}x{shape[1]} poses in {elapsed:.2f} s"
+    )
     print(f"  reachable {100 * ws.fraction:.1f} % of the grid")
     for name in axes:
         lo, hi = ws.extent[name]
@@ -138,18 +192,42 @@ def run_travel(args) -> int:
     platform = c.load_platform_arg(args)
     model = c.build_model(args, platform)
     start = np.zeros(6) if args.start is None else np.array(args.start)
-    tr = max_travel(platform, start, _directions(args), model=model, frames=frames_from_args(args),
-                    max_distance=args.max_distance, tolerance=args.tolerance,
-                    allowable=args.allowable, safety_factor=args.safety_factor)
+    tr = max_travel(
+        platform,
+        start,
+        _directions(args),
+        model=model,
+        frames=frames_from_args(args),
+        max_distance=args.max_distance,
+        tolerance=args.tolerance,
+        allowable=args.allowable,
+        safety_factor=args.safety_factor,
+    )
     if args.json:
-        c.print_json({"start": tr.start, "results": [
-            {"direction": tr.directions[k], "distance": float(tr.distance[k]), "end": tr.end[k],
-             "limiting": str(tr.limiting[k]) or None, "bounded": bool(tr.bounded[k])}
-            for k in range(len(tr.distance))]})
+        c.print_json(
+            {
+                "start": tr.start,
+                "results": [
+                    {
+                        "direction": tr.directions[k],
+                        "distance": float(tr.distance[k]),
+                        "end": tr.end[k],
+                        "limiting": str(tr.limiting[k]) or None,
+                        "bounded": bool(tr.bounded[k]),
+                    }
+                    for k in range(len(tr.distance))
+                ],
+            }
+        )
         return 0
     print(f"maximum travel · platform {platform.name} · from {' '.join(f'{v:g}' for v in start)}")
-    rows = [[" ".join(f"{v:g}" for v in tr.directions[k]), f"{tr.distance[k]:.6f}",
-             str(tr.limiting[k]) if tr.bounded[k] else f"none within {args.max_distance:g}"]
-            for k in range(len(tr.distance))]
+    rows = [
+        [
+            " ".join(f"{v:g}" for v in tr.directions[k]),
+            f"{tr.distance[k]:.6f}",
+            str(tr.limiting[k]) if tr.bounded[k] else f"none within {args.max_distance:g}",
+        ]
+        for k in range(len(tr.distance))
+    ]
     print(c.table(rows, ["direction", "travel", "limited by"]))
     return 0

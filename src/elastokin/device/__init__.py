@@ -15,7 +15,22 @@ Conventions and the command list: ``docs/device.md``.
 
 from .axes import Axes, SimulatedClock, WallClock
 from .controller import Controller
-from .simulated import Instrument, SimulatedPlatform, apply_manufacturing_errors, as_built_platform, manufacturing_errors
+from .simulated import (
+    Instrument,
+    SimulatedPlatform,
+    apply_manufacturing_errors,
+    as_built_platform,
+    manufacturing_errors,
+)
 
-__all__ = ["Axes", "SimulatedClock", "WallClock", "Controller", "Instrument", "SimulatedPlatform", "as_built_platform",
-           "manufacturing_errors", "apply_manufacturing_errors"]
+__all__ = [
+    "Axes",
+    "SimulatedClock",
+    "WallClock",
+    "Controller",
+    "Instrument",
+    "SimulatedPlatform",
+    "as_built_platform",
+    "manufacturing_errors",
+    "apply_manufacturing_errors",
+]

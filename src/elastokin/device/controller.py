@@ -62,9 +62,19 @@ class Controller:
     runs a servo thread), or :meth:`wait`, which ticks and sleeps on the axes' clock.
     """
 
-    def __init__(self, platform: Platform, axes: Axes, *, model="nonlinear", frames: Frames | None = None,
-                 velocity: float = 2.0, acceleration: float = 20.0, servo_rate: float = 1000.0,
-                 allowable: str = "yield", safety_factor: float = 1.5):
+    def __init__(
+        self,
+        platform: Platform,
+        axes: Axes,
+        *,
+        model="nonlinear",
+        frames: Frames | None = None,
+        velocity: float = 2.0,
+        acceleration: float = 20.0,
+        servo_rate: float = 1000.0,
+        allowable: str = "yield",
+        safety_factor: float = 1.5,
+    ):
         if not isinstance(axes, Axes):
             raise ConfigError(f"axes must implement elastokin.device.Axes, got {type(axes).__name__}")
         self.platform = platform
@@ -142,12 +152,27 @@ class Controller:
         if end.shape != (6,) or not np.isfinite(end).all():
             raise ConfigError(f"a pose must be 6 finite numbers (mm, deg), got {pose!r}")
         # the end pose alone first: a far-off target is refused in one solve, not one per sample
-        check(self.platform, end, model=self.model, frames=self.frames, allowable=self.allowable,
-              safety_factor=self.safety_factor).raise_if_violated("target pose")
-        limits = MotionLimits(velocity=self.velocity, acceleration=self.acceleration,
-                              actuator_velocity=tuple(self.axes.max_velocity))
-        return plan(line(start, end), self.platform, model=self.model, frames=self.frames, limits=limits,
-                    rate=self.servo_rate, allowable=self.allowable, safety_factor=self.safety_factor)
+        check(
+            self.platform,
+            end,
+            model=self.model,
+            frames=self.frames,
+            allowable=self.allowable,
+            safety_factor=self.safety_factor,
+        ).raise_if_violated("target pose")
+        limits = MotionLimits(
+            velocity=self.velocity, acceleration=self.acceleration, actuator_velocity=tuple(self.axes.max_velocity)
+        )
+        return plan(
+            line(start, end),
+            self.platform,
+            model=self.model,
+            frames=self.frames,
+            limits=limits,
+            rate=self.servo_rate,
+            allowable=self.allowable,
+            safety_factor=self.safety_factor,
+        )
 
     def allowed(self, pose) -> tuple[bool, str]:
         """Would :meth:`move` accept ``pose``?  ``(True, "")`` or ``(False, reason)``; moves nothing."""
@@ -185,11 +210,19 @@ class Controller:
         times = np.asarray(trajectory.times, dtype=float)
         gap = np.abs(q[0] - self._setpoint_pose()).max()
         if gap > 1e-6:
-            raise ConfigError(f"the trajectory starts {gap:.3g} mm/deg away from the current setpoint; "
-                              "plan it from Controller.target()")
-        res = check(self.platform, q, model=self.model, times=times if len(times) > 1 else None,
-                    actuator_velocity=self.axes.max_velocity if len(times) > 1 else None,
-                    allowable=self.allowable, safety_factor=self.safety_factor)
+            raise ConfigError(
+                f"the trajectory starts {gap:.3g} mm/deg away from the current setpoint; "
+                "plan it from Controller.target()"
+            )
+        res = check(
+            self.platform,
+            q,
+            model=self.model,
+            times=times if len(times) > 1 else None,
+            actuator_velocity=self.axes.max_velocity if len(times) > 1 else None,
+            allowable=self.allowable,
+            safety_factor=self.safety_factor,
+        )
         res.raise_if_violated("trajectory sample")
         self._start(times, res.actuators, q)
 
@@ -215,7 +248,7 @@ class Controller:
         rate = _positive(rate, "rate (Hz)")
         q = np.array(self.frames.to_platform(poses), dtype=float)
         if np.abs(q[0] - self._setpoint_pose()).max() <= 1e-6:
-            q[0] = self._setpoint_pose()    # the same pose, without the round trip through the frames
+            q[0] = self._setpoint_pose()  # the same pose, without the round trip through the frames
         self.follow(SimpleNamespace(times=np.arange(len(q)) / rate, platform_poses=q))
 
     def encoder_pose(self) -> np.ndarray:
@@ -228,8 +261,12 @@ class Controller:
         lo, hi = self.axes.limits[:, 0], self.axes.limits[:, 1]
         if np.any(s < lo) or np.any(s > hi):
             raise LimitError("a setpoint leaves the sliders' hardware travel (Axes.limits); nothing moved")
-        self._stream = (self.axes.now() - times[0], np.asarray(times, dtype=float), np.asarray(s, dtype=float),
-                        np.asarray(q, dtype=float))
+        self._stream = (
+            self.axes.now() - times[0],
+            np.asarray(times, dtype=float),
+            np.asarray(s, dtype=float),
+            np.asarray(q, dtype=float),
+        )
         self._sent = -1
         self._target_q = self._stream[3][-1].copy()
         self.tick()

@@ -25,11 +25,25 @@ import logging
 import re
 
 __all__ = [
-    "GCSError", "GCSSession", "ERRORS", "MAX_LINE", "CONTROL_COMMANDS",
-    "E_PARAM_SYNTAX", "E_UNKNOWN_COMMAND", "E_COMMAND_TOO_LONG", "E_POS_OUT_OF_LIMITS",
-    "E_VEL_OUT_OF_LIMITS", "E_SET_PIVOT_NOT_POSSIBLE", "E_STOP", "E_INVALID_AXIS",
-    "E_PARAM_OUT_OF_RANGE", "E_DOUBLE_AXIS", "E_PARAM_NR", "E_NOT_ALLOWED_IN_MOTION",
-    "format_answer", "split_line",
+    "GCSError",
+    "GCSSession",
+    "ERRORS",
+    "MAX_LINE",
+    "CONTROL_COMMANDS",
+    "E_PARAM_SYNTAX",
+    "E_UNKNOWN_COMMAND",
+    "E_COMMAND_TOO_LONG",
+    "E_POS_OUT_OF_LIMITS",
+    "E_VEL_OUT_OF_LIMITS",
+    "E_SET_PIVOT_NOT_POSSIBLE",
+    "E_STOP",
+    "E_INVALID_AXIS",
+    "E_PARAM_OUT_OF_RANGE",
+    "E_DOUBLE_AXIS",
+    "E_PARAM_NR",
+    "E_NOT_ALLOWED_IN_MOTION",
+    "format_answer",
+    "split_line",
 ]
 
 #: Longest command line accepted, bytes (LF excluded).
@@ -54,8 +68,8 @@ ERRORS = {
     E_UNKNOWN_COMMAND: "unknown command",
     E_COMMAND_TOO_LONG: f"command line longer than {MAX_LINE} bytes (dropped)",
     E_POS_OUT_OF_LIMITS: "position out of limits: the move would leave a slider's stroke, exceed the "
-                         "flexure stress limit or a slider's speed, or the pose cannot be assembled; "
-                         "nothing moved",
+    "flexure stress limit or a slider's speed, or the pose cannot be assembled; "
+    "nothing moved",
     E_VEL_OUT_OF_LIMITS: "velocity out of limits",
     E_SET_PIVOT_NOT_POSSIBLE: "the pivot can be set only while U = V = W = 0",
     E_STOP: "controller was stopped by command (STP, HLT, #24)",

@@ -24,9 +24,18 @@ from ..errors import ConfigError, ElastokinError
 from ..motion import max_travel
 from .controller import Controller
 from .gcs import (
-    E_DOUBLE_AXIS, E_INVALID_AXIS, E_NOT_ALLOWED_IN_MOTION, E_PARAM_NR, E_PARAM_OUT_OF_RANGE,
-    E_PARAM_SYNTAX, E_POS_OUT_OF_LIMITS, E_SET_PIVOT_NOT_POSSIBLE, E_STOP, E_UNKNOWN_COMMAND,
-    E_VEL_OUT_OF_LIMITS, GCSError,
+    E_DOUBLE_AXIS,
+    E_INVALID_AXIS,
+    E_NOT_ALLOWED_IN_MOTION,
+    E_PARAM_NR,
+    E_PARAM_OUT_OF_RANGE,
+    E_PARAM_SYNTAX,
+    E_POS_OUT_OF_LIMITS,
+    E_SET_PIVOT_NOT_POSSIBLE,
+    E_STOP,
+    E_UNKNOWN_COMMAND,
+    E_VEL_OUT_OF_LIMITS,
+    GCSError,
 )
 
 __all__ = ["GCSDevice", "AXES", "PIVOT_AXES", "MAX_VELOCITY"]
@@ -76,32 +85,50 @@ class GCSDevice:
             "FRF?": (self._referenced, "FRF? [{<AxisID>}]", "get referencing result (always 1)"),
             "HLP?": (self._help, "HLP?", "get list of available commands"),
             "HLT": (self._halt, "HLT [{<AxisID>}]", "halt motion (all axes, as STP; latches error 10)"),
-            "MOV": (self._move, "MOV {<AxisID> <Position>}",
-                    "set target position (mm, deg); refused with error 7, nothing moved, when the move "
-                    "leaves a slider stroke, exceeds the flexure stress limit or a slider speed"),
+            "MOV": (
+                self._move,
+                "MOV {<AxisID> <Position>}",
+                "set target position (mm, deg); refused with error 7, nothing moved, when the move "
+                "leaves a slider stroke, exceeds the flexure stress limit or a slider speed",
+            ),
             "MOV?": (self._target, "MOV? [{<AxisID>}]", "get target position"),
             "MVR": (self._move_relative, "MVR {<AxisID> <Distance>}", "set target relative to current target"),
             "ONT?": (self._on_target, "ONT? [{<AxisID>}]", "get on-target state"),
-            "POS?": (self._position, "POS? [{<AxisID>}]",
-                     "get real position (slider encoders through the model's forward kinematics)"),
+            "POS?": (
+                self._position,
+                "POS? [{<AxisID>}]",
+                "get real position (slider encoders through the model's forward kinematics)",
+            ),
             "SAI?": (self._axes, "SAI? [ALL]", "get list of current axis identifiers"),
-            "SPI": (self._set_pivot, "SPI {<PivotCoordinate> <Position>}",
-                    "set pivot point R S T (mm, platform frame); only while U = V = W = 0 (else error 9)"),
+            "SPI": (
+                self._set_pivot,
+                "SPI {<PivotCoordinate> <Position>}",
+                "set pivot point R S T (mm, platform frame); only while U = V = W = 0 (else error 9)",
+            ),
             "SPI?": (self._pivot, "SPI? [{<PivotCoordinate>}]", "get pivot point coordinates"),
             "STP": (self._stop_all, "STP", "stop all axes (latches error 10)"),
             "SVO": (self._set_servo, "SVO {<AxisID> <ServoState>}", "set servo state (only 1: always closed loop)"),
             "SVO?": (self._servo, "SVO? [{<AxisID>}]", "get servo state (always 1)"),
-            "TMN?": (lambda args: self._travel_limits(args, 0), "TMN? [{<AxisID>}]",
-                     "get minimum commandable position along each axis alone, from home"),
-            "TMX?": (lambda args: self._travel_limits(args, 1), "TMX? [{<AxisID>}]",
-                     "get maximum commandable position along each axis alone, from home"),
+            "TMN?": (
+                lambda args: self._travel_limits(args, 0),
+                "TMN? [{<AxisID>}]",
+                "get minimum commandable position along each axis alone, from home",
+            ),
+            "TMX?": (
+                lambda args: self._travel_limits(args, 1),
+                "TMX? [{<AxisID>}]",
+                "get maximum commandable position along each axis alone, from home",
+            ),
             "VLS": (self._set_velocity, "VLS <SystemVelocity>", "set system velocity (mm/s, deg/s)"),
             "VLS?": (lambda args: [_fmt(self.controller.velocity)], "VLS?", "get system velocity"),
             "VMO?": (self._virtual_move, "VMO? {<AxisID> <Position>}", "would this move be allowed (1/0)"),
         }
         if sensor is not None:
-            c["IFP?"] = (self._interferometer, "IFP? [{<AxisID>}]",
-                         "get the simulated interferometer reading of the true pose (mm, deg)")
+            c["IFP?"] = (
+                self._interferometer,
+                "IFP? [{<AxisID>}]",
+                "get the simulated interferometer reading of the true pose (mm, deg)",
+            )
 
     def __call__(self, name: str, args: list[str]):
         """Execute one command (see :class:`~elastokin.device.gcs.GCSSession`)."""
@@ -160,9 +187,18 @@ class GCSDevice:
             ctl = self.controller
             start = frames.reference()
             directions = np.vstack([np.eye(6), -np.eye(6)])
-            tr = max_travel(ctl.platform, start, directions, model=ctl.model, frames=frames,
-                            max_distance=TRAVEL_SEARCH, samples=20, tolerance=TRAVEL_TOLERANCE,
-                            allowable=ctl.allowable, safety_factor=ctl.safety_factor)
+            tr = max_travel(
+                ctl.platform,
+                start,
+                directions,
+                model=ctl.model,
+                frames=frames,
+                max_distance=TRAVEL_SEARCH,
+                samples=20,
+                tolerance=TRAVEL_TOLERANCE,
+                allowable=ctl.allowable,
+                safety_factor=ctl.safety_factor,
+            )
             d = np.asarray(tr.distance, dtype=float)
             self._travel = (frames, np.stack([start - d[6:], start + d[:6]]))
         return _axis_lines(args, self._travel[1][which])
@@ -219,8 +255,7 @@ class GCSDevice:
 
     def _set_pivot(self, args):
         aliases = dict(zip(AXES[:3], PIVOT_AXES))
-        values = _axis_values([aliases.get(a.upper(), a) if i % 2 == 0 else a for i, a in enumerate(args)],
-                              PIVOT_AXES)
+        values = _axis_values([aliases.get(a.upper(), a) if i % 2 == 0 else a for i, a in enumerate(args)], PIVOT_AXES)
         ctl = self.controller
         if ctl.moving:
             raise GCSError(E_NOT_ALLOWED_IN_MOTION, "SPI while the platform moves")

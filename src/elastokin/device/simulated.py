@@ -28,8 +28,15 @@ from ..platform import Platform
 from ..manufacturing import apply_manufacturing_errors, as_built_platform, manufacturing_errors  # noqa: F401 (re-exported)
 from .axes import SimulatedClock, WallClock
 
-__all__ = ["SimulatedPlatform", "Instrument", "as_built_platform", "manufacturing_errors",
-           "apply_manufacturing_errors", "trapezoid", "evaluate_profile"]
+__all__ = [
+    "SimulatedPlatform",
+    "Instrument",
+    "as_built_platform",
+    "manufacturing_errors",
+    "apply_manufacturing_errors",
+    "trapezoid",
+    "evaluate_profile",
+]
 
 POSE_AXES = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -125,11 +132,22 @@ class SimulatedPlatform:
         mm/s.
     """
 
-    def __init__(self, as_built: Platform, *, actuator_velocity, actuator_acceleration,
-                 encoder_resolution: float = 1e-6, step_noise: float = 0.0, seed=None,
-                 realtime: bool = False, model=None):
+    def __init__(
+        self,
+        as_built: Platform,
+        *,
+        actuator_velocity,
+        actuator_acceleration,
+        encoder_resolution: float = 1e-6,
+        step_noise: float = 0.0,
+        seed=None,
+        realtime: bool = False,
+        model=None,
+    ):
         if not isinstance(as_built, Platform):
-            raise ConfigError(f"as_built must be a Platform (see elastokin.load_platform), got {type(as_built).__name__}")
+            raise ConfigError(
+                f"as_built must be a Platform (see elastokin.load_platform), got {type(as_built).__name__}"
+            )
         self.as_built = as_built
         self.max_velocity = _positive6(actuator_velocity, "actuator_velocity (mm/s)")
         self.max_acceleration = _positive6(actuator_acceleration, "actuator_acceleration (mm/s^2)")
@@ -183,8 +201,10 @@ class SimulatedPlatform:
         bad = np.flatnonzero((s < self.limits[:, 0]) | (s > self.limits[:, 1]))
         if bad.size:
             j = int(bad[0])
-            raise LimitError(f"slider {j + 1} target {s[j]:.6g} mm is outside its stroke "
-                             f"[{self.limits[j, 0]:g}, {self.limits[j, 1]:g}] mm; nothing moved")
+            raise LimitError(
+                f"slider {j + 1} target {s[j]:.6g} mm is outside its stroke "
+                f"[{self.limits[j, 0]:g}, {self.limits[j, 1]:g}] mm; nothing moved"
+            )
         t = self.now()
         goals = s + (self._rng.normal(0.0, self.step_noise, 6) if self.step_noise > 0 else 0.0)
         goals = np.clip(goals, self.limits[:, 0], self.limits[:, 1])

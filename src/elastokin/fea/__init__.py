@@ -49,15 +49,37 @@ from .results import (
 )
 
 __all__ = [
-    "FEAModel", "inverse", "forward", "time_per_pose", "cantilever_compliance_fea", "FEAInverseResult",
-    "FEAForwardResult", "MeshSpec", "MeshInfo", "PlatformMesh", "build_mesh", "graded_points",
-    "rigid_joint_positions", "SECTION_FORCE_COMPONENTS", "SOLVERS",
+    "FEAModel",
+    "inverse",
+    "forward",
+    "time_per_pose",
+    "cantilever_compliance_fea",
+    "FEAInverseResult",
+    "FEAForwardResult",
+    "MeshSpec",
+    "MeshInfo",
+    "PlatformMesh",
+    "build_mesh",
+    "graded_points",
+    "rigid_joint_positions",
+    "SECTION_FORCE_COMPONENTS",
+    "SOLVERS",
 ]
 
 
-def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool = True,
-            mesh: MeshSpec | None = None, gravity: bool = False, keep=None, timeout: float = 600.0,
-            workers: int = 1, **solver_options) -> FEAInverseResult:
+def inverse(
+    platform: Platform,
+    poses,
+    *,
+    solver: str = "calculix",
+    nlgeom: bool = True,
+    mesh: MeshSpec | None = None,
+    gravity: bool = False,
+    keep=None,
+    timeout: float = 600.0,
+    workers: int = 1,
+    **solver_options,
+) -> FEAInverseResult:
     """Slider travel that puts P at each pose, sliders free along their rails.
 
     Parameters
@@ -102,14 +124,38 @@ def inverse(platform: Platform, poses, *, solver: str = "calculix", nlgeom: bool
     """
     flat, lead = _batch(poses, "poses")
     t0 = time.perf_counter()
-    m, raw = _analyse("inverse", platform, flat, solver=solver, nlgeom=nlgeom, mesh=mesh, workers=workers,
-                      gravity=gravity, keep=keep, timeout=timeout, **solver_options)
+    m, raw = _analyse(
+        "inverse",
+        platform,
+        flat,
+        solver=solver,
+        nlgeom=nlgeom,
+        mesh=mesh,
+        workers=workers,
+        gravity=gravity,
+        keep=keep,
+        timeout=timeout,
+        **solver_options,
+    )
     return _finish(FEAInverseResult, lead, t0, raw, solver, nlgeom, m, poses=flat)
 
 
-def forward(platform: Platform, actuators, *, solver: str = "calculix", nlgeom: bool = True,
-            mesh: MeshSpec | None = None, gravity: bool = False, wrench=None, stresses: bool = True,
-            keep=None, timeout: float = 600.0, workers: int = 1, payload=None, **solver_options) -> FEAForwardResult:
+def forward(
+    platform: Platform,
+    actuators,
+    *,
+    solver: str = "calculix",
+    nlgeom: bool = True,
+    mesh: MeshSpec | None = None,
+    gravity: bool = False,
+    wrench=None,
+    stresses: bool = True,
+    keep=None,
+    timeout: float = 600.0,
+    workers: int = 1,
+    payload=None,
+    **solver_options,
+) -> FEAForwardResult:
     """Pose of P for prescribed slider travel, platform free.
 
     Parameters
@@ -137,14 +183,28 @@ def forward(platform: Platform, actuators, *, solver: str = "calculix", nlgeom: 
     wrench = _wrench(wrench, payload)
     flat, lead = _batch(actuators, "actuators")
     t0 = time.perf_counter()
-    m, raw = _analyse("forward", platform, flat, solver=solver, nlgeom=nlgeom, mesh=mesh, workers=workers,
-                      gravity=gravity, payload=wrench, stresses=stresses, keep=keep, timeout=timeout,
-                      **solver_options)
+    m, raw = _analyse(
+        "forward",
+        platform,
+        flat,
+        solver=solver,
+        nlgeom=nlgeom,
+        mesh=mesh,
+        workers=workers,
+        gravity=gravity,
+        payload=wrench,
+        stresses=stresses,
+        keep=keep,
+        timeout=timeout,
+        **solver_options,
+    )
     poses, residual = fit_pose(platform, raw["upper_joints"], nlgeom)
     n = len(flat)
-    extra = dict(fit_residual=residual,
-                 flexure_forces=raw.get("flexure_forces", np.full((n, 6, 2, 2, 4), np.nan)),
-                 max_von_mises=raw.get("max_von_mises", np.full((n, 6, 2), np.nan)))
+    extra = dict(
+        fit_residual=residual,
+        flexure_forces=raw.get("flexure_forces", np.full((n, 6, 2, 2, 4), np.nan)),
+        max_von_mises=raw.get("max_von_mises", np.full((n, 6, 2), np.nan)),
+    )
     return _finish(FEAForwardResult, lead, t0, raw, solver, nlgeom, m, poses=poses, **extra)
 
 
@@ -154,8 +214,11 @@ def _wrench(wrench, payload):
         return wrench
     if wrench is not None:
         raise ConfigError("pass the dead wrench at P as wrench= only (payload= is its deprecated name)")
-    warnings.warn("elastokin.fea.forward(payload=...) is deprecated: the dead wrench at P is wrench=...",
-                  DeprecationWarning, stacklevel=3)
+    warnings.warn(
+        "elastokin.fea.forward(payload=...) is deprecated: the dead wrench at P is wrench=...",
+        DeprecationWarning,
+        stacklevel=3,
+    )
     return payload
 
 
@@ -167,12 +230,27 @@ def _finish(cls, lead, t0, raw, solver, nlgeom, mesh, **arrays):
     for v in shaped.values():
         v.setflags(write=False)
     wall = time.perf_counter() - t0
-    return cls(solver=solver, solver_version=raw["solver_version"], nlgeom=bool(nlgeom), mesh=mesh.info(),
-               wall_time=wall, wall_time_per_pose=wall / n, workdir=raw.get("workdir"), **shaped)
+    return cls(
+        solver=solver,
+        solver_version=raw["solver_version"],
+        nlgeom=bool(nlgeom),
+        mesh=mesh.info(),
+        wall_time=wall,
+        wall_time_per_pose=wall / n,
+        workdir=raw.get("workdir"),
+        **shaped,
+    )
 
 
-def time_per_pose(platform: Platform, analysis: str = "inverse", *, solver: str = "calculix",
-                  nlgeom: bool = True, values=None, **options) -> float:
+def time_per_pose(
+    platform: Platform,
+    analysis: str = "inverse",
+    *,
+    solver: str = "calculix",
+    nlgeom: bool = True,
+    values=None,
+    **options,
+) -> float:
     """Wall time per pose of one FEA batch, s (for ``make bench``).
 
     Parameters

@@ -114,4 +114,3 @@ def _analyse(analysis, platform, flat, *, solver, nlgeom, mesh, workers=1, **opt
     raw["slider_force"] = -raw["slider_reactions"]
     raw["rail_force"] = np.einsum("nia,ia->ni", raw["slider_force"], platform.directions)
     return m, raw
-

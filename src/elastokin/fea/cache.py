@@ -132,19 +132,31 @@ class FEACache:
         entry = self._entries.get(key)
         if entry is None:
             return None
-        return FEARun(results={k: np.array(v) for k, v in entry["results"].items()}, source="cache",
-                      computed_at=entry["computed_at"], solver_version=entry["solver_version"],
-                      seconds_per_pose=float(entry["seconds_per_pose"]))
+        return FEARun(
+            results={k: np.array(v) for k, v in entry["results"].items()},
+            source="cache",
+            computed_at=entry["computed_at"],
+            solver_version=entry["solver_version"],
+            seconds_per_pose=float(entry["seconds_per_pose"]),
+        )
 
     def put(self, key: str, results: dict, *, solver_version: str, seconds_per_pose: float) -> FEARun:
         """Store a batch computed now; returns it as an :class:`FEARun` with ``source="computed"``."""
         now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
         arrays = {k: np.asarray(v, dtype=float) for k, v in results.items()}
-        self._entries[key] = {"computed_at": now, "solver_version": solver_version,
-                              "seconds_per_pose": float(seconds_per_pose),
-                              "results": {k: v.tolist() for k, v in arrays.items()}}
-        return FEARun(results=arrays, source="computed", computed_at=now, solver_version=solver_version,
-                      seconds_per_pose=float(seconds_per_pose))
+        self._entries[key] = {
+            "computed_at": now,
+            "solver_version": solver_version,
+            "seconds_per_pose": float(seconds_per_pose),
+            "results": {k: v.tolist() for k, v in arrays.items()},
+        }
+        return FEARun(
+            results=arrays,
+            source="computed",
+            computed_at=now,
+            solver_version=solver_version,
+            seconds_per_pose=float(seconds_per_pose),
+        )
 
     def save(self) -> None:
         """Write the file (no-op for an in-memory cache)."""

@@ -58,8 +58,9 @@ def fmt(x: float) -> str:
 
 
 def _line(*values) -> str:
-    return ", ".join(v if isinstance(v, str) else (str(v) if isinstance(v, (int, np.integer)) else fmt(v))
-                     for v in values)
+    return ", ".join(
+        v if isinstance(v, str) else (str(v) if isinstance(v, (int, np.integer)) else fmt(v)) for v in values
+    )
 
 
 def _rail_axis(direction: np.ndarray) -> int | None:
@@ -72,9 +73,20 @@ def _rail_axis(direction: np.ndarray) -> int | None:
 # -------------------------------------------------------------------------------------------
 # Writer
 # -------------------------------------------------------------------------------------------
-def write_deck(platform, mesh: PlatformMesh, analysis: str, values, nlgeom: bool, *, gravity: bool = False,
-               payload=None, stresses: bool = False, field_controls=DEFAULT_FIELD_CONTROLS,
-               increments=DEFAULT_INCREMENTS, max_increments: int = 1000) -> str:
+def write_deck(
+    platform,
+    mesh: PlatformMesh,
+    analysis: str,
+    values,
+    nlgeom: bool,
+    *,
+    gravity: bool = False,
+    payload=None,
+    stresses: bool = False,
+    field_controls=DEFAULT_FIELD_CONTROLS,
+    increments=DEFAULT_INCREMENTS,
+    max_increments: int = 1000,
+) -> str:
     """The ccx input deck for a batch of poses (inverse) or actuator sets (forward).
 
     Parameters
@@ -99,9 +111,12 @@ def write_deck(platform, mesh: PlatformMesh, analysis: str, values, nlgeom: bool
     """
     values = np.asarray(values, dtype=float).reshape(-1, 6)
     nn = mesh.n_nodes
-    out = [f"** elastokin FEA deck: platform {platform.name}, {analysis} analysis, "
-           f"{'large deflection (NLGEOM)' if nlgeom else 'linear'}, {len(values)} step(s)",
-           "** units: mm, N, MPa, s; base frame; node 1 is P", "*NODE, NSET=NALL"]
+    out = [
+        f"** elastokin FEA deck: platform {platform.name}, {analysis} analysis, "
+        f"{'large deflection (NLGEOM)' if nlgeom else 'linear'}, {len(values)} step(s)",
+        "** units: mm, N, MPa, s; base frame; node 1 is P",
+        "*NODE, NSET=NALL",
+    ]
     out += [_line(i + 1, *x) for i, x in enumerate(mesh.nodes)]
     mids = 0.5 * (mesh.nodes[mesh.elements[:, 0]] + mesh.nodes[mesh.elements[:, 1]])
     out += [_line(nn + 1 + e, *x) for e, x in enumerate(mids)]
@@ -119,8 +134,11 @@ def write_deck(platform, mesh: PlatformMesh, analysis: str, values, nlgeom: bool
         out += [f"*MATERIAL, NAME={name.upper()}", "*ELASTIC", _line(m.youngs_modulus, m.poisson_ratio)]
     for grp in mesh.groups:
         r = 0.5 * grp.diameter
-        out += [f"*BEAM SECTION, ELSET={grp.name}, MATERIAL={grp.material.name.upper()}, SECTION=PIPE",
-                _line(r, r), _line(*grp.orientation)]
+        out += [
+            f"*BEAM SECTION, ELSET={grp.name}, MATERIAL={grp.material.name.upper()}, SECTION=PIPE",
+            _line(r, r),
+            _line(*grp.orientation),
+        ]
     # sliders: rotations clamped, held perpendicular to the rail
     equations, boundary = [], []
     rail_dof = []
@@ -172,11 +190,14 @@ def write_deck(platform, mesh: PlatformMesh, analysis: str, values, nlgeom: bool
                 out.append(_line(s + 1, kd + 1, kd + 1, v[i] * platform.directions[i][kd]))
         if loads and k == 0:
             out += ["*CLOAD"] + loads
-        out += ["*NODE PRINT, NSET=NALL, FREQUENCY=100000", "U",
-                "*NODE PRINT, NSET=NSLIDERS, FREQUENCY=100000", "RF"]
+        out += ["*NODE PRINT, NSET=NALL, FREQUENCY=100000", "U", "*NODE PRINT, NSET=NSLIDERS, FREQUENCY=100000", "RF"]
         if stresses:
-            out += ["*NODE FILE, OUTPUT=2D, FREQUENCY=100000", "U",
-                    "*EL FILE, ELSET=EFLEX, SECTION FORCES, FREQUENCY=100000", "S"]
+            out += [
+                "*NODE FILE, OUTPUT=2D, FREQUENCY=100000",
+                "U",
+                "*EL FILE, ELSET=EFLEX, SECTION FORCES, FREQUENCY=100000",
+                "S",
+            ]
         out.append("*END STEP")
     return "\n".join(out) + "\n"
 
@@ -237,8 +258,10 @@ def read_dat(text: str) -> list[DatBlock]:
         cur[4].append(vals)
     if cur is not None:
         blocks.append(cur)
-    return [DatBlock(q, s, t, np.array(n, dtype=int), np.array(v, dtype=float).reshape(len(n), -1))
-            for q, s, t, n, v in blocks]
+    return [
+        DatBlock(q, s, t, np.array(n, dtype=int), np.array(v, dtype=float).reshape(len(n), -1))
+        for q, s, t, n, v in blocks
+    ]
 
 
 def read_frd_section_forces(text: str) -> list[dict]:
@@ -265,7 +288,7 @@ def read_frd_section_forces(text: str) -> list[dict]:
         elif line.startswith(" -1"):
             node = int(line[3:13])
             body = line[13:]
-            cur[node] = np.array([float(body[12 * j:12 * j + 12]) for j in range(len(body) // 12)])
+            cur[node] = np.array([float(body[12 * j : 12 * j + 12]) for j in range(len(body) // 12)])
     # frd order: SXX SYY SZZ SXY SYZ SZX = V1 V2 N T M1 M2
     return out
 
@@ -276,7 +299,7 @@ def solver_errors(stdout: str) -> list[str]:
     msgs = []
     for k, line in enumerate(lines):
         if "*ERROR" in line:
-            msgs.append("\n".join(x.rstrip() for x in lines[k:k + 4] if x.strip()))
+            msgs.append("\n".join(x.rstrip() for x in lines[k : k + 4] if x.strip()))
     return msgs
 
 
@@ -288,8 +311,21 @@ def version_of(stdout: str) -> str:
 # -------------------------------------------------------------------------------------------
 # Solve
 # -------------------------------------------------------------------------------------------
-def solve(platform, mesh: PlatformMesh, analysis: str, values: np.ndarray, nlgeom: bool, *, gravity=False,
-          payload=None, stresses=False, keep=None, timeout=600.0, executable="ccx", **deck_options) -> dict:
+def solve(
+    platform,
+    mesh: PlatformMesh,
+    analysis: str,
+    values: np.ndarray,
+    nlgeom: bool,
+    *,
+    gravity=False,
+    payload=None,
+    stresses=False,
+    keep=None,
+    timeout=600.0,
+    executable="ccx",
+    **deck_options,
+) -> dict:
     """Write, run and read one ccx job for a batch; raw arrays for :mod:`elastokin.fea`.
 
     Returns
@@ -307,8 +343,9 @@ def solve(platform, mesh: PlatformMesh, analysis: str, values: np.ndarray, nlgeo
     """
     exe = runner.find_executable(executable, INSTALL_HINT)
     t0 = time.perf_counter()
-    deck = write_deck(platform, mesh, analysis, values, nlgeom, gravity=gravity, payload=payload,
-                      stresses=stresses, **deck_options)
+    deck = write_deck(
+        platform, mesh, analysis, values, nlgeom, gravity=gravity, payload=payload, stresses=stresses, **deck_options
+    )
     n = len(values)
     with runner.workdir(keep) as wd:
         res = runner.run([exe, "-i", JOBNAME], cwd=wd, timeout=timeout, files={f"{JOBNAME}.inp": deck})
@@ -317,7 +354,9 @@ def solve(platform, mesh: PlatformMesh, analysis: str, values: np.ndarray, nlgeo
         if errors or res.returncode != 0:
             quoted = "\n".join(errors) if errors else runner.tail(res.stdout + res.stderr)
             where = f" (deck kept in {wd})" if keep is not None else " (pass keep=DIR to keep the deck)"
-            raise SolverError(f"CalculiX failed on the {analysis} analysis{where}, exit code {res.returncode}:\n{quoted}")
+            raise SolverError(
+                f"CalculiX failed on the {analysis} analysis{where}, exit code {res.returncode}:\n{quoted}"
+            )
         dat_path = wd / f"{JOBNAME}.dat"
         if not dat_path.is_file():
             raise SolverError(f"CalculiX wrote no {dat_path.name}; its output ends:\n{runner.tail(res.stdout)}")
@@ -329,12 +368,18 @@ def solve(platform, mesh: PlatformMesh, analysis: str, values: np.ndarray, nlgeo
     N = mesh.n_nodes
     U = np.stack([_gather(b, np.arange(1, N + 1)) for b in nodes_u])
     RF = np.stack([_gather(b, mesh.sliders + 1) for b in forces])
-    out = dict(nodes_u=U, slider_reactions=RF, solver_version=version, wall_time=time.perf_counter() - t0,
-               workdir=None if keep is None else wd)
+    out = dict(
+        nodes_u=U,
+        slider_reactions=RF,
+        solver_version=version,
+        wall_time=time.perf_counter() - t0,
+        workdir=None if keep is None else wd,
+    )
     if stresses:
         if len(frd) < n:
-            raise SolverError(f"CalculiX wrote {len(frd)} section-force tables for {n} steps; output ends:\n"
-                              f"{runner.tail(res.stdout)}")
+            raise SolverError(
+                f"CalculiX wrote {len(frd)} section-force tables for {n} steps; output ends:\n{runner.tail(res.stdout)}"
+            )
         out["flexure_forces"], out["max_von_mises"] = _flexure_stresses(mesh, frd[-n:])
     return out
 
@@ -345,8 +390,10 @@ def _per_step(blocks, quantity, nset, n, stdout) -> list[DatBlock]:
     for k in range(n):
         cands = [b for b in blocks if b.quantity == quantity and b.nset == nset and abs(b.time - (k + 1)) < 1e-6]
         if not cands:
-            raise SolverError(f"CalculiX output has no {quantity} for set {nset} at the end of step {k + 1} "
-                              f"(the step did not finish); output ends:\n{runner.tail(stdout)}")
+            raise SolverError(
+                f"CalculiX output has no {quantity} for set {nset} at the end of step {k + 1} "
+                f"(the step did not finish); output ends:\n{runner.tail(stdout)}"
+            )
         chosen.append(cands[-1])
     return chosen
 

@@ -27,8 +27,14 @@ def _nodes(segment: Segment, spec: MeshSpec):
     return nodes
 
 
-def cantilever_compliance_fea(segment: Segment, *, solver: str = "calculix", mesh: MeshSpec | None = None,
-                              timeout: float = 120.0, executable: str = "ccx") -> np.ndarray:
+def cantilever_compliance_fea(
+    segment: Segment,
+    *,
+    solver: str = "calculix",
+    mesh: MeshSpec | None = None,
+    timeout: float = 120.0,
+    executable: str = "ccx",
+) -> np.ndarray:
     """Tip translations per unit tip load of a clamped segment, from FEA.
 
     Parameters
@@ -68,29 +74,58 @@ def _ccx(segment, spec, nodes, timeout, executable):
     lines += [f"{n + 1 + e}, {f(x)}, {f(y)}, {f(z)}" for e, (x, y, z) in enumerate(mids)]
     base = 2 * n
     # stubs along y at both ends (makes both end nodes knots)
-    extra = [(1, (0.0, stub / 2, 0.0), (0.0, stub, 0.0)), (n, (0.0, stub / 2, segment.length), (0.0, stub, segment.length))]
+    extra = [
+        (1, (0.0, stub / 2, 0.0), (0.0, stub, 0.0)),
+        (n, (0.0, stub / 2, segment.length), (0.0, stub, segment.length)),
+    ]
     for k, (_, mid, tip) in enumerate(extra):
-        lines += [f"{base + 2 * k + 1}, {f(mid[0])}, {f(mid[1])}, {f(mid[2])}",
-                  f"{base + 2 * k + 2}, {f(tip[0])}, {f(tip[1])}, {f(tip[2])}"]
+        lines += [
+            f"{base + 2 * k + 1}, {f(mid[0])}, {f(mid[1])}, {f(mid[2])}",
+            f"{base + 2 * k + 2}, {f(tip[0])}, {f(tip[1])}, {f(tip[2])}",
+        ]
     lines.append("*ELEMENT, TYPE=B32R, ELSET=EB")
     lines += [f"{e + 1}, {e + 1}, {n + 1 + e}, {e + 2}" for e in range(ne)]
     lines.append("*ELEMENT, TYPE=B32R, ELSET=ES")
     lines += [f"{ne + 1 + k}, {node}, {base + 2 * k + 1}, {base + 2 * k + 2}" for k, (node, _, _) in enumerate(extra)]
     m = segment.material
     r = 0.5 * segment.diameter
-    lines += ["*NSET, NSET=NTIP", str(n), "*MATERIAL, NAME=SEG", "*ELASTIC", f"{f(m.youngs_modulus)}, {f(m.poisson_ratio)}",
-              "*MATERIAL, NAME=RIGID", "*ELASTIC", f"{f(1e3 * m.youngs_modulus)}, 0.3",
-              "*BEAM SECTION, ELSET=EB, MATERIAL=SEG, SECTION=PIPE", f"{f(r)}, {f(r)}", "1, 0, 0",
-              "*BEAM SECTION, ELSET=ES, MATERIAL=RIGID, SECTION=PIPE", f"{f(r)}, {f(r)}", "0, 0, 1",
-              "*BOUNDARY", "1, 1, 6, 0"]
+    lines += [
+        "*NSET, NSET=NTIP",
+        str(n),
+        "*MATERIAL, NAME=SEG",
+        "*ELASTIC",
+        f"{f(m.youngs_modulus)}, {f(m.poisson_ratio)}",
+        "*MATERIAL, NAME=RIGID",
+        "*ELASTIC",
+        f"{f(1e3 * m.youngs_modulus)}, 0.3",
+        "*BEAM SECTION, ELSET=EB, MATERIAL=SEG, SECTION=PIPE",
+        f"{f(r)}, {f(r)}",
+        "1, 0, 0",
+        "*BEAM SECTION, ELSET=ES, MATERIAL=RIGID, SECTION=PIPE",
+        f"{f(r)}, {f(r)}",
+        "0, 0, 1",
+        "*BOUNDARY",
+        "1, 1, 6, 0",
+    ]
     for j in range(6):
-        lines += ["*STEP", "*STATIC", "*CLOAD, OP=NEW", f"{n}, {j + 1}, {f(LOAD)}",
-                  "*NODE PRINT, NSET=NTIP", "U", "*END STEP"]
+        lines += [
+            "*STEP",
+            "*STATIC",
+            "*CLOAD, OP=NEW",
+            f"{n}, {j + 1}, {f(LOAD)}",
+            "*NODE PRINT, NSET=NTIP",
+            "U",
+            "*END STEP",
+        ]
     with runner.workdir() as wd:
-        res = runner.run([exe, "-i", "cantilever"], cwd=wd, timeout=timeout, files={"cantilever.inp": "\n".join(lines) + "\n"})
+        res = runner.run(
+            [exe, "-i", "cantilever"], cwd=wd, timeout=timeout, files={"cantilever.inp": "\n".join(lines) + "\n"}
+        )
         errors = calculix.solver_errors(res.stdout)
         if errors or res.returncode != 0:
-            raise SolverError("CalculiX failed on the cantilever check:\n" + ("\n".join(errors) or runner.tail(res.stdout)))
+            raise SolverError(
+                "CalculiX failed on the cantilever check:\n" + ("\n".join(errors) or runner.tail(res.stdout))
+            )
         blocks = [b for b in calculix.read_dat((wd / "cantilever.dat").read_text()) if b.quantity == "displacements"]
     if len(blocks) != 6:
         raise SolverError(f"CalculiX wrote {len(blocks)} of 6 cantilever load cases")
@@ -132,8 +167,12 @@ def _ops(segment, nodes, timeout):
     m = segment.material
     job = dict(nodes=nodes.tolist(), E=m.youngs_modulus, G=m.shear_modulus, r=0.5 * segment.diameter, load=LOAD)
     with runner.workdir() as wd:
-        res = runner.run([runner.python_command("x")[0], "cantilever_ops.py"], cwd=wd, timeout=timeout,
-                         files={"job.json": json.dumps(job), "cantilever_ops.py": _OPS_SCRIPT})
+        res = runner.run(
+            [runner.python_command("x")[0], "cantilever_ops.py"],
+            cwd=wd,
+            timeout=timeout,
+            files={"job.json": json.dumps(job), "cantilever_ops.py": _OPS_SCRIPT},
+        )
         if res.returncode != 0 or not (wd / "result.json").is_file():
             raise SolverError("OpenSees failed on the cantilever check:\n" + runner.tail(res.stderr + res.stdout))
         out = json.loads((wd / "result.json").read_text())

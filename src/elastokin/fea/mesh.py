@@ -54,7 +54,11 @@ class MeshSpec:
     stub_length_factor: float = 5.0
 
     def __post_init__(self):
-        if int(self.flexure_elements) != self.flexure_elements or self.flexure_elements < 2 or self.flexure_elements % 2:
+        if (
+            int(self.flexure_elements) != self.flexure_elements
+            or self.flexure_elements < 2
+            or self.flexure_elements % 2
+        ):
             raise ConfigError(f"flexure_elements must be an even integer >= 2, got {self.flexure_elements!r}")
         if int(self.rod_elements) != self.rod_elements or self.rod_elements < 1:
             raise ConfigError(f"rod_elements must be an integer >= 1, got {self.rod_elements!r}")
@@ -65,8 +69,7 @@ class MeshSpec:
 
     def refined(self, factor: int = 2) -> "MeshSpec":
         """The same mesh with ``factor`` times as many elements (grading ratio kept)."""
-        return replace(self, flexure_elements=self.flexure_elements * factor,
-                       rod_elements=self.rod_elements * factor)
+        return replace(self, flexure_elements=self.flexure_elements * factor, rod_elements=self.rod_elements * factor)
 
 
 def graded_points(length: float, n: int, ratio: float) -> np.ndarray:
@@ -167,9 +170,14 @@ class PlatformMesh:
         return len(self.elements)
 
     def info(self) -> "MeshInfo":
-        return MeshInfo(spec=self.spec, n_nodes=self.n_nodes, n_elements=self.n_elements,
-                        end_element_length=float(np.linalg.norm(
-                            self.nodes[self.flexure_nodes[0, 0, 1]] - self.nodes[self.flexure_nodes[0, 0, 0]])))
+        return MeshInfo(
+            spec=self.spec,
+            n_nodes=self.n_nodes,
+            n_elements=self.n_elements,
+            end_element_length=float(
+                np.linalg.norm(self.nodes[self.flexure_nodes[0, 0, 1]] - self.nodes[self.flexure_nodes[0, 0, 0]])
+            ),
+        )
 
     def lumped_weights(self, g: float = 9810.0) -> np.ndarray:
         """Nodal weights of the legs (half of each element to each end node), −z, N.
@@ -248,8 +256,17 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None) -> PlatformMesh
     def add_group(name, kind, leg, conn, diameter, material, orientation):
         first = len(elements)
         elements.extend(conn)
-        groups.append(ElementGroup(name, kind, leg, np.arange(first, len(elements)), float(diameter),
-                                   material, np.asarray(orientation, dtype=float)))
+        groups.append(
+            ElementGroup(
+                name,
+                kind,
+                leg,
+                np.arange(first, len(elements)),
+                float(diameter),
+                material,
+                np.asarray(orientation, dtype=float),
+            )
+        )
 
     centre = add_node(platform.home_position)
     uppers, sliders, flex_nodes = [], [], []
@@ -289,7 +306,17 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None) -> PlatformMesh
     nodes_a = np.array(nodes)
     ups = np.array(uppers)
     if np.max(np.linalg.norm(nodes_a[ups] - platform.upper_joints_home, axis=1)) > 1e-6:
-        raise ConfigError(f"{platform.source}: meshed legs do not reach the upper joints; the platform is not straight at home")
-    return PlatformMesh(spec=spec, nodes=nodes_a, elements=np.array(elements, dtype=int), groups=tuple(groups),
-                        centre=centre, upper_joints=ups, sliders=np.array(sliders),
-                        flexure_nodes=np.array(flex_nodes, dtype=int), rigid_material=rigid)
+        raise ConfigError(
+            f"{platform.source}: meshed legs do not reach the upper joints; the platform is not straight at home"
+        )
+    return PlatformMesh(
+        spec=spec,
+        nodes=nodes_a,
+        elements=np.array(elements, dtype=int),
+        groups=tuple(groups),
+        centre=centre,
+        upper_joints=ups,
+        sliders=np.array(sliders),
+        flexure_nodes=np.array(flex_nodes, dtype=int),
+        rigid_material=rigid,
+    )

@@ -81,9 +81,19 @@ class FEAModel(KinematicModel):
     #: The inverse is the paper's FEA definition (sliders free along their rails).
     ik_mode = "free-sliders"
 
-    def __init__(self, platform: Platform, solver: str = "calculix", *, nlgeom: bool = True,
-                 mesh: MeshSpec | None = None, gravity: bool = False, wrench=None, workers: int = 1,
-                 timeout: float = 600.0, **solver_options):
+    def __init__(
+        self,
+        platform: Platform,
+        solver: str = "calculix",
+        *,
+        nlgeom: bool = True,
+        mesh: MeshSpec | None = None,
+        gravity: bool = False,
+        wrench=None,
+        workers: int = 1,
+        timeout: float = 600.0,
+        **solver_options,
+    ):
         super().__init__(platform)
         self.mesh = MeshSpec() if mesh is None else mesh
         _check(platform, solver, self.mesh)  # the solver name and the mesh spec
@@ -119,15 +129,26 @@ class FEAModel(KinematicModel):
         except SolverError as exc:
             if len(flat) == 1:
                 return self._failed(analysis, flat, str(exc))
-        parts = [self._solve_rows(analysis, flat[k:k + 1]) for k in range(len(flat))]
+        parts = [self._solve_rows(analysis, flat[k : k + 1]) for k in range(len(flat))]
         return _concatenate(parts)
 
     def _run(self, analysis, flat) -> dict:
         """The raw arrays of one solver batch (:func:`elastokin.fea.analysis._analyse`), stresses on."""
         load = dict(payload=self.wrench) if analysis == "forward" else {}
-        _, raw = _analyse(analysis, self.platform, flat, solver=self.solver, nlgeom=self.nlgeom, mesh=self.mesh,
-                          workers=self.workers, gravity=self.gravity, stresses=True, timeout=self.timeout,
-                          **load, **self.solver_options)
+        _, raw = _analyse(
+            analysis,
+            self.platform,
+            flat,
+            solver=self.solver,
+            nlgeom=self.nlgeom,
+            mesh=self.mesh,
+            workers=self.workers,
+            gravity=self.gravity,
+            stresses=True,
+            timeout=self.timeout,
+            **load,
+            **self.solver_options,
+        )
         return raw
 
     def _pack(self, analysis, flat, raw) -> dict:

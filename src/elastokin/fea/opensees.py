@@ -81,36 +81,66 @@ def rail_axis(direction) -> int | None:
 
 def penalty_stiffness(platform) -> float:
     """Spring stiffness of the rail penalty elements, N/mm (and N·mm/rad), see :data:`PENALTY_FACTOR`."""
-    ea_l = max(f.material.youngs_modulus * f.section.area / f.length
-               for leg in platform.legs for f in (leg.lower_flexure, leg.upper_flexure))
+    ea_l = max(
+        f.material.youngs_modulus * f.section.area / f.length
+        for leg in platform.legs
+        for f in (leg.lower_flexure, leg.upper_flexure)
+    )
     return PENALTY_FACTOR * ea_l
 
 
 # -------------------------------------------------------------------------------------------
 # Parent side
 # -------------------------------------------------------------------------------------------
-def solve(platform, mesh: PlatformMesh, analysis: str, values: np.ndarray, nlgeom: bool, *, gravity=False,
-          payload=None, stresses=False, keep=None, timeout=600.0, steps: int = DEFAULT_STEPS,
-          tolerance: float = DEFAULT_TOLERANCE, max_iterations: int = DEFAULT_MAX_ITERATIONS) -> dict:
+def solve(
+    platform,
+    mesh: PlatformMesh,
+    analysis: str,
+    values: np.ndarray,
+    nlgeom: bool,
+    *,
+    gravity=False,
+    payload=None,
+    stresses=False,
+    keep=None,
+    timeout=600.0,
+    steps: int = DEFAULT_STEPS,
+    tolerance: float = DEFAULT_TOLERANCE,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+) -> dict:
     """Run a batch in a worker process; raw arrays as :func:`elastokin.fea.calculix.solve` returns."""
     if not available():
         raise SolverError(f"openseespy is not importable in {sys.executable}; {INSTALL_HINT}")
     t0 = time.perf_counter()
-    job = dict(platform=platform.to_toml(), source=platform.source,
-               mesh={k: getattr(mesh.spec, k) for k in MeshSpec.__dataclass_fields__},
-               analysis=analysis, values=np.asarray(values, dtype=float).tolist(), nlgeom=bool(nlgeom),
-               gravity=bool(gravity), payload=None if payload is None else np.asarray(payload, float).tolist(),
-               stresses=bool(stresses), steps=int(steps), tolerance=float(tolerance),
-               max_iterations=int(max_iterations))
+    job = dict(
+        platform=platform.to_toml(),
+        source=platform.source,
+        mesh={k: getattr(mesh.spec, k) for k in MeshSpec.__dataclass_fields__},
+        analysis=analysis,
+        values=np.asarray(values, dtype=float).tolist(),
+        nlgeom=bool(nlgeom),
+        gravity=bool(gravity),
+        payload=None if payload is None else np.asarray(payload, float).tolist(),
+        stresses=bool(stresses),
+        steps=int(steps),
+        tolerance=float(tolerance),
+        max_iterations=int(max_iterations),
+    )
     with runner.workdir(keep) as wd:
-        res = runner.run(runner.python_command("elastokin.fea.opensees", "job.json", "result.npz"), cwd=wd,
-                         timeout=timeout, files={"job.json": json.dumps(job, indent=1)})
+        res = runner.run(
+            runner.python_command("elastokin.fea.opensees", "job.json", "result.npz"),
+            cwd=wd,
+            timeout=timeout,
+            files={"job.json": json.dumps(job, indent=1)},
+        )
         (wd / "opensees.log").write_text(res.stdout + res.stderr)
         err = wd / "error.txt"
         if res.returncode != 0 or not (wd / "result.npz").is_file():
             why = err.read_text() if err.is_file() else runner.tail(res.stderr + res.stdout)
-            raise SolverError(f"OpenSees failed on the {analysis} analysis (exit code {res.returncode}):\n{why}\n"
-                              f"OpenSees output ends:\n{runner.tail(res.stdout + res.stderr, 10)}")
+            raise SolverError(
+                f"OpenSees failed on the {analysis} analysis (exit code {res.returncode}):\n{why}\n"
+                f"OpenSees output ends:\n{runner.tail(res.stdout + res.stderr, 10)}"
+            )
         with np.load(wd / "result.npz") as data:
             out = {k: data[k] for k in data.files}
     out["solver_version"] = version()
@@ -138,8 +168,19 @@ def build_model(ops, platform, mesh: PlatformMesh, nlgeom: bool) -> None:
         A, I, J = np.pi * r**2, np.pi * r**4 / 4.0, np.pi * r**4 / 2.0
         for e in grp.elements:
             a, b = mesh.elements[e]
-            ops.element("elasticBeamColumn", int(e) + 1, int(a) + 1, int(b) + 1, A, m.youngs_modulus,
-                        m.shear_modulus, J, I, I, g + 1)
+            ops.element(
+                "elasticBeamColumn",
+                int(e) + 1,
+                int(a) + 1,
+                int(b) + 1,
+                A,
+                m.youngs_modulus,
+                m.shear_modulus,
+                J,
+                I,
+                I,
+                g + 1,
+            )
     for i, s in enumerate(mesh.sliders):
         hold_slider(ops, platform, mesh, i)
 
@@ -172,8 +213,23 @@ def hold_slider(ops, platform, mesh: PlatformMesh, leg: int) -> None:
     stiff = 100 + leg  # uniaxial material tags
     ops.uniaxialMaterial("Elastic", stiff, penalty_stiffness(platform))
     y = frame_along(e)[:, 0]
-    ops.element("zeroLength", mesh.n_elements + 7 + leg, ground, node, "-mat", *[stiff] * 5,
-                "-dir", 2, 3, 4, 5, 6, "-orient", *map(float, e), *map(float, y))
+    ops.element(
+        "zeroLength",
+        mesh.n_elements + 7 + leg,
+        ground,
+        node,
+        "-mat",
+        *[stiff] * 5,
+        "-dir",
+        2,
+        3,
+        4,
+        5,
+        6,
+        "-orient",
+        *map(float, e),
+        *map(float, y),
+    )
 
 
 #: Length of the forward analysis' actuator beams (see ``_solve_one``), × lower flexure diameter.
@@ -207,8 +263,19 @@ def _solve_one(ops, platform, mesh, analysis, value, rot, nlgeom, gravity, paylo
             ops.geomTransf("Linear", 1000 + i, *map(float, frame_along(e)[:, 0]))
             r = 0.5 * max(seg.diameter for seg in platform.legs[i].segments)
             Em = mesh.rigid_material.youngs_modulus
-            ops.element("elasticBeamColumn", mesh.n_elements + 1 + i, a, int(s) + 1, np.pi * r**2, Em,
-                        Em / 2.6, np.pi * r**4 / 2, np.pi * r**4 / 4, np.pi * r**4 / 4, 1000 + i)
+            ops.element(
+                "elasticBeamColumn",
+                mesh.n_elements + 1 + i,
+                a,
+                int(s) + 1,
+                np.pi * r**2,
+                Em,
+                Em / 2.6,
+                np.pi * r**4 / 2,
+                np.pi * r**4 / 4,
+                np.pi * r**4 / 4,
+                1000 + i,
+            )
             for j in range(3):
                 v = float(value[i] * e[j])
                 ops.sp(a, j + 1, v)
@@ -229,13 +296,17 @@ def _solve_one(ops, platform, mesh, analysis, value, rot, nlgeom, gravity, paylo
     ops.analysis("Static")
     ok = ops.analyze(n_steps)
     if ok != 0:
-        raise SolverError(f"OpenSees analyze() returned {ok}: Newton did not converge "
-                          f"({max_iter} iterations, tolerance {tol:g}, {n_steps} load steps)")
+        raise SolverError(
+            f"OpenSees analyze() returned {ok}: Newton did not converge "
+            f"({max_iter} iterations, tolerance {tol:g}, {n_steps} load steps)"
+        )
     for node, dof, v in prescribed:
         got = ops.nodeDisp(node, dof)
         if abs(got - v) > PRESCRIBED_TOLERANCE * max(1.0, abs(v)):
-            raise SolverError(f"OpenSees did not reach the prescribed value at node {node} DOF {dof}: "
-                              f"{got!r} instead of {v!r} (constraint handler ignored the sp?)")
+            raise SolverError(
+                f"OpenSees did not reach the prescribed value at node {node} DOF {dof}: "
+                f"{got!r} instead of {v!r} (constraint handler ignored the sp?)"
+            )
     U = np.array([ops.nodeDisp(i + 1)[:3] for i in range(mesh.n_nodes)])
     ops.reactions()
     RF = np.array([ops.nodeReaction(int(s) + 1)[:3] for s in mesh.sliders])
@@ -254,8 +325,9 @@ def _solve_one(ops, platform, mesh, analysis, value, rot, nlgeom, gravity, paylo
         at_i = -loc[:, :6]  # section wrench (part above on part below) at each element's first node
         at_j = loc[:, 6:]
         both = np.vstack([at_i, at_j])
-        sec = np.stack([both[:, 0], np.hypot(both[:, 1], both[:, 2]), both[:, 3], np.hypot(both[:, 4], both[:, 5])],
-                       axis=-1)
+        sec = np.stack(
+            [both[:, 0], np.hypot(both[:, 1], both[:, 2]), both[:, 3], np.hypot(both[:, 4], both[:, 5])], axis=-1
+        )
         forces[grp.leg, f, 0] = sec[0]
         forces[grp.leg, f, 1] = sec[-1]
         vm[grp.leg, f] = np.max(von_mises(sec, grp.diameter))

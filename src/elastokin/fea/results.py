@@ -180,9 +180,9 @@ def fit_pose(platform, upper_joints: np.ndarray, nlgeom: bool) -> tuple[np.ndarr
         # [I, -skew(p)] [d; θ] = x - q
         A = np.zeros((18, 6))
         for i in range(6):
-            A[3 * i:3 * i + 3, :3] = np.eye(3)
+            A[3 * i : 3 * i + 3, :3] = np.eye(3)
             px, py, pz = p[i]
-            A[3 * i:3 * i + 3, 3:] = -np.array([[0, -pz, py], [pz, 0, -px], [-py, px, 0]])
+            A[3 * i : 3 * i + 3, 3:] = -np.array([[0, -pz, py], [pz, 0, -px], [-py, px, 0]])
         b = (upper_joints - q).reshape(n, 18)
         sol = np.linalg.lstsq(A, b.T, rcond=None)[0].T
         poses[:, :3] = sol[:, :3]
@@ -209,7 +209,7 @@ def von_mises(forces: np.ndarray, diameter: float) -> np.ndarray:
     """
     r = 0.5 * diameter
     A = np.pi * r**2
-    W = np.pi * r**3 / 4.0   # I / r
+    W = np.pi * r**3 / 4.0  # I / r
     Wt = np.pi * r**3 / 2.0  # J / r
     sigma = np.abs(forces[..., 0]) / A + np.abs(forces[..., 3]) / W
     tau = np.abs(forces[..., 2]) / Wt

@@ -49,8 +49,15 @@ class RunOutput:
 def single_thread_env() -> dict:
     """The environment with every thread pool set to one (the machine is shared)."""
     env = dict(os.environ)
-    for key in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "CCX_NPROC_STIFFNESS",
-                "CCX_NPROC_EQUATION_SOLVER", "CCX_NPROC_RESULTS", "NUMBA_NUM_THREADS"):
+    for key in (
+        "OMP_NUM_THREADS",
+        "OPENBLAS_NUM_THREADS",
+        "MKL_NUM_THREADS",
+        "CCX_NPROC_STIFFNESS",
+        "CCX_NPROC_EQUATION_SOLVER",
+        "CCX_NPROC_RESULTS",
+        "NUMBA_NUM_THREADS",
+    ):
         env[key] = "1"
     return env
 
@@ -109,8 +116,14 @@ def run(command, cwd: Path, timeout: float, files: dict | None = None, env: dict
         (cwd / name).write_text(text)
     t0 = time.perf_counter()
     try:
-        proc = subprocess.run(list(command), cwd=cwd, capture_output=True, text=True, timeout=timeout,
-                              env=env if env is not None else single_thread_env())
+        proc = subprocess.run(
+            list(command),
+            cwd=cwd,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            env=env if env is not None else single_thread_env(),
+        )
     except FileNotFoundError as exc:
         raise SolverError(f"could not start {command[0]!r}: {exc}") from None
     except subprocess.TimeoutExpired as exc:

@@ -35,7 +35,19 @@ for _cls in (RigidModel, LinearModel, NonlinearModel):
 del _cls
 
 __all__ = [
-    "KinematicModel", "IKResult", "FKResult", "Status", "UNSOLVED", "status_array", "status_mask", "LinearModel",
-    "PlatformStiffness", "RigidModel", "NonlinearModel", "ChainSolution", "Tracker", "MODELS",
+    "KinematicModel",
+    "IKResult",
+    "FKResult",
+    "Status",
+    "UNSOLVED",
+    "status_array",
+    "status_mask",
+    "LinearModel",
+    "PlatformStiffness",
+    "RigidModel",
+    "NonlinearModel",
+    "ChainSolution",
+    "Tracker",
+    "MODELS",
     "register_model",
 ]

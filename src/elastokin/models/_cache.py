@@ -28,8 +28,9 @@ KERNEL_CONSTANTS = ("_status.py",)
 
 def kernel_sources() -> list[Path]:
     """The ``models`` files the compiled kernels depend on (see the module docstring)."""
-    return [path for path in sorted(HERE.rglob("*.py"))
-            if path.name in KERNEL_CONSTANTS or b"njit" in path.read_bytes()]
+    return [
+        path for path in sorted(HERE.rglob("*.py")) if path.name in KERNEL_CONSTANTS or b"njit" in path.read_bytes()
+    ]
 
 
 def source_key() -> str:

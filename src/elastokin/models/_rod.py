@@ -102,15 +102,17 @@ TABLEAUX = {
         np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),
     ),
     "rk6": (
-        np.array([
-            [0, 0, 0, 0, 0, 0, 0],
-            [1 / 3, 0, 0, 0, 0, 0, 0],
-            [0, 2 / 3, 0, 0, 0, 0, 0],
-            [1 / 12, 1 / 3, -1 / 12, 0, 0, 0, 0],
-            [-1 / 16, 9 / 8, -3 / 16, -3 / 8, 0, 0, 0],
-            [0, 9 / 8, -3 / 8, -3 / 4, 1 / 2, 0, 0],
-            [9 / 44, -9 / 11, 63 / 44, 18 / 11, 0, -16 / 11, 0],
-        ]),
+        np.array(
+            [
+                [0, 0, 0, 0, 0, 0, 0],
+                [1 / 3, 0, 0, 0, 0, 0, 0],
+                [0, 2 / 3, 0, 0, 0, 0, 0],
+                [1 / 12, 1 / 3, -1 / 12, 0, 0, 0, 0],
+                [-1 / 16, 9 / 8, -3 / 16, -3 / 8, 0, 0, 0],
+                [0, 9 / 8, -3 / 8, -3 / 4, 1 / 2, 0, 0],
+                [9 / 44, -9 / 11, 63 / 44, 18 / 11, 0, -16 / 11, 0],
+            ]
+        ),
         np.array([11 / 120, 0, 27 / 40, 27 / 40, -4 / 15, -4 / 15, 11 / 120]),
     ),
 }
@@ -168,16 +170,39 @@ def _make_integrator(lanes):
         ie = W[IEA + c]
         # r' = (1 + n·d3/EA) d3, d3 = third column of R
         f = 1.0 + (n0 * R02 + n1 * R12 + n2 * R22) * ie
-        return (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22,
-                f, ie, W[CB + c], W[CT + c])
+        return (
+            ex,
+            ey,
+            ez,
+            n0,
+            n1,
+            n2,
+            mx,
+            my,
+            mz,
+            R00,
+            R01,
+            R02,
+            R10,
+            R11,
+            R12,
+            R20,
+            R21,
+            R22,
+            f,
+            ie,
+            W[CB + c],
+            W[CT + c],
+        )
 
     @njit(inline="always", fastmath=FASTMATH)
     def rhs(W, src, dst, nst):
         """Right-hand side of the rod ODE (and, for ``nst`` = N_STATE rows, of its variations)
         at rows ``src`` into rows ``dst`` (constant offsets at every call site), every lane."""
         for c in range(UL):
-            (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22,
-             f, ie, cb, ct) = lane_state(W, src + c, c)
+            (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22, f, ie, cb, ct) = (
+                lane_state(W, src + c, c)
+            )
             # κ = C⁻¹ Rᵀ m, R' = R [κ]×
             k0 = (R00 * mx + R10 * my + R20 * mz) * cb
             k1 = (R01 * mx + R11 * my + R21 * mz) * cb
@@ -200,8 +225,9 @@ def _make_integrator(lanes):
         for c in range(UL):  # a second loop: a branch inside the first would stop vectorisation
             y = src + c
             d = dst + c
-            (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22,
-             f, ie, cb, ct) = lane_state(W, y, c)
+            (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22, f, ie, cb, ct) = (
+                lane_state(W, y, c)
+            )
             for k in range(6):
                 # column k: δλ = unit vector k; u = δn, w = δm0 (0/1 selectors)
                 u0 = 1.0 if k == 0 else 0.0
@@ -254,22 +280,30 @@ def _make_integrator(lanes):
             W[YT + i] = W[Y0 + i] + W[HH + i] * (W[K0 + i] / 12.0 + W[K1 + i] / 3.0 - W[K2 + i] / 12.0)
         rhs(W, YT, K3, nst)
         for i in range(U(nst) * UL):
-            W[YT + i] = W[Y0 + i] + W[HH + i] * (-W[K0 + i] / 16.0 + 9.0 / 8.0 * W[K1 + i]
-                                                - 3.0 / 16.0 * W[K2 + i] - 3.0 / 8.0 * W[K3 + i])
+            W[YT + i] = W[Y0 + i] + W[HH + i] * (
+                -W[K0 + i] / 16.0 + 9.0 / 8.0 * W[K1 + i] - 3.0 / 16.0 * W[K2 + i] - 3.0 / 8.0 * W[K3 + i]
+            )
         rhs(W, YT, K4, nst)
         for i in range(U(nst) * UL):
-            W[YT + i] = W[Y0 + i] + W[HH + i] * (9.0 / 8.0 * W[K1 + i] - 3.0 / 8.0 * W[K2 + i]
-                                                - 0.75 * W[K3 + i] + 0.5 * W[K4 + i])
+            W[YT + i] = W[Y0 + i] + W[HH + i] * (
+                9.0 / 8.0 * W[K1 + i] - 3.0 / 8.0 * W[K2 + i] - 0.75 * W[K3 + i] + 0.5 * W[K4 + i]
+            )
         rhs(W, YT, K5, nst)
         for i in range(U(nst) * UL):
-            W[YT + i] = W[Y0 + i] + W[HH + i] * (9.0 / 44.0 * W[K0 + i] - 9.0 / 11.0 * W[K1 + i]
-                                                + 63.0 / 44.0 * W[K2 + i] + 18.0 / 11.0 * W[K3 + i]
-                                                - 16.0 / 11.0 * W[K5 + i])
+            W[YT + i] = W[Y0 + i] + W[HH + i] * (
+                9.0 / 44.0 * W[K0 + i]
+                - 9.0 / 11.0 * W[K1 + i]
+                + 63.0 / 44.0 * W[K2 + i]
+                + 18.0 / 11.0 * W[K3 + i]
+                - 16.0 / 11.0 * W[K5 + i]
+            )
         rhs(W, YT, K6, nst)
         for i in range(U(nst) * UL):
-            W[Y0 + i] += W[HH + i] * (11.0 / 120.0 * (W[K0 + i] + W[K6 + i])
-                                     + 27.0 / 40.0 * (W[K2 + i] + W[K3 + i])
-                                     - 4.0 / 15.0 * (W[K4 + i] + W[K5 + i]))
+            W[Y0 + i] += W[HH + i] * (
+                11.0 / 120.0 * (W[K0 + i] + W[K6 + i])
+                + 27.0 / 40.0 * (W[K2 + i] + W[K3 + i])
+                - 4.0 / 15.0 * (W[K4 + i] + W[K5 + i])
+            )
 
     @njit(fastmath=FASTMATH)
     def step_rk4(W, nst):

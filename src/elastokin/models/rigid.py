@@ -127,9 +127,9 @@ class RigidModel(KinematicModel):
         if n <= FORWARD_CHUNK:  # one call: no thread hand-off for a single pose
             _forward_kernel(actuators, *settings, q, code, iterations, residual)
         else:
+
             def solve(lo, hi):
-                _forward_kernel(actuators[lo:hi], *settings, q[lo:hi], code[lo:hi], iterations[lo:hi],
-                                residual[lo:hi])
+                _forward_kernel(actuators[lo:hi], *settings, q[lo:hi], code[lo:hi], iterations[lo:hi], residual[lo:hi])
 
             run_chunks(solve, n, FORWARD_CHUNK)  # poses are independent: chunks on every core
         status = status_from_codes(code)
@@ -142,8 +142,16 @@ class RigidModel(KinematicModel):
                 else f"Newton did not close the legs to {self.tolerance:g} mm in {self.max_iterations} "
                 f"iterations (residual {residual[k]:.3g} mm); the inputs may be outside the assembly range"
             )
-        return dict(poses=q, actuators=actuators, status=status, reason=reason, converged=code == 0,
-                    iterations=iterations, residual=residual, extras={})
+        return dict(
+            poses=q,
+            actuators=actuators,
+            status=status,
+            reason=reason,
+            converged=code == 0,
+            iterations=iterations,
+            residual=residual,
+            extras={},
+        )
 
     # -- the equations, vectorised (reference for the kernels) ---------------------------------
     def upper_joints(self, poses) -> np.ndarray:
@@ -192,8 +200,14 @@ def _inverse_kernel(poses, home, base, dirs, upper, lengths, branch, s, disc):
             ww = 0.0
             we = 0.0
             for a in range(3):
-                w[a] = (home[a] + poses[k, a] + R[a, 0] * upper[i, 0] + R[a, 1] * upper[i, 1]
-                        + R[a, 2] * upper[i, 2] - base[i, a])
+                w[a] = (
+                    home[a]
+                    + poses[k, a]
+                    + R[a, 0] * upper[i, 0]
+                    + R[a, 1] * upper[i, 1]
+                    + R[a, 2] * upper[i, 2]
+                    - base[i, a]
+                )
                 ww += w[a] * w[a]
                 we += w[a] * dirs[i, a]
             d = we * we - ww + lengths[i] * lengths[i]
@@ -237,8 +251,9 @@ def _closure(q, act, home, base, dirs, upper, lengths, f, J):
 
 
 @njit(cache=True, nogil=True)
-def _forward_kernel(actuators, home, base, dirs, upper, lengths, start, tol, max_it, singular_pivot,
-                    poses, code, iterations, residual):
+def _forward_kernel(
+    actuators, home, base, dirs, upper, lengths, start, tol, max_it, singular_pivot, poses, code, iterations, residual
+):
     """Newton on the leg closures for each row of ``actuators``; code 0 ok, 1 not converged, 2 singular."""
     f = np.empty(6)
     J = np.empty((6, 6))

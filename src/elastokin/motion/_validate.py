@@ -24,4 +24,3 @@ def positive(x, name, allow_inf=False) -> float:
     if not (v > 0 and (allow_inf or math.isfinite(v))):
         raise ConfigError(f"{name} must be a positive number, got {x!r}")
     return v
-

@@ -76,8 +76,7 @@ class Transform:
         err = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max() if R.size else 0.0
         if err > 1e-9 or np.any(np.linalg.det(R) < 0):
             raise ConfigError(
-                f"Transform rotation must be a proper rotation matrix (RᵀR = I, det R = +1); "
-                f"|RᵀR − I| = {err:.3g}"
+                f"Transform rotation must be a proper rotation matrix (RᵀR = I, det R = +1); |RᵀR − I| = {err:.3g}"
             )
         object.__setattr__(self, "rotation", R)
         object.__setattr__(self, "translation", t)
@@ -179,8 +178,7 @@ class Frames:
             value = getattr(self, name)
             if not isinstance(value, Transform) or value.rotation.ndim != 2:
                 raise ConfigError(
-                    f"Frames.{name} must be a single Transform (e.g. Transform.from_pose([...])), "
-                    f"got {value!r}"
+                    f"Frames.{name} must be a single Transform (e.g. Transform.from_pose([...])), got {value!r}"
                 )
         c = np.asarray(self.pivot, dtype=float)
         if c.shape != (3,) or not np.all(np.isfinite(c)):
@@ -264,7 +262,9 @@ class Frames:
 def _as_poses(x, name) -> np.ndarray:
     a = np.asarray(x, dtype=float)
     if a.ndim == 0 or a.shape[-1] != 6:
-        raise ConfigError(f"{name} must have shape (..., 6) (x, y, z in mm, rx, ry, rz in degrees), got shape {a.shape}")
+        raise ConfigError(
+            f"{name} must have shape (..., 6) (x, y, z in mm, rx, ry, rz in degrees), got shape {a.shape}"
+        )
     if not np.all(np.isfinite(a)):
         raise ConfigError(f"{name} contain NaN or infinite values")
     return a

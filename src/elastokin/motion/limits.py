@@ -74,7 +74,11 @@ class MotionLimits:
             value = getattr(self, name)
             if value is None:
                 continue
-            a = np.broadcast_to(np.asarray(value, dtype=float), (6,)) if np.ndim(value) == 0 else np.asarray(value, dtype=float)
+            a = (
+                np.broadcast_to(np.asarray(value, dtype=float), (6,))
+                if np.ndim(value) == 0
+                else np.asarray(value, dtype=float)
+            )
             if a.shape != (6,) or not np.all(a > 0) or np.isnan(a).any():
                 raise ConfigError(f"MotionLimits.{name} must be a positive number or 6 positive numbers, got {value!r}")
             object.__setattr__(self, name, tuple(float(v) for v in a))
@@ -177,8 +181,10 @@ class CheckResult:
     safety_factor: float = DEFAULT_SAFETY_FACTOR
 
     def __repr__(self) -> str:
-        return (f"CheckResult(model={self.model!r}, poses={self.status.size}, "
-                f"violating={int((~self.ok).sum())}, checked={self.checked})")
+        return (
+            f"CheckResult(model={self.model!r}, poses={self.status.size}, "
+            f"violating={int((~self.ok).sum())}, checked={self.checked})"
+        )
 
     # -- masks ------------------------------------------------------------------------------
     @cached_property
@@ -253,14 +259,18 @@ class CheckResult:
 
     def violations_at(self, k: int) -> tuple:
         """Every violation at sample ``k`` (flat index), in :data:`CONSTRAINTS` order."""
-        return tuple(self._violation(k, name) for name in CONSTRAINTS
-                     if name in self.violated and self.violated[name].reshape(-1)[k])
+        return tuple(
+            self._violation(k, name)
+            for name in CONSTRAINTS
+            if name in self.violated and self.violated[name].reshape(-1)[k]
+        )
 
     def _violation(self, k, name) -> Violation:
         t = None if self.times is None else float(self.times[k])
         if name == "solvable":
-            return Violation(k, name, "leg solvability", np.nan, np.nan, np.nan, "",
-                             detail=str(self.reason.reshape(-1)[k]), time=t)
+            return Violation(
+                k, name, "leg solvability", np.nan, np.nan, np.nan, "", detail=str(self.reason.reshape(-1)[k]), time=t
+            )
         j = int(self.critical[name].reshape(-1)[k])
         if name == "stroke":
             quantity = f"slider {j + 1} travel"
@@ -269,18 +279,23 @@ class CheckResult:
         else:
             quantity = f"von Mises stress in leg {j // 2 + 1} {_FLEXURE_END[j % 2]} flexure"
         return Violation(
-            k, name, quantity,
+            k,
+            name,
+            quantity,
             float(self.values[name].reshape(-1)[k]),
             float(self.limits[name].reshape(-1)[k]),
             float(self.margins[name].reshape(-1)[k]),
-            UNITS[name], time=t,
+            UNITS[name],
+            time=t,
         )
 
     def summary(self) -> str:
         """Counts per constraint, the smallest margins, and the notes, as text."""
         n = self.status.size
-        lines = [f"{n} pose(s) checked with model {self.model}: "
-                 + ("all within limits" if self.passed else f"{int((~self.ok).sum())} violate a limit")]
+        lines = [
+            f"{n} pose(s) checked with model {self.model}: "
+            + ("all within limits" if self.passed else f"{int((~self.ok).sum())} violate a limit")
+        ]
         for name in self.checked:
             bad = int(self.violated[name].sum())
             if name == "solvable":
@@ -435,8 +450,13 @@ def check(
     # stroke
     lo, hi = platform.strokes[:, 0], platform.strokes[:, 1]
     to_lo, to_hi = s - lo, hi - s
-    record("stroke", np.minimum(to_lo, to_hi), s,
-           lambda j: np.where(to_lo[rows, j] < to_hi[rows, j], lo[j], hi[j]), 0.5 * (hi - lo))
+    record(
+        "stroke",
+        np.minimum(to_lo, to_hi),
+        s,
+        lambda j: np.where(to_lo[rows, j] < to_hi[rows, j], lo[j], hi[j]),
+        0.5 * (hi - lo),
+    )
 
     # actuator velocity
     if vmax is None:
@@ -452,8 +472,9 @@ def check(
     # stress
     stress = None
     if STRESS_KEY not in res.extras:
-        notes.append(f"stress not checked: model {mdl.name!r} does not report flexure stresses "
-                     f"(extras[{STRESS_KEY!r}])")
+        notes.append(
+            f"stress not checked: model {mdl.name!r} does not report flexure stresses (extras[{STRESS_KEY!r}])"
+        )
     else:
         stress = np.asarray(res.extras[STRESS_KEY], dtype=float).reshape(n, 6, 2)
         if not np.isnan(allow).all():  # otherwise the note says the limit is not set

@@ -20,7 +20,17 @@ from ._validate import positive as _positive
 from ._validate import vector as _vec
 
 __all__ = [
-    "Line", "Arc", "Spiral", "Path", "line", "circle", "arc", "spiral", "raster", "waypoints", "plane_axes",
+    "Line",
+    "Arc",
+    "Spiral",
+    "Path",
+    "line",
+    "circle",
+    "arc",
+    "spiral",
+    "raster",
+    "waypoints",
+    "plane_axes",
 ]
 
 #: Points per turn (arcs, spirals) used to bound |q′| and |q″| along a segment.
@@ -221,8 +231,7 @@ class Spiral(_Segment):
         tangent = -np.sin(th) * u + np.cos(th) * v
         q_p = a * radial + r * tangent
         q_pp = 2.0 * a * tangent - r * radial
-        return (c + r * radial, q_p * phi_s[:, None],
-                q_pp * phi_s[:, None] ** 2 + q_p * phi_ss[:, None])
+        return (c + r * radial, q_p * phi_s[:, None], q_pp * phi_s[:, None] ** 2 + q_p * phi_ss[:, None])
 
 
 @dataclass(frozen=True)
@@ -283,8 +292,12 @@ def plane_axes(plane) -> tuple[np.ndarray, np.ndarray]:
     """
     if isinstance(plane, str):
         names = re.findall(r"r?[xyz]", plane.replace(" ", "").replace(",", "").replace("-", "").lower())
-        if len(names) != 2 or "".join(names) != plane.replace(" ", "").replace(",", "").replace("-", "").lower() \
-                or names[0] == names[1] or names[0].startswith("r") != names[1].startswith("r"):
+        if (
+            len(names) != 2
+            or "".join(names) != plane.replace(" ", "").replace(",", "").replace("-", "").lower()
+            or names[0] == names[1]
+            or names[0].startswith("r") != names[1].startswith("r")
+        ):
             raise ConfigError(
                 f"plane {plane!r} must name two different axes of one kind, e.g. 'xy', 'xz', 'yz' "
                 "or 'rxry'; or give two vectors spanning it"
@@ -345,8 +358,9 @@ def circle(radius, *, plane="xy", center=None, start_angle=0.0, sweep=360.0) -> 
         Degrees: where on the circle it starts (from the plane's first axis) and how far it goes.
     """
     u, v = plane_axes(plane)
-    return Path((Arc(_center(center), radius, u, v, start_angle, sweep),),
-                name="circle" if abs(sweep) == 360.0 else "arc")
+    return Path(
+        (Arc(_center(center), radius, u, v, start_angle, sweep),), name="circle" if abs(sweep) == 360.0 else "arc"
+    )
 
 
 def arc(radius, sweep, *, plane="xy", center=None, start_angle=0.0) -> Path:

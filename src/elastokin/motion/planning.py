@@ -62,8 +62,10 @@ class Trajectory:
     frames: Frames = field(default_factory=Frames)
 
     def __repr__(self) -> str:
-        return (f"Trajectory({self.timed.path.name!r}, model={self.model!r}, samples={len(self.times)}, "
-                f"duration={self.duration:.6f} s, rate={self.rate:g} Hz)")
+        return (
+            f"Trajectory({self.timed.path.name!r}, model={self.model!r}, samples={len(self.times)}, "
+            f"duration={self.duration:.6f} s, rate={self.rate:g} Hz)"
+        )
 
     @property
     def rate(self) -> float:
@@ -89,7 +91,6 @@ class Trajectory:
         from .plotting import plot_trajectory
 
         plot_trajectory(self, path, title=title)
-
 
 
 def plan(
@@ -138,8 +139,15 @@ def plan(
     vact = limits.actuator_velocity
 
     def run_check(tp):
-        return check(platform, frames.to_platform(tp.poses), model=mdl, times=tp.times,
-                     actuator_velocity=vact, allowable=allowable, safety_factor=safety_factor)
+        return check(
+            platform,
+            frames.to_platform(tp.poses),
+            model=mdl,
+            times=tp.times,
+            actuator_velocity=vact,
+            allowable=allowable,
+            safety_factor=safety_factor,
+        )
 
     result = run_check(timed)
     if vact is not None:
@@ -153,10 +161,17 @@ def plan(
         raise LimitError(_refusal(result, timed))
     s = result.actuators
     return Trajectory(
-        times=timed.times, poses=timed.poses, platform_poses=result.poses, actuators=s,
-        velocities=timed.velocities, accelerations=timed.accelerations,
+        times=timed.times,
+        poses=timed.poses,
+        platform_poses=result.poses,
+        actuators=s,
+        velocities=timed.velocities,
+        accelerations=timed.accelerations,
         actuator_velocities=np.gradient(s, timed.times, axis=0) if len(s) > 1 else np.zeros_like(s),
-        timed=timed, check=result, model=mdl.name, frames=frames,
+        timed=timed,
+        check=result,
+        model=mdl.name,
+        frames=frames,
     )
 
 

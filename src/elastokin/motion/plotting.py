@@ -15,8 +15,13 @@ CONSTRAINT_COLOURS = {
     "actuator_velocity": "#fdae61",
     "stress": "#7b3294",
 }
-_LABELS = {"": "reachable", "solvable": "no solution", "stroke": "stroke",
-           "actuator_velocity": "actuator velocity", "stress": "flexure stress"}
+_LABELS = {
+    "": "reachable",
+    "solvable": "no solution",
+    "stroke": "stroke",
+    "actuator_velocity": "actuator velocity",
+    "stress": "flexure stress",
+}
 
 
 def _pyplot():
@@ -46,8 +51,7 @@ def plot_trajectory(traj, path, title=None) -> None:
     for ax in axs:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize="small", ncol=6)
-    fig.suptitle(title or f"{traj.timed.path.name} · model {traj.model} · {traj.rate:g} Hz · "
-                 f"{traj.duration:.3f} s")
+    fig.suptitle(title or f"{traj.timed.path.name} · model {traj.model} · {traj.rate:g} Hz · {traj.duration:.3f} s")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -71,8 +75,11 @@ def plot_workspace(ws, path, title=None) -> None:
     ax.set_ylabel(f"{ws.axes[1]} [{AXIS_UNITS[ws.axes[1]]}]")
     ax.set_aspect("equal" if AXIS_UNITS[ws.axes[0]] == AXIS_UNITS[ws.axes[1]] else "auto")
     present = [n for n in names if (codes == names.index(n)).any()]
-    ax.legend(handles=[Patch(color=CONSTRAINT_COLOURS[n], label=_LABELS[n]) for n in present],
-              loc="upper right", fontsize="small")
+    ax.legend(
+        handles=[Patch(color=CONSTRAINT_COLOURS[n], label=_LABELS[n]) for n in present],
+        loc="upper right",
+        fontsize="small",
+    )
     held = ", ".join(f"{a}={v:g}" for a, v in zip(POSE_AXES, ws.at) if a not in ws.axes)
     ax.set_title(title or f"reachable set · model {ws.check.model} · {held}", fontsize="medium")
     fig.tight_layout()

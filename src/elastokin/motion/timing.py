@@ -143,8 +143,9 @@ def _rate_bounds(seg, limits: MotionLimits, actuator_rate=None):
     return v, a
 
 
-def time_parametrize(path: Path, limits: MotionLimits | None = None, rate: float = DEFAULT_RATE, *,
-                     actuator_rates=None) -> TimedPath:
+def time_parametrize(
+    path: Path, limits: MotionLimits | None = None, rate: float = DEFAULT_RATE, *, actuator_rates=None
+) -> TimedPath:
     """Sample a path on the servo grid with trapezoidal rest-to-rest segments.
 
     Parameters
@@ -195,7 +196,14 @@ def time_parametrize(path: Path, limits: MotionLimits | None = None, rate: float
         durations.append(prof.steps / rate)
     cat = {key: np.concatenate([c[key] for c in chunks]) for key in chunks[0]}
     return TimedPath(
-        path=path, limits=limits, times=cat["k"] / rate, poses=cat["q"], velocities=cat["qd"],
-        accelerations=cat["qdd"], segment=cat["seg"], sigma=cat["sig"],
-        durations=np.array(durations), rate=rate,
+        path=path,
+        limits=limits,
+        times=cat["k"] / rate,
+        poses=cat["q"],
+        velocities=cat["qd"],
+        accelerations=cat["qdd"],
+        segment=cat["seg"],
+        sigma=cat["sig"],
+        durations=np.array(durations),
+        rate=rate,
     )

@@ -18,7 +18,25 @@ from .planning import Trajectory, plan
 from .timing import DEFAULT_RATE, TimedPath, time_parametrize
 
 __all__ = [
-    "MotionLimits", "Line", "Arc", "Spiral", "Path", "TimedPath", "Trajectory", "TrajectoryTable",
-    "line", "circle", "arc", "spiral", "raster", "waypoints", "plane_axes",
-    "time_parametrize", "plan", "read_trajectory_csv", "write_trajectory_csv", "CSV_HEADER", "DEFAULT_RATE",
+    "MotionLimits",
+    "Line",
+    "Arc",
+    "Spiral",
+    "Path",
+    "TimedPath",
+    "Trajectory",
+    "TrajectoryTable",
+    "line",
+    "circle",
+    "arc",
+    "spiral",
+    "raster",
+    "waypoints",
+    "plane_axes",
+    "time_parametrize",
+    "plan",
+    "read_trajectory_csv",
+    "write_trajectory_csv",
+    "CSV_HEADER",
+    "DEFAULT_RATE",
 ]

@@ -134,7 +134,9 @@ def workspace(
         (a0, a1), (b0, b1) = ranges
         n1, n2 = (int(v) for v in shape)
     except (TypeError, ValueError):
-        raise ConfigError(f"ranges must be ((min, max), (min, max)) and shape (n1, n2); got {ranges!r}, {shape!r}") from None
+        raise ConfigError(
+            f"ranges must be ((min, max), (min, max)) and shape (n1, n2); got {ranges!r}, {shape!r}"
+        ) from None
     if not (n1 >= 2 and n2 >= 2):
         raise ConfigError(f"shape must have at least 2 points per axis, got {shape!r}")
     if not (a1 > a0 and b1 > b0):

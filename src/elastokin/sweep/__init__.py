@@ -18,5 +18,14 @@ from .parquet import read_parameters
 from .tolerance import ToleranceResult, sensitivity_ranking, tolerance
 from .variants import Tolerances
 
-__all__ = ["Tolerances", "ToleranceResult", "tolerance", "sensitivity_ranking", "read_parameters",
-           "GRID_PARAMETERS", "DesignResult", "apply_design", "design"]
+__all__ = [
+    "Tolerances",
+    "ToleranceResult",
+    "tolerance",
+    "sensitivity_ranking",
+    "read_parameters",
+    "GRID_PARAMETERS",
+    "DesignResult",
+    "apply_design",
+    "design",
+]

@@ -79,8 +79,16 @@ def apply_design(platform: Platform, values: dict) -> Platform:
                 point[:2] *= float(values[key]) / math.hypot(*point[:2])
         if min(lower.length, rod.length, upper.length, lower.diameter, upper.diameter) <= 0:
             raise ConfigError(f"design {values} makes a leg segment of zero or negative size")
-        legs.append(dataclasses.replace(leg, base_joint=tuple(map(float, base)), platform_joint=tuple(map(float, top)),
-                                        lower_flexure=lower, rod=rod, upper_flexure=upper))
+        legs.append(
+            dataclasses.replace(
+                leg,
+                base_joint=tuple(map(float, base)),
+                platform_joint=tuple(map(float, top)),
+                lower_flexure=lower,
+                rod=rod,
+                upper_flexure=upper,
+            )
+        )
     source = f"{platform.source} design {values}"
     if not {"rod_length", "base_radius", "platform_radius"} & set(values):
         return platform.replace(legs=tuple(legs), source=source)
@@ -93,18 +101,41 @@ def apply_design(platform: Platform, values: dict) -> Platform:
             raise ConfigError(f"design {values}: a leg is too short to reach the platform joints")
         heights.append(d[2] + math.sqrt(rest))
     if np.ptp(heights) > 0.01:
-        raise ConfigError(f"design {values}: the legs would need different home heights ({min(heights):.6f}.."
-                          f"{max(heights):.6f} mm); the joint layout is not symmetric enough for this change")
+        raise ConfigError(
+            f"design {values}: the legs would need different home heights ({min(heights):.6f}.."
+            f"{max(heights):.6f} mm); the joint layout is not symmetric enough for this change"
+        )
     # one home height; each rod then spans its leg exactly (trimmed by < 10 µm: the layout's round-off)
     home = (float(home[0]), float(home[1]), float(np.mean(heights)))
-    legs = [dataclasses.replace(leg, rod=dataclasses.replace(leg.rod, length=float(
-        np.linalg.norm(np.add(home, leg.platform_joint) - leg.base_joint)) - leg.lower_flexure.length
-        - leg.upper_flexure.length)) for leg in legs]
+    legs = [
+        dataclasses.replace(
+            leg,
+            rod=dataclasses.replace(
+                leg.rod,
+                length=float(np.linalg.norm(np.add(home, leg.platform_joint) - leg.base_joint))
+                - leg.lower_flexure.length
+                - leg.upper_flexure.length,
+            ),
+        )
+        for leg in legs
+    ]
     return platform.replace(legs=tuple(legs), home=home, source=source)
 
 
-def design(platform: Platform, grid: dict, poses, *, model="nonlinear", cluster="local", scheduler=None,
-           workers=None, chunk_size: int = 1, output=None, progress=False, max_distance: float = 30.0) -> DesignResult:
+def design(
+    platform: Platform,
+    grid: dict,
+    poses,
+    *,
+    model="nonlinear",
+    cluster="local",
+    scheduler=None,
+    workers=None,
+    chunk_size: int = 1,
+    output=None,
+    progress=False,
+    max_distance: float = 30.0,
+) -> DesignResult:
     """Evaluate every design of a grid: travel, stress, stiffness and the linear model's error.
 
     Parameters
@@ -140,21 +171,37 @@ def design(platform: Platform, grid: dict, poses, *, model="nonlinear", cluster=
     poses = np.asarray(poses, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 6 or poses.shape[0] == 0:
         raise ConfigError(f"poses must have shape (n, 6) (mm, degrees), got shape {poses.shape}")
-    chunks = [(platform, points[k:k + chunk_size], k, poses, model, max_distance)
-              for k in range(0, len(points), chunk_size)]
-    parameters = {"kind": "design", "elastokin": __version__, "platform": platform.name,
-                  "platform_toml": platform.to_toml(), "grid": {n: np.atleast_1d(grid[n]) for n in names},
-                  "poses": poses, "model": model, "max_distance": max_distance}
+    chunks = [
+        (platform, points[k : k + chunk_size], k, poses, model, max_distance) for k in range(0, len(points), chunk_size)
+    ]
+    parameters = {
+        "kind": "design",
+        "elastokin": __version__,
+        "platform": platform.name,
+        "platform_toml": platform.to_toml(),
+        "grid": {n: np.atleast_1d(grid[n]) for n in names},
+        "poses": poses,
+        "model": model,
+        "max_distance": max_distance,
+    }
     parts = []
     t0 = time.perf_counter()
     with ParquetStream(output, parameters) if output is not None else nullcontext() as stream:
+
         def write(part):
             parts.append(part)
             if stream is not None:
                 stream.write(part)
 
-        execution = run_chunks(_design_chunk, chunks, cluster=cluster, scheduler=scheduler, workers=workers,
-                               on_result=OrderedSink(write), progress=progress)
+        execution = run_chunks(
+            _design_chunk,
+            chunks,
+            cluster=cluster,
+            scheduler=scheduler,
+            workers=workers,
+            on_result=OrderedSink(write),
+            progress=progress,
+        )
     columns = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     return DesignResult(columns, execution.engine, execution.workers, time.perf_counter() - t0)
 
@@ -184,8 +231,18 @@ def _design_chunk(platform, points, first, poses, model, max_distance) -> dict:
         except ElastokinError as exc:
             row.update({"status": type(exc).__name__, "reason": str(exc)})
         rows.append(row)
-    keys = ["design", *points[0], "status", "reason", *(f"travel_pos_{a}" for a in AXES),
-            *(f"travel_neg_{a}" for a in AXES), "max_stress_MPa", "stress_margin_MPa", *STIFFNESS, "linear_error_um"]
+    keys = [
+        "design",
+        *points[0],
+        "status",
+        "reason",
+        *(f"travel_pos_{a}" for a in AXES),
+        *(f"travel_neg_{a}" for a in AXES),
+        "max_stress_MPa",
+        "stress_margin_MPa",
+        *STIFFNESS,
+        "linear_error_um",
+    ]
     out = {k: np.array([r.get(k, math.nan) for r in rows]) for k in keys[1:]}
     out["design"] = np.arange(first, first + len(rows))
     out["status"], out["reason"] = out["status"].astype(str), out["reason"].astype(str)

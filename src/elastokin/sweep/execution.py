@@ -27,8 +27,9 @@ class Execution:
     elapsed_s: float
 
 
-def run_chunks(func, chunks, *, cluster="local", scheduler=None, workers=None, warm=None,
-               on_result, progress=False) -> Execution:
+def run_chunks(
+    func, chunks, *, cluster="local", scheduler=None, workers=None, warm=None, on_result, progress=False
+) -> Execution:
     """Evaluate ``func(*chunk)`` for every chunk and hand each result to ``on_result``.
 
     Parameters
@@ -69,20 +70,27 @@ def run_chunks(func, chunks, *, cluster="local", scheduler=None, workers=None, w
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError as exc:  # pragma: no cover - the sweep extra is missing
-        raise ConfigError("Dask sweeps need the 'sweep' extra: pip install 'elastokin[sweep]' "
-                          "(or run with cluster=None)") from exc
+        raise ConfigError(
+            "Dask sweeps need the 'sweep' extra: pip install 'elastokin[sweep]' (or run with cluster=None)"
+        ) from exc
     local = None
     try:
         if scheduler is not None:
             try:
                 client = Client(scheduler, timeout="10s")
             except OSError as exc:
-                raise ConfigError(f"cannot reach the Dask scheduler at {scheduler!r} ({exc}); "
-                                  "start it or check the address") from exc
+                raise ConfigError(
+                    f"cannot reach the Dask scheduler at {scheduler!r} ({exc}); start it or check the address"
+                ) from exc
         else:
             n = int(workers) if workers is not None else (os.cpu_count() or 1)
-            local = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                 dashboard_address=None, env={"NUMBA_NUM_THREADS": "1"})
+            local = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                env={"NUMBA_NUM_THREADS": "1"},
+            )
             client = Client(local)
         with client:
             if warm is not None:
@@ -124,7 +132,8 @@ def _progress(progress, total):
     def bar(done):
         filled = int(30 * done / max(total, 1))
         end = "\n" if done == total else ""
-        print(f"\rsweep [{'#' * filled}{'.' * (30 - filled)}] {done}/{total} chunks", end=end,
-              file=sys.stderr, flush=True)
+        print(
+            f"\rsweep [{'#' * filled}{'.' * (30 - filled)}] {done}/{total} chunks", end=end, file=sys.stderr, flush=True
+        )
 
     return bar

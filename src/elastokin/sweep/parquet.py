@@ -25,7 +25,9 @@ class ParquetStream:
             raise ConfigError("Parquet output needs the 'sweep' extra: pip install 'elastokin[sweep]'") from exc
         self.path = Path(path)
         if not self.path.parent.is_dir():
-            raise ConfigError(f"output folder {str(self.path.parent)!r} does not exist; create it or choose another path")
+            raise ConfigError(
+                f"output folder {str(self.path.parent)!r} does not exist; create it or choose another path"
+            )
         self._metadata = {METADATA_KEY: json.dumps(parameters, default=json_default).encode()}
         self._writer = None
 

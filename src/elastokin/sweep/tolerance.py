@@ -75,15 +75,34 @@ class ToleranceResult:
     def to_json(self) -> dict:
         """The ``elastokin sweep tolerance --json`` document."""
         return {
-            "engine": self.engine, "workers": self.workers, "samples": self.samples,
-            "poses": int(self.poses.shape[0]), "elapsed_s": self.elapsed_s, "error_um": self.error_um,
-            "sensitivity": self.sensitivity, "failed": self.failed,
+            "engine": self.engine,
+            "workers": self.workers,
+            "samples": self.samples,
+            "poses": int(self.poses.shape[0]),
+            "elapsed_s": self.elapsed_s,
+            "error_um": self.error_um,
+            "sensitivity": self.sensitivity,
+            "failed": self.failed,
         }
 
 
-def tolerance(platform: Platform, tolerances: Tolerances, poses, *, samples: int, model="nonlinear", seed,
-              calibrated: bool = False, model_options=None, cluster="local", scheduler=None, workers=None,
-              chunk_size: int = 8, output=None, progress=False) -> ToleranceResult:
+def tolerance(
+    platform: Platform,
+    tolerances: Tolerances,
+    poses,
+    *,
+    samples: int,
+    model="nonlinear",
+    seed,
+    calibrated: bool = False,
+    model_options=None,
+    cluster="local",
+    scheduler=None,
+    workers=None,
+    chunk_size: int = 8,
+    output=None,
+    progress=False,
+) -> ToleranceResult:
     """Seeded as-built variants driven with the nominal model's inputs: pose error and its causes.
 
     Parameters
@@ -122,8 +141,10 @@ def tolerance(platform: Platform, tolerances: Tolerances, poses, *, samples: int
     from ..models import MODELS
 
     if calibrated:
-        raise ConfigError("calibrated=True (calibrating each variant with elastokin.calibrate before driving "
-                          "it) is not wired into the sweep yet; run with calibrated=False")
+        raise ConfigError(
+            "calibrated=True (calibrating each variant with elastokin.calibrate before driving "
+            "it) is not wired into the sweep yet; run with calibrated=False"
+        )
     if not isinstance(tolerances, Tolerances):
         raise ConfigError(f"tolerances must be an elastokin.sweep.Tolerances, got {type(tolerances).__name__}")
     if model not in MODELS:
@@ -137,23 +158,40 @@ def tolerance(platform: Platform, tolerances: Tolerances, poses, *, samples: int
 
     seeds = variant_seeds(seed, samples)
     starts = range(0, samples, chunk_size)
-    chunks = [(platform, tolerances, poses, actuators, model, options, k, seeds[k:k + chunk_size]) for k in starts]
+    chunks = [(platform, tolerances, poses, actuators, model, options, k, seeds[k : k + chunk_size]) for k in starts]
     parts = []
     parameters = {
-        "kind": "tolerance", "elastokin": __version__, "platform": platform.name, "platform_toml": platform.to_toml(),
-        "tolerances": tolerances.as_dict(), "poses": poses, "samples": samples, "seed": seed, "model": model,
-        "model_options": options, "calibrated": calibrated, "chunk_size": chunk_size,
+        "kind": "tolerance",
+        "elastokin": __version__,
+        "platform": platform.name,
+        "platform_toml": platform.to_toml(),
+        "tolerances": tolerances.as_dict(),
+        "poses": poses,
+        "samples": samples,
+        "seed": seed,
+        "model": model,
+        "model_options": options,
+        "calibrated": calibrated,
+        "chunk_size": chunk_size,
     }
     t0 = time.perf_counter()
     with ParquetStream(output, parameters) if output is not None else nullcontext() as stream:
+
         def write(part):
             parts.append(part)
             if stream is not None:
                 stream.write(row_columns(part, poses))
 
-        execution = run_chunks(_tolerance_chunk, chunks, cluster=cluster, scheduler=scheduler, workers=workers,
-                               warm=_Warm(platform, model, options, actuators[:1]), on_result=OrderedSink(write),
-                               progress=progress)
+        execution = run_chunks(
+            _tolerance_chunk,
+            chunks,
+            cluster=cluster,
+            scheduler=scheduler,
+            workers=workers,
+            warm=_Warm(platform, model, options, actuators[:1]),
+            on_result=OrderedSink(write),
+            progress=progress,
+        )
     error = np.concatenate([p["error"] for p in parts])
     status = np.concatenate([p["status"] for p in parts])
     deviations = np.concatenate([p["deviations"] for p in parts])
@@ -161,11 +199,21 @@ def tolerance(platform: Platform, tolerances: Tolerances, poses, *, samples: int
     um = 1e3 * np.linalg.norm(error[..., :3], axis=-1)
     sensitivity, note = sensitivity_ranking(error[..., :3], deviations, ok)
     return ToleranceResult(
-        poses=poses, error=error, status=status, deviations=deviations, error_um=_stats(um[ok]),
-        per_pose_um={key: np.array([_stats(um[:, j][ok[:, j]])[key] for j in range(poses.shape[0])])
-                     for key in ("rms", "p95", "max")},
-        sensitivity=sensitivity, sensitivity_note=note, failed=int((~ok).sum()), engine=execution.engine,
-        workers=execution.workers, elapsed_s=time.perf_counter() - t0,
+        poses=poses,
+        error=error,
+        status=status,
+        deviations=deviations,
+        error_um=_stats(um[ok]),
+        per_pose_um={
+            key: np.array([_stats(um[:, j][ok[:, j]])[key] for j in range(poses.shape[0])])
+            for key in ("rms", "p95", "max")
+        },
+        sensitivity=sensitivity,
+        sensitivity_note=note,
+        failed=int((~ok).sum()),
+        engine=execution.engine,
+        workers=execution.workers,
+        elapsed_s=time.perf_counter() - t0,
     )
 
 
@@ -237,16 +285,18 @@ def sensitivity_ranking(error, deviations, ok) -> tuple[list, str]:
     X = X[:, varying] - X[:, varying].mean(axis=0)
     groups = np.array([p for _, p in deviation_columns()])[varying]
     if X.shape[0] < X.shape[1] + 2:
-        return [], (f"sensitivity needs more converged variants than deviation coordinates + 1 "
-                    f"({X.shape[0]} variants, {X.shape[1]} coordinates); raise samples")
+        return [], (
+            f"sensitivity needs more converged variants than deviation coordinates + 1 "
+            f"({X.shape[0]} variants, {X.shape[1]} coordinates); raise samples"
+        )
     Y = error[rows].reshape(X.shape[0], -1)
     Y = Y - Y.mean(axis=0)
-    total = float((Y ** 2).sum())
+    total = float((Y**2).sum())
     if total == 0.0:
         return [], "every variant has the same error; nothing to rank"
     B, *_ = np.linalg.lstsq(X, Y, rcond=None)
     r2 = 1.0 - float(((Y - X @ B) ** 2).sum()) / total
-    first_order = (B ** 2).sum(axis=1) * (X ** 2).sum(axis=0)  # Σ_k b_jk² Σ_i δ_ij²
+    first_order = (B**2).sum(axis=1) * (X**2).sum(axis=0)  # Σ_k b_jk² Σ_i δ_ij²
     scale = max(r2, 0.0) / first_order.sum()
     share = {p: float(scale * first_order[groups == p].sum()) for p in parameter_names() if np.any(groups == p)}
     ranking = sorted(({"parameter": p, "share": v} for p, v in share.items()), key=lambda d: -d["share"])
@@ -256,8 +306,11 @@ def sensitivity_ranking(error, deviations, ok) -> tuple[list, str]:
 def _stats(values) -> dict:
     if values.size == 0:
         return {"rms": float("nan"), "p95": float("nan"), "max": float("nan")}
-    return {"rms": float(np.sqrt(np.mean(values ** 2))), "p95": float(np.percentile(values, 95)),
-            "max": float(values.max())}
+    return {
+        "rms": float(np.sqrt(np.mean(values**2))),
+        "p95": float(np.percentile(values, 95)),
+        "max": float(values.max()),
+    }
 
 
 def _positive_int(value, name) -> int:

@@ -76,8 +76,12 @@ def parameter_names() -> list[str]:
 
 def deviation_columns() -> list[tuple[str, str]]:
     """``(column, parameter)`` of the 66 deviation coordinates, in :func:`draw` order."""
-    return [(f"{kind}_{leg}_{coord}_{unit}", f"{kind}[{leg}]")
-            for kind, (unit, coords) in KINDS.items() for leg in range(1, 7) for coord in coords]
+    return [
+        (f"{kind}_{leg}_{coord}_{unit}", f"{kind}[{leg}]")
+        for kind, (unit, coords) in KINDS.items()
+        for leg in range(1, 7)
+        for coord in coords
+    ]
 
 
 def variant_seeds(seed, samples: int) -> list[np.random.SeedSequence]:
@@ -112,11 +116,13 @@ def draw(platform: Platform, tolerances: Tolerances, seed) -> tuple[Platform, np
         length=root3 * tolerances.sigma("length"),
         seed=seed,
     )
-    deviations = np.concatenate([
-        np.hstack([errors["base_joint"], errors["platform_joint"]]).ravel(),
-        np.degrees(errors["rail"]).ravel(),
-        errors["length"].ravel(),
-        errors["diameter"].ravel(),
-    ])
+    deviations = np.concatenate(
+        [
+            np.hstack([errors["base_joint"], errors["platform_joint"]]).ravel(),
+            np.degrees(errors["rail"]).ravel(),
+            errors["length"].ravel(),
+            errors["diameter"].ravel(),
+        ]
+    )
     variant, slider_offset = apply_manufacturing_errors(platform, errors, label="sweep variant")
     return variant, slider_offset, deviations

@@ -25,8 +25,16 @@ from ..platform import DEFAULT_PLATFORM, Platform, load_platform
 from .html import THREE_VERSION, render_html, write_atomic
 from .scene import pose_scene, trajectory_scene, workspace_scene
 
-__all__ = ["view", "read_workspace_csv", "write_report_views", "render_html", "pose_scene", "trajectory_scene",
-           "workspace_scene", "THREE_VERSION"]
+__all__ = [
+    "view",
+    "read_workspace_csv",
+    "write_report_views",
+    "render_html",
+    "pose_scene",
+    "trajectory_scene",
+    "workspace_scene",
+    "THREE_VERSION",
+]
 
 _POSE = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -51,8 +59,10 @@ def read_workspace_csv(path):
         need = list(_POSE) + ["reachable", "limiting"]
         missing = [c for c in need if c not in header]
         if missing:
-            raise ConfigError(f"{p} lacks column(s) {', '.join(missing)}; expected the CSV of "
-                              f"`elastokin workspace slice -o` ({','.join(_POSE)},...,reachable,limiting)")
+            raise ConfigError(
+                f"{p} lacks column(s) {', '.join(missing)}; expected the CSV of "
+                f"`elastokin workspace slice -o` ({','.join(_POSE)},...,reachable,limiting)"
+            )
         poses, reach, lim = [], [], []
         for lineno, row in enumerate(reader, start=2):
             row = {k.strip(): v for k, v in row.items() if k is not None}
@@ -67,10 +77,21 @@ def read_workspace_csv(path):
     return np.array(poses), np.array(reach), lim
 
 
-def view(platform: Platform | str = DEFAULT_PLATFORM, *, pose=None, trajectory=None, workspace=None,
-         model="nonlinear", magnify: float = 10.0, output=None, frames: Frames | None = None,
-         allowable: str = "yield", safety_factor: float = DEFAULT_SAFETY_FACTOR, max_frames: int = 60,
-         title: str | None = None) -> str:
+def view(
+    platform: Platform | str = DEFAULT_PLATFORM,
+    *,
+    pose=None,
+    trajectory=None,
+    workspace=None,
+    model="nonlinear",
+    magnify: float = 10.0,
+    output=None,
+    frames: Frames | None = None,
+    allowable: str = "yield",
+    safety_factor: float = DEFAULT_SAFETY_FACTOR,
+    max_frames: int = 60,
+    title: str | None = None,
+) -> str:
     """The 3-D view of one pose, a trajectory or a workspace slice, as one HTML page.
 
     Give exactly one of ``pose``, ``trajectory``, ``workspace``.
@@ -103,21 +124,29 @@ def view(platform: Platform | str = DEFAULT_PLATFORM, *, pose=None, trajectory=N
     str
         The HTML text: no network access needed to view it.
     """
-    given = [name for name, v in (("pose", pose), ("trajectory", trajectory), ("workspace", workspace))
-             if v is not None]
+    given = [
+        name for name, v in (("pose", pose), ("trajectory", trajectory), ("workspace", workspace)) if v is not None
+    ]
     if len(given) != 1:
-        raise ConfigError(f"give exactly one of pose, trajectory or workspace to view, got {len(given)}"
-                          + (f" ({', '.join(given)})" if given else ""))
+        raise ConfigError(
+            f"give exactly one of pose, trajectory or workspace to view, got {len(given)}"
+            + (f" ({', '.join(given)})" if given else "")
+        )
     if not isinstance(platform, Platform):
         platform = load_platform(platform)
-    common = {"model": model, "magnify": magnify, "frames": frames, "allowable": allowable,
-              "safety_factor": safety_factor, "title": title}
+    common = {
+        "model": model,
+        "magnify": magnify,
+        "frames": frames,
+        "allowable": allowable,
+        "safety_factor": safety_factor,
+        "title": title,
+    }
     if pose is not None:
         scene = pose_scene(platform, pose, **common)
     elif trajectory is not None:
         table = read_trajectory_csv(trajectory) if isinstance(trajectory, (str, Path)) else trajectory
-        scene = trajectory_scene(platform, table.times, table.poses, table.actuators, max_frames=max_frames,
-                                 **common)
+        scene = trajectory_scene(platform, table.times, table.poses, table.actuators, max_frames=max_frames, **common)
     else:
         if isinstance(workspace, (str, Path)):
             poses, reach, lim = read_workspace_csv(workspace)
@@ -131,8 +160,9 @@ def view(platform: Platform | str = DEFAULT_PLATFORM, *, pose=None, trajectory=N
     return text
 
 
-def write_report_views(out_dir, platform: Platform | str = DEFAULT_PLATFORM, *, model="nonlinear",
-                       magnify: float = 10.0) -> dict:
+def write_report_views(
+    out_dir, platform: Platform | str = DEFAULT_PLATFORM, *, model="nonlinear", magnify: float = 10.0
+) -> dict:
     """Views for the reproduction report: the x = 6 mm pose and the 6 mm circle in the xy-plane.
 
     Parameters
@@ -151,11 +181,23 @@ def write_report_views(out_dir, platform: Platform | str = DEFAULT_PLATFORM, *, 
         platform = load_platform(platform)
     mdl = resolve_model(platform, model)
     paths = {"pose_x6": out / "view-x6.html", "circle": out / "view-circle.html"}
-    view(platform, pose=[6, 0, 0, 0, 0, 0], model=mdl, magnify=magnify, output=paths["pose_x6"],
-         title=f"{platform.name} at x = 6 mm")
+    view(
+        platform,
+        pose=[6, 0, 0, 0, 0, 0],
+        model=mdl,
+        magnify=magnify,
+        output=paths["pose_x6"],
+        title=f"{platform.name} at x = 6 mm",
+    )
     traj = plan(circle(6.0, plane="xy"), platform, model=mdl)
-    view(platform, trajectory=traj, model=mdl, magnify=magnify, output=paths["circle"],
-         title=f"{platform.name}: circle of radius 6 mm in the xy-plane")
+    view(
+        platform,
+        trajectory=traj,
+        model=mdl,
+        magnify=magnify,
+        output=paths["circle"],
+        title=f"{platform.name}: circle of radius 6 mm in the xy-plane",
+    )
     return paths
 
 

@@ -27,17 +27,30 @@ from ..motion.limits import CONSTRAINTS, DEFAULT_SAFETY_FACTOR
 from ..platform import Platform
 from ..transforms import rotation_matrix
 
-__all__ = ["FORMAT", "COLORMAP", "LIMIT_COLORS", "magnify_bending", "pose_scene", "trajectory_scene",
-           "workspace_scene"]
+__all__ = ["FORMAT", "COLORMAP", "LIMIT_COLORS", "magnify_bending", "pose_scene", "trajectory_scene", "workspace_scene"]
 
 #: Identifies the JSON layout the template reads.
 FORMAT = "elastokin-view/1"
 #: Stress colour map (inferno-like), stops evenly spaced from the scale's 0 to its maximum: RGB 0–255.
-COLORMAP = ((0, 0, 4), (31, 12, 72), (85, 15, 109), (136, 34, 106), (186, 54, 85),
-            (227, 89, 51), (249, 140, 10), (249, 201, 50), (252, 255, 164))
+COLORMAP = (
+    (0, 0, 4),
+    (31, 12, 72),
+    (85, 15, 109),
+    (136, 34, 106),
+    (186, 54, 85),
+    (227, 89, 51),
+    (249, 140, 10),
+    (249, 201, 50),
+    (252, 255, 164),
+)
 #: Workspace point colours by limiting constraint ("" = reachable).
-LIMIT_COLORS = {"": "#2e9e44", "solvable": "#7a7a7a", "stroke": "#f08a24", "actuator_velocity": "#8e6cc4",
-                "stress": "#d43d51"}
+LIMIT_COLORS = {
+    "": "#2e9e44",
+    "solvable": "#7a7a7a",
+    "stroke": "#f08a24",
+    "actuator_velocity": "#8e6cc4",
+    "stress": "#d43d51",
+}
 #: Centreline points per leg segment (lower flexure, rod, upper flexure) drawn.
 POINTS_PER_SEGMENT = 9
 #: Coordinates in the JSON are rounded to this many decimals of a mm (0.1 µm).
@@ -61,8 +74,9 @@ def magnify_bending(curves, factor: float) -> np.ndarray:
     """
     r = np.asarray(curves, dtype=float)
     a, b = r[..., :1, :], r[..., -1:, :]
-    s = np.concatenate([np.zeros(r.shape[:-2] + (1,)),
-                        np.cumsum(np.linalg.norm(np.diff(r, axis=-2), axis=-1), axis=-1)], axis=-1)
+    s = np.concatenate(
+        [np.zeros(r.shape[:-2] + (1,)), np.cumsum(np.linalg.norm(np.diff(r, axis=-2), axis=-1), axis=-1)], axis=-1
+    )
     t = (s / s[..., -1:])[..., None]
     chord = a + t * (b - a)
     return chord + factor * (r - chord)
@@ -72,8 +86,9 @@ def _check_magnify(magnify) -> float:
     try:
         k = float(magnify)
     except (TypeError, ValueError):
-        raise ConfigError(f"magnify must be a number (bending magnification, 1 = true shape), "
-                          f"got {magnify!r}") from None
+        raise ConfigError(
+            f"magnify must be a number (bending magnification, 1 = true shape), got {magnify!r}"
+        ) from None
     if not (np.isfinite(k) and k > 0):
         raise ConfigError(f"magnify must be a positive finite number (1 = true shape), got {magnify!r}")
     return k
@@ -137,17 +152,24 @@ def _states(platform, mdl, user_poses, frames, magnify, allowable, safety_factor
     status = np.asarray(result.status).reshape(-1)
     for k, st in enumerate(status):
         if st == "unreachable":
-            raise UnreachablePoseError(f"pose #{k} {list(user_poses[k])} cannot be assembled: "
-                                       f"{result.reason.reshape(-1)[k]}")
+            raise UnreachablePoseError(
+                f"pose #{k} {list(user_poses[k])} cannot be assembled: {result.reason.reshape(-1)[k]}"
+            )
         if st in ("not-converged", "singular"):
-            raise ConvergenceError(f"pose #{k} {list(user_poses[k])}: the {mdl.name} model did not solve it "
-                                   f"({result.reason.reshape(-1)[k]})")
+            raise ConvergenceError(
+                f"pose #{k} {list(user_poses[k])}: the {mdl.name} model did not solve it "
+                f"({result.reason.reshape(-1)[k]})"
+            )
     q = frames.to_platform(user_poses)
     s = np.asarray(result.actuators).reshape(-1, 6)
     stress = np.asarray(result.stress).reshape(-1, 6, 2)
     # Whole legs are magnified (chord slider -> upper joint), then split into their three segments.
-    legs = np.stack([magnify_bending(mdl.centerlines(q[k], s[k], points=points), magnify).reshape(6, 3, points, 3)
-                     for k in range(len(q))])
+    legs = np.stack(
+        [
+            magnify_bending(mdl.centerlines(q[k], s[k], points=points), magnify).reshape(6, 3, points, 3)
+            for k in range(len(q))
+        ]
+    )
     R = rotation_matrix(q[:, 3:])
     t = platform.home_position + q[:, :3]
     sliders = platform.base_joints + s[:, :, None] * platform.directions
@@ -185,9 +207,18 @@ def _scene(mode, platform, mdl, frames, magnify, title, states, scale, notes, **
     }
 
 
-def pose_scene(platform: Platform, pose, *, model="nonlinear", magnify: float = 10.0, frames: Frames | None = None,
-               allowable: str = "yield", safety_factor: float = DEFAULT_SAFETY_FACTOR,
-               points: int = POINTS_PER_SEGMENT, title: str | None = None) -> dict:
+def pose_scene(
+    platform: Platform,
+    pose,
+    *,
+    model="nonlinear",
+    magnify: float = 10.0,
+    frames: Frames | None = None,
+    allowable: str = "yield",
+    safety_factor: float = DEFAULT_SAFETY_FACTOR,
+    points: int = POINTS_PER_SEGMENT,
+    title: str | None = None,
+) -> dict:
     """Scene of one pose.
 
     Parameters
@@ -233,10 +264,21 @@ def key_frames(n: int, max_frames: int) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n - 1, max_frames)).astype(int))
 
 
-def trajectory_scene(platform: Platform, times, poses, actuators=None, *, model="nonlinear", magnify: float = 10.0,
-                     frames: Frames | None = None, allowable: str = "yield",
-                     safety_factor: float = DEFAULT_SAFETY_FACTOR, max_frames: int = 60,
-                     points: int = POINTS_PER_SEGMENT, title: str | None = None) -> dict:
+def trajectory_scene(
+    platform: Platform,
+    times,
+    poses,
+    actuators=None,
+    *,
+    model="nonlinear",
+    magnify: float = 10.0,
+    frames: Frames | None = None,
+    allowable: str = "yield",
+    safety_factor: float = DEFAULT_SAFETY_FACTOR,
+    max_frames: int = 60,
+    points: int = POINTS_PER_SEGMENT,
+    title: str | None = None,
+) -> dict:
     """Scene of a timed trajectory: an animation over key frames and the path of P.
 
     Parameters
@@ -275,23 +317,46 @@ def trajectory_scene(platform: Platform, times, poses, actuators=None, *, model=
         states["actuators_file"] = np.round(s_file, 9).tolist()
         diff = float(np.nanmax(np.abs(s_file - np.asarray(states["actuators"]))))
         if diff > 1e-3:
-            notes.append(f"the file's slider inputs differ from the {mdl.name} model's by up to {diff:.4g} mm "
-                         f"(written with another model or frames?); legs are drawn for the model's")
+            notes.append(
+                f"the file's slider inputs differ from the {mdl.name} model's by up to {diff:.4g} mm "
+                f"(written with another model or frames?); legs are drawn for the model's"
+            )
     P = frames.to_platform(q)[:, :3] + platform.home_position
     path_idx = key_frames(len(t), 2000)
     title = title or f"{platform.name}: trajectory of {len(t)} samples, {t[-1] - t[0]:.4g} s"
-    return _scene("trajectory", platform, mdl, frames, k, title, states, scale, notes,
-                  path=np.round(P[path_idx], DECIMALS).tolist(), samples=len(t),
-                  duration=float(t[-1] - t[0]))
+    return _scene(
+        "trajectory",
+        platform,
+        mdl,
+        frames,
+        k,
+        title,
+        states,
+        scale,
+        notes,
+        path=np.round(P[path_idx], DECIMALS).tolist(),
+        samples=len(t),
+        duration=float(t[-1] - t[0]),
+    )
 
 
 _TRANSLATIONS = ("x", "y", "z")
 
 
-def workspace_scene(platform: Platform, poses, reachable, limiting, *, model="nonlinear", magnify: float = 10.0,
-                    frames: Frames | None = None, allowable: str = "yield",
-                    safety_factor: float = DEFAULT_SAFETY_FACTOR, points: int = POINTS_PER_SEGMENT,
-                    title: str | None = None) -> dict:
+def workspace_scene(
+    platform: Platform,
+    poses,
+    reachable,
+    limiting,
+    *,
+    model="nonlinear",
+    magnify: float = 10.0,
+    frames: Frames | None = None,
+    allowable: str = "yield",
+    safety_factor: float = DEFAULT_SAFETY_FACTOR,
+    points: int = POINTS_PER_SEGMENT,
+    title: str | None = None,
+) -> dict:
     """Scene of a workspace slice: every grid pose as a point coloured by its limiting constraint.
 
     Parameters
@@ -310,16 +375,21 @@ def workspace_scene(platform: Platform, poses, reachable, limiting, *, model="no
     reach = np.asarray(reachable, dtype=bool).reshape(-1)
     lim = [str(v) for v in limiting]
     if q.ndim != 2 or q.shape[1] != 6 or len(q) == 0 or len(reach) != len(q) or len(lim) != len(q):
-        raise ConfigError(f"a workspace slice needs poses (n, 6), reachable (n,), limiting (n,); got {q.shape}, "
-                          f"{reach.shape}, {len(lim)}")
+        raise ConfigError(
+            f"a workspace slice needs poses (n, 6), reachable (n,), limiting (n,); got {q.shape}, "
+            f"{reach.shape}, {len(lim)}"
+        )
     unknown = sorted(set(lim) - set(LIMIT_COLORS))
     if unknown:
-        raise ConfigError(f"unknown limiting constraint {unknown[0]!r}; "
-                          f"expected one of {', '.join(CONSTRAINTS)} or empty")
+        raise ConfigError(
+            f"unknown limiting constraint {unknown[0]!r}; expected one of {', '.join(CONSTRAINTS)} or empty"
+        )
     varied = [a for j, a in enumerate(("x", "y", "z", "rx", "ry", "rz")) if np.ptp(q[:, j]) > 0]
     if len(varied) > 2 or any(a not in _TRANSLATIONS for a in varied):
-        raise ConfigError(f"the 3-D view draws slices over translations (x, y, z); this one varies "
-                          f"{', '.join(varied)}: plot it with `elastokin workspace slice --plot`")
+        raise ConfigError(
+            f"the 3-D view draws slices over translations (x, y, z); this one varies "
+            f"{', '.join(varied)}: plot it with `elastokin workspace slice --plot`"
+        )
     frames = frames or Frames()
     mdl = _model_with_centerlines(platform, model)
     k = _check_magnify(magnify)
@@ -336,12 +406,23 @@ def workspace_scene(platform: Platform, poses, reachable, limiting, *, model="no
     codes = [names.index(v) for v in lim]
     counts = {n or "reachable": codes.count(i) for i, n in enumerate(names) if codes.count(i)}
     title = title or f"{platform.name}: workspace slice {'-'.join(varied)}, {100 * reach.mean():.1f} % reachable"
-    return _scene("workspace", platform, mdl, frames, k, title, states, scale, notes, workspace={
-        "axes": varied,
-        "points": np.round(points_xyz, DECIMALS).tolist(),
-        "limiting": codes,
-        "categories": [n or "reachable" for n in names],
-        "colors": list(LIMIT_COLORS.values()),
-        "counts": counts,
-        "reachable_fraction": float(reach.mean()),
-    })
+    return _scene(
+        "workspace",
+        platform,
+        mdl,
+        frames,
+        k,
+        title,
+        states,
+        scale,
+        notes,
+        workspace={
+            "axes": varied,
+            "points": np.round(points_xyz, DECIMALS).tolist(),
+            "limiting": codes,
+            "categories": [n or "reachable" for n in names],
+            "colors": list(LIMIT_COLORS.values()),
+            "counts": counts,
+            "reachable_fraction": float(reach.mean()),
+        },
+    )

@@ -66,8 +66,17 @@ from .batch import CHUNK, locality_order, solve_batch
 from .chain import ChainSolution
 from .model import DEFAULT_STEPS, DEFAULT_TANGENT_STEPS, IK_MODES, NonlinearModel, Tracker
 
-__all__ = ["NonlinearModel", "Tracker", "ChainSolution", "locality_order", "solve_batch", "CHUNK",
-           "IK_MODES", "DEFAULT_STEPS", "DEFAULT_TANGENT_STEPS"]
+__all__ = [
+    "NonlinearModel",
+    "Tracker",
+    "ChainSolution",
+    "locality_order",
+    "solve_batch",
+    "CHUNK",
+    "IK_MODES",
+    "DEFAULT_STEPS",
+    "DEFAULT_TANGENT_STEPS",
+]
 
 from .. import _cache, _rod  # noqa: E402
 from . import newton as _newton  # noqa: E402

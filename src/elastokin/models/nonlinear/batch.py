@@ -97,8 +97,9 @@ def solve_point(mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol,
 def postprocess(s, t, Rp, lam, ls, geo, load, ws, stress_out, rail_out, wrench_out):
     """Closure residual (mm, rad), flexure stresses, rail forces and the net platform wrench."""
     clamp_targets(s, t, Rp, geo, ws)
-    integrate_chains(ws.r0, geo.clamp_frames, lam, geo.segments, geo.steps, 0, ws.Y, ws.rk, ws.stress,
-                     geo.rk_weights, True)
+    integrate_chains(
+        ws.r0, geo.clamp_frames, lam, geo.segments, geo.steps, 0, ws.Y, ws.rk, ws.stress, geo.rk_weights, True
+    )
     gmax = 0.0
     for i in range(6):
         gmax = nanmax(gmax, closure(ws.Y, i, ws.P[i], ws.Rt[i], 0, ws.g, ws.J, ws.MAt, ws.A))
@@ -132,8 +133,28 @@ def reachable(pose, geo, R):
 
 
 @njit(cache=True, nogil=True)
-def solve_batch(mode, targets, warm, post, geo, load, tol, maxit, maxsub, home_jac, state,
-                values, codes, iters, subs, resid, stress, rail, wrench, lams):
+def solve_batch(
+    mode,
+    targets,
+    warm,
+    post,
+    geo,
+    load,
+    tol,
+    maxit,
+    maxsub,
+    home_jac,
+    state,
+    values,
+    codes,
+    iters,
+    subs,
+    resid,
+    stress,
+    rail,
+    wrench,
+    lams,
+):
     """Solve a flat batch in order; see :class:`NonlinearModel` for warm starts and continuation.
 
     ``state`` (:class:`SolverState`) is carried from pose to pose (and across calls by a
@@ -167,12 +188,14 @@ def solve_batch(mode, targets, warm, post, geo, load, tol, maxit, maxsub, home_j
                 d_home = max(d_home, abs(target[a]))
             near = d_prev < d_home
         if near:
-            code, total, nsub, step = solve_point(mode, target, prev, 1.0, False, s, t, Rp, lam,
-                                                  geo, load, tol, maxit, maxsub, ws, home_jac)
+            code, total, nsub, step = solve_point(
+                mode, target, prev, 1.0, False, s, t, Rp, lam, geo, load, tol, maxit, maxsub, ws, home_jac
+            )
         if code != OK:
             home_state(s, t, Rp, lam, geo, ws, home_jac)
-            code, it, nsub, step = solve_point(mode, target, zero, 0.0, True, s, t, Rp, lam,
-                                               geo, load, tol, maxit, maxsub, ws, home_jac)
+            code, it, nsub, step = solve_point(
+                mode, target, zero, 0.0, True, s, t, Rp, lam, geo, load, tol, maxit, maxsub, ws, home_jac
+            )
             total += it
         codes[k] = code
         iters[k] = total

@@ -93,8 +93,9 @@ def chain_newton(i, s_i, P, Rt, lam_i, geo, tol, maxit):
     return code, it, Jout, MAt.copy(), r0[0].copy()
 
 
-def solve_chain(geo, leg_axes, leg, s, joint_position, platform_rotation, *, tolerance, max_iterations,
-                max_substeps, initial=None) -> ChainSolution:
+def solve_chain(
+    geo, leg_axes, leg, s, joint_position, platform_rotation, *, tolerance, max_iterations, max_substeps, initial=None
+) -> ChainSolution:
     """One chain for a slider position and an upper-joint pose: :meth:`NonlinearModel.solve_chain`.
 
     Newton on the six closure equations in ``λ = (n, m0)``; if it fails from ``initial``
@@ -130,8 +131,10 @@ def solve_chain(geo, leg_axes, leg, s, joint_position, platform_rotation, *, tol
                 break
         nsub *= 2
     if code != OK:
-        raise ConvergenceError(f"chain {leg + 1} did not close ({STATUS_NAMES[code]}) in {total} iterations, "
-                               f"even with continuation in up to {max_substeps} sub-steps")
+        raise ConvergenceError(
+            f"chain {leg + 1} did not close ({STATUS_NAMES[code]}) in {total} iterations, "
+            f"even with continuation in up to {max_substeps} sub-steps"
+        )
     n, m0 = lam[:3], lam[3:]
     d = r0 - P
     wrench = -np.r_[n, m0 + np.cross(d, n)]
@@ -146,8 +149,14 @@ def solve_chain(geo, leg_axes, leg, s, joint_position, platform_rotation, *, tol
     tangent[3:, :3] -= skew(n)  # λ fixed: δ(−(r0 − P) × n) = δP × n = −[n]× δP
     dwds = D @ dlam_ds
     dwds[3:] += -np.cross(rail, n)
-    return ChainSolution(wrench=wrench, tangent=tangent, d_wrench_ds=dwds, base_wrench=lam.copy(),
-                         rail_force=float(n @ rail), iterations=int(total))
+    return ChainSolution(
+        wrench=wrench,
+        tangent=tangent,
+        d_wrench_ds=dwds,
+        base_wrench=lam.copy(),
+        rail_force=float(n @ rail),
+        iterations=int(total),
+    )
 
 
 def centerlines(geo, solve, pose, actuators, points: int = 21) -> np.ndarray:
@@ -186,7 +195,7 @@ def centerlines(geo, solve, pose, actuators, points: int = 21) -> np.ndarray:
 
             grid = np.linspace(0.0, L, points)
             res = solve_ivp(rhs, (0.0, L), state, t_eval=grid, rtol=1e-10, atol=1e-12, method="DOP853")
-            out[i, k:k + points] = res.y[:3].T
+            out[i, k : k + points] = res.y[:3].T
             state = res.y[:, -1]
             k += points
     return out

@@ -183,11 +183,20 @@ class NonlinearModel(KinematicModel):
             flat = flat[order]
             out = tuple(np.empty_like(a) for a in out)
         flat = np.ascontiguousarray(flat)
-        settings = (self.warm_start, post, self._geo, self._load, self.tolerance, self.max_iterations,
-                    self.max_substeps, self._home_jacobian(mode))
+        settings = (
+            self.warm_start,
+            post,
+            self._geo,
+            self._load,
+            self.tolerance,
+            self.max_iterations,
+            self.max_substeps,
+            self._home_jacobian(mode),
+        )
         if state is not None or n <= CHUNK:  # one call (a Tracker's, or a small batch)
             solve_batch(mode, flat, *settings, make_state() if state is None else state, *out)
         else:
+
             def solve(lo, hi):
                 solve_batch(mode, flat[lo:hi], *settings, make_state(), *(a[lo:hi] for a in out))
 
@@ -276,12 +285,16 @@ class NonlinearModel(KinematicModel):
         if code == UNREACHABLE:
             return "a leg cannot reach its platform joint from its rail even straight (beyond the workspace)"
         if code == SINGULAR:
-            return ("a chain or platform Jacobian is singular (smallest relative LU pivot below "
-                    f"{SINGULAR_PIVOT_NONLINEAR:g}); the platform is at or near a singular configuration")
-        return (f"Newton did not reach {self.tolerance:g} in {self.max_iterations} iterations, even with "
-                f"continuation in up to {self.max_substeps} sub-steps from home ({iters} iterations in all, "
-                f"closure residual {resid:.3g}); the {what} may be outside the elastic workspace or need "
-                "more sub-steps")
+            return (
+                "a chain or platform Jacobian is singular (smallest relative LU pivot below "
+                f"{SINGULAR_PIVOT_NONLINEAR:g}); the platform is at or near a singular configuration"
+            )
+        return (
+            f"Newton did not reach {self.tolerance:g} in {self.max_iterations} iterations, even with "
+            f"continuation in up to {self.max_substeps} sub-steps from home ({iters} iterations in all, "
+            f"closure residual {resid:.3g}); the {what} may be outside the elastic workspace or need "
+            "more sub-steps"
+        )
 
     def _solve_inverse(self, poses):
         mode = MODE_EQ if self.ik_mode == "equilibrium" else MODE_FREE
@@ -319,8 +332,7 @@ class NonlinearModel(KinematicModel):
         return chain.centerlines(self._geo, self.solve_chain, pose, actuators, points)
 
     # -- the per-chain solution -------------------------------------------------------------
-    def solve_chain(self, leg: int, s: float, joint_position, platform_rotation, *,
-                    initial=None) -> ChainSolution:
+    def solve_chain(self, leg: int, s: float, joint_position, platform_rotation, *, initial=None) -> ChainSolution:
         """Solve one chain for a slider position and an upper-joint pose (the chain's own problem).
 
         Newton on the six closure equations in ``λ = (n, m0)``; if it fails from ``initial``
@@ -348,9 +360,18 @@ class NonlinearModel(KinematicModel):
         ------
         ConvergenceError
         """
-        return chain.solve_chain(self._geo, self.platform.leg_axes, leg, s, joint_position, platform_rotation,
-                                 tolerance=self.tolerance, max_iterations=self.max_iterations,
-                                 max_substeps=self.max_substeps, initial=initial)
+        return chain.solve_chain(
+            self._geo,
+            self.platform.leg_axes,
+            leg,
+            s,
+            joint_position,
+            platform_rotation,
+            tolerance=self.tolerance,
+            max_iterations=self.max_iterations,
+            max_substeps=self.max_substeps,
+            initial=initial,
+        )
 
 
 class Tracker:

@@ -13,10 +13,27 @@ from numba import njit
 from .._kernels import lu_factor, lu_solve, rotate_left
 from .._rod import closure
 from .._status import NOT_CONVERGED, OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR
-from .equilibrium import (assemble_forward, assemble_inverse, eliminate_chains, equilibrium, evaluate,
-                          factor_platform, nanmax, remember)
-from .policy import (CONTINUE, DIVERGENCE_AFTER, MAX_STEP, chord_converged, first_kind, is_fine, next_kind,
-                     refreshes, same_steps)
+from .equilibrium import (
+    assemble_forward,
+    assemble_inverse,
+    eliminate_chains,
+    equilibrium,
+    evaluate,
+    factor_platform,
+    nanmax,
+    remember,
+)
+from .policy import (
+    CONTINUE,
+    DIVERGENCE_AFTER,
+    MAX_STEP,
+    chord_converged,
+    first_kind,
+    is_fine,
+    next_kind,
+    refreshes,
+    same_steps,
+)
 from .state import FACTORISED, TIPS_VALID, HomeJacobian, make_workspace
 
 #: Modes of the solvers (kernel integers): equilibrium IK, free-sliders IK, forward kinematics.
@@ -198,5 +215,6 @@ def home_jacobian(mode, geo, load, tol):
     one = ws.flags.shape[0] - 1
     near = one < 0
     newton(mode, s, t, Rp, lam, 1.0, geo, load, tol, one, near, ws)
-    return HomeJacobian(ws.JLU.copy(), ws.JPIV.copy(), ws.V.copy(), ws.H.copy(), ws.H_piv.copy(),
-                        ws.F7.copy(), ws.F7PIV.copy())
+    return HomeJacobian(
+        ws.JLU.copy(), ws.JPIV.copy(), ws.V.copy(), ws.H.copy(), ws.H_piv.copy(), ws.F7.copy(), ws.F7PIV.copy()
+    )

@@ -25,51 +25,57 @@ from .. import _rod
 from .._rod import N_CHAINS, N_SEG_PROPS, N_STATE
 
 #: The constant arrays the kernels read (one argument).
-Geometry = namedtuple("Geometry", [
-    "base",             # (6, 3) lower joints at s = 0, base frame, mm
-    "rails",            # (6, 3) unit rail directions e_i
-    "joints",           # (6, 3) upper joints p_i, platform frame, mm from P
-    "home",             # (3,) P at home, base frame, mm
-    "clamp_frames",     # (6, 3, 3) lower clamp section frames R0_i (d3 along the home leg axis)
-    "segments",         # (6, 3, N_SEG_PROPS) per leg and segment: length, EA, EI, GJ, radius
-    "steps",            # (3,) int: Runge–Kutta steps of the state, per segment
-    "joint_radius",     # max |p_i|, mm: a rotation correction δφ (rad) counts as δφ · this (mm)
-    "tangent_steps",    # (3,) int: steps of the tangent (Newton Jacobian) integration
-    "rk_weights",       # Butcher weights b of the integrator, a tuple: its length (a compile-time
-                        # constant) selects the method, so only the one in use is compiled
-])
+Geometry = namedtuple(
+    "Geometry",
+    [
+        "base",  # (6, 3) lower joints at s = 0, base frame, mm
+        "rails",  # (6, 3) unit rail directions e_i
+        "joints",  # (6, 3) upper joints p_i, platform frame, mm from P
+        "home",  # (3,) P at home, base frame, mm
+        "clamp_frames",  # (6, 3, 3) lower clamp section frames R0_i (d3 along the home leg axis)
+        "segments",  # (6, 3, N_SEG_PROPS) per leg and segment: length, EA, EI, GJ, radius
+        "steps",  # (3,) int: Runge–Kutta steps of the state, per segment
+        "joint_radius",  # max |p_i|, mm: a rotation correction δφ (rad) counts as δφ · this (mm)
+        "tangent_steps",  # (3,) int: steps of the tangent (Newton Jacobian) integration
+        "rk_weights",  # Butcher weights b of the integrator, a tuple: its length (a compile-time
+        # constant) selects the method, so only the one in use is compiled
+    ],
+)
 
 #: Every buffer of one solve.  Lanes (the last axis of Y, Yt, tips) are the chains.
-Workspace = namedtuple("Workspace", [
-    "Y",          # (N_STATE, 6) chain states at the upper ends, fine grid
-    "Yt",         # (N_STATE, 6) the same from the tangent integration (its own grid)
-    "rk",         # integrator scratch (_rod.make_work)
-    "stress",     # (6, 2) flexure stresses of the last integration with stresses, MPa
-    "g",          # (6,) closure residual of one chain
-    "J",          # (6, 6) scratch Jacobian of one chain
-    "MAt",        # (3, 3) ∂g_rot/∂φ of one chain (−MAt)
-    "A",          # (3, 3) scratch of closure
-    "U",          # (6, 6) per chain J⁻¹ g
-    "V",          # (6, 6, 6) per chain J⁻¹ ∂g/∂x_b for the primary unknowns x (column b)
-    "G",          # (6, 6) ∂g_i/∂x of one chain (forward: ∂g/∂q)
-    "H",          # (7, 7) the platform system (6×6 used)
-    "H_piv",      # (7,) its pivots
-    "rhs",        # (7,) its right-hand side
-    "JLU",        # (6, 6, 6) per-chain LU factors of ∂g_i/∂λ_i (kept for chord steps)
-    "JPIV",       # (6, 6) their pivots
-    "F7",         # (6, 7, 7) per-chain 7×7 LU factors (free sliders)
-    "F7PIV",      # (6, 7) their pivots
-    "P",          # (6, 3) upper clamp positions
-    "Rt",         # (6, 3, 3) upper clamp frames
-    "r0",         # (6, 3) lower clamp positions
-    "arm",        # (6, 3) R_platform p_i
-    "wrench",     # (6,) net platform wrench (equilibrium residual), N, N·mm
-    "R_tmp",      # (3, 3) scratch rotation
-    "vecs",       # (4, 3) scratch vectors
-    "tips",       # (12, 6) (r, R) of the upper ends of the last converged state
-    "tip_r0",     # (6, 3) the lower clamps those tips were integrated from
-    "flags",      # (2,) int: [FACTORISED], [TIPS_VALID]
-])
+Workspace = namedtuple(
+    "Workspace",
+    [
+        "Y",  # (N_STATE, 6) chain states at the upper ends, fine grid
+        "Yt",  # (N_STATE, 6) the same from the tangent integration (its own grid)
+        "rk",  # integrator scratch (_rod.make_work)
+        "stress",  # (6, 2) flexure stresses of the last integration with stresses, MPa
+        "g",  # (6,) closure residual of one chain
+        "J",  # (6, 6) scratch Jacobian of one chain
+        "MAt",  # (3, 3) ∂g_rot/∂φ of one chain (−MAt)
+        "A",  # (3, 3) scratch of closure
+        "U",  # (6, 6) per chain J⁻¹ g
+        "V",  # (6, 6, 6) per chain J⁻¹ ∂g/∂x_b for the primary unknowns x (column b)
+        "G",  # (6, 6) ∂g_i/∂x of one chain (forward: ∂g/∂q)
+        "H",  # (7, 7) the platform system (6×6 used)
+        "H_piv",  # (7,) its pivots
+        "rhs",  # (7,) its right-hand side
+        "JLU",  # (6, 6, 6) per-chain LU factors of ∂g_i/∂λ_i (kept for chord steps)
+        "JPIV",  # (6, 6) their pivots
+        "F7",  # (6, 7, 7) per-chain 7×7 LU factors (free sliders)
+        "F7PIV",  # (6, 7) their pivots
+        "P",  # (6, 3) upper clamp positions
+        "Rt",  # (6, 3, 3) upper clamp frames
+        "r0",  # (6, 3) lower clamp positions
+        "arm",  # (6, 3) R_platform p_i
+        "wrench",  # (6,) net platform wrench (equilibrium residual), N, N·mm
+        "R_tmp",  # (3, 3) scratch rotation
+        "vecs",  # (4, 3) scratch vectors
+        "tips",  # (12, 6) (r, R) of the upper ends of the last converged state
+        "tip_r0",  # (6, 3) the lower clamps those tips were integrated from
+        "flags",  # (2,) int: [FACTORISED], [TIPS_VALID]
+    ],
+)
 #: ``flags`` slots: the factorised blocks (JLU, V, H or F7) belong to the current state; the
 #: tips are those of the current state (the predictor may start from them).
 FACTORISED, TIPS_VALID = 0, 1
@@ -90,13 +96,34 @@ LOAD_WRENCH, LOAD_WEIGHT, LOAD_COM = 0, 1, 2
 def make_workspace():
     """A zeroed :class:`Workspace`."""
     return Workspace(
-        np.zeros((N_STATE, N_CHAINS)), np.zeros((N_STATE, N_CHAINS)), _rod.make_work(),
-        np.zeros((N_CHAINS, 2)), np.zeros(6), np.zeros((6, 6)), np.zeros((3, 3)), np.zeros((3, 3)),
-        np.zeros((6, 6)), np.zeros((6, 6, 6)), np.zeros((6, 6)), np.zeros((7, 7)),
-        np.zeros(7, dtype=np.int64), np.zeros(7), np.zeros((6, 6, 6)), np.zeros((6, 6), dtype=np.int64),
-        np.zeros((6, 7, 7)), np.zeros((6, 7), dtype=np.int64), np.zeros((6, 3)), np.zeros((6, 3, 3)),
-        np.zeros((6, 3)), np.zeros((6, 3)), np.zeros(6), np.zeros((3, 3)), np.zeros((4, 3)),
-        np.zeros((12, N_CHAINS)), np.zeros((6, 3)), np.zeros(2, dtype=np.int64),
+        np.zeros((N_STATE, N_CHAINS)),
+        np.zeros((N_STATE, N_CHAINS)),
+        _rod.make_work(),
+        np.zeros((N_CHAINS, 2)),
+        np.zeros(6),
+        np.zeros((6, 6)),
+        np.zeros((3, 3)),
+        np.zeros((3, 3)),
+        np.zeros((6, 6)),
+        np.zeros((6, 6, 6)),
+        np.zeros((6, 6)),
+        np.zeros((7, 7)),
+        np.zeros(7, dtype=np.int64),
+        np.zeros(7),
+        np.zeros((6, 6, 6)),
+        np.zeros((6, 6), dtype=np.int64),
+        np.zeros((6, 7, 7)),
+        np.zeros((6, 7), dtype=np.int64),
+        np.zeros((6, 3)),
+        np.zeros((6, 3, 3)),
+        np.zeros((6, 3)),
+        np.zeros((6, 3)),
+        np.zeros(6),
+        np.zeros((3, 3)),
+        np.zeros((4, 3)),
+        np.zeros((12, N_CHAINS)),
+        np.zeros((6, 3)),
+        np.zeros(2, dtype=np.int64),
     )
 
 
@@ -106,8 +133,9 @@ def make_state():
     Rp = np.zeros((3, 3))
     for a in range(3):
         Rp[a, a] = 1.0
-    return SolverState(make_workspace(), np.zeros(6), np.zeros(3), Rp, np.zeros((6, 6)), np.zeros(6),
-                       np.zeros(1, dtype=np.int64))
+    return SolverState(
+        make_workspace(), np.zeros(6), np.zeros(3), Rp, np.zeros((6, 6)), np.zeros(6), np.zeros(1, dtype=np.int64)
+    )
 
 
 def geometry(platform: Platform, steps, tangent_steps, integrator) -> Geometry:
