@@ -254,7 +254,7 @@ class SimulatedPlatform:
         ----------
         axes : sequence of str
             Pose coordinates measured, from ``x, y, z, rx, ry, rz`` (P in the home frame).
-        noise : float or array_like, shape (len(axes),)
+        noise : float or array_like, shape (k,) — one per axis read
             Standard deviation of each reading, mm (x, y, z) or degrees (rx, ry, rz).
         """
         return Instrument(self, axes, noise)
@@ -278,7 +278,7 @@ class Instrument:
     platform : SimulatedPlatform
     axes : sequence of str
         From ``x, y, z, rx, ry, rz``.
-    noise : float or array_like, shape (len(axes),)
+    noise : float or array_like, shape (k,) — one per axis read
         Standard deviation, mm or degrees; drawn from the platform's seeded generator.
     """
 
