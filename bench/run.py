@@ -429,7 +429,8 @@ def _warm_sweep_worker(platform, poses):
 def sweep_numbers(samples=2048, poses=50, workers=2, chunk_size=64) -> dict:
     """Tolerance sweep throughput (variant x pose solves/s, nonlinear model): in-process, one thread
     (``NUMBA_NUM_THREADS=1``, as ``make bench`` sets it) vs a ``workers``-worker LocalCluster of one
-    thread each (``NUMBA_NUM_THREADS=1`` in every worker), the same seed and chunks.
+    thread each (``NUMBA_NUM_THREADS=1`` in every worker, Dask's housekeeping quieted as
+    ``cluster="local"`` does: :func:`elastokin.sweep.execution.local_cluster`), the same seed and chunks.
 
     Issue 16's figure is 10^4 variants x 50 poses (``--sweep-samples 10000``); the default, 2048 x 50
     in chunks of 64 variants (the API's default chunk), has the same per-chunk cost and 32 chunks,
@@ -439,10 +440,11 @@ def sweep_numbers(samples=2048, poses=50, workers=2, chunk_size=64) -> dict:
     / chunks: scheduling, (de)serialisation, idle workers, and the sweep's own fixed costs (nominal
     inverse, statistics), all charged to Dask; its fraction is over the mean chunk compute time.
     """
-    from dask.distributed import Client, LocalCluster, get_task_stream
+    from dask.distributed import Client, get_task_stream
 
     from elastokin.models._parallel import thread_count
     from elastokin.sweep import Tolerances, tolerance
+    from elastokin.sweep.execution import local_cluster
 
     platform = ek.load_platform()
     q = poses_within(poses, trans=2.0, rot=1.0)
@@ -452,16 +454,7 @@ def sweep_numbers(samples=2048, poses=50, workers=2, chunk_size=64) -> dict:
     r_in = tolerance(platform, Tolerances(), q, cluster=None, **sweep)
     t_in = time.perf_counter() - t0
     t0 = time.perf_counter()
-    with (
-        LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            env={"NUMBA_NUM_THREADS": "1"},
-        ) as cluster,
-        Client(cluster) as client,
-    ):
+    with local_cluster(workers) as cluster, Client(cluster) as client:
         worker_threads = sorted(set(client.run(_warm_sweep_worker, platform, q).values()))
         t_start = time.perf_counter() - t0
         with get_task_stream(client) as stream:

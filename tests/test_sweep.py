@@ -79,7 +79,9 @@ async def _exit_worker():
 
 
 def test_local_cluster_and_a_killed_worker_give_the_in_process_numbers(platform):
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client
+
+    from elastokin.sweep.execution import local_cluster
 
     reference = linear_sweep(platform, samples=16, chunk_size=1)
     same = linear_sweep(platform, samples=16, chunk_size=4, cluster="local", workers=2)
@@ -87,10 +89,9 @@ def test_local_cluster_and_a_killed_worker_give_the_in_process_numbers(platform)
     np.testing.assert_array_equal(same.error, reference.error)
 
     killed = []
-    with (
-        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
-        Client(cluster) as client,
-    ):
+    with local_cluster(2) as cluster, Client(cluster) as client:  # the cluster="local" configuration
+        # Dask's housekeeping is quieted in the worker processes too (QUIET_DASK reaches them).
+        assert set(client.run(_profiler_enabled).values()) == {False}
 
         def kill_a_busy_worker(done, total):
             if done == 1:
@@ -104,6 +105,12 @@ def test_local_cluster_and_a_killed_worker_give_the_in_process_numbers(platform)
         assert killed and killed[0] not in client.scheduler_info()["workers"]
     assert result.error.shape == reference.error.shape
     np.testing.assert_array_equal(result.error, reference.error)
+
+
+def _profiler_enabled():
+    import dask
+
+    return dask.config.get("distributed.worker.profile.enabled")
 
 
 def test_a_failed_variant_is_recorded_not_averaged(platform, tmp_path):

@@ -17,6 +17,21 @@ from ..errors import ConfigError
 
 CLUSTERS = ("local", None)
 
+# Dask's housekeeping on a cluster of compute-bound one-thread workers, made rare.  By default
+# every server (scheduler, nannies, workers) measures its event-loop tick every 20 ms, samples
+# system metrics every 500 ms and worker memory every 100 ms, and each worker's statistical
+# profiler walks the computing thread's stack every 10 ms.  Measured on this project's 2-core
+# machine (issue 16): an idle 2-worker LocalCluster burns 0.15 of a core with the defaults and
+# 0.015 with these values, and a tolerance sweep's total CPU falls from 1.22x to 1.0x the
+# in-process CPU.  Nothing here changes what is computed; only the dashboard's profiles and
+# monitoring get coarser, and the nanny checks the memory limit every second.
+QUIET_DASK = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
 
 @dataclass(frozen=True)
 class Execution:
@@ -68,7 +83,7 @@ def run_chunks(
         return Execution("in-process", 1, time.perf_counter() - start)
 
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import Client, as_completed
     except ImportError as exc:  # pragma: no cover - the sweep extra is missing
         raise ConfigError(
             "Dask sweeps need the 'sweep' extra: pip install 'elastokin[sweep]' (or run with cluster=None)"
@@ -83,14 +98,7 @@ def run_chunks(
                     f"cannot reach the Dask scheduler at {scheduler!r} ({exc}); start it or check the address"
                 ) from exc
         else:
-            n = int(workers) if workers is not None else (os.cpu_count() or 1)
-            local = LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                env={"NUMBA_NUM_THREADS": "1"},
-            )
+            local = local_cluster(workers)
             client = Client(local)
         with client:
             if warm is not None:
@@ -106,6 +114,24 @@ def run_chunks(
         if local is not None:
             local.close()
     return Execution("dask.distributed", n_workers, time.perf_counter() - start)
+
+
+def local_cluster(workers=None):
+    """A ``LocalCluster`` of ``workers`` one-thread worker processes (default one per core), with
+    ``NUMBA_NUM_THREADS=1`` in each and Dask's housekeeping made rare (:data:`QUIET_DASK`; the
+    workers inherit the configuration set while they start).  Close it (or use it in ``with``)."""
+    import dask
+    from dask.distributed import LocalCluster
+
+    n = int(workers) if workers is not None else (os.cpu_count() or 1)
+    with dask.config.set(QUIET_DASK):
+        return LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            env={"NUMBA_NUM_THREADS": "1"},
+        )
 
 
 class OrderedSink:
