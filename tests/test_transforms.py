@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from elastokin.transforms import (
+    rotation_vector_between,
     adjoint,
     adjoint_inverse,
     euler_rate_matrix,
@@ -84,3 +85,23 @@ def test_frame_along_is_a_rotation_with_z_on_the_axis(rng):
     np.testing.assert_allclose(R @ np.swapaxes(R, 1, 2), np.broadcast_to(np.eye(3), R.shape), atol=1e-14)
     np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-14)
     np.testing.assert_allclose(R[:, :, 2], axes / np.linalg.norm(axes, axis=1, keepdims=True), atol=1e-15)
+
+
+def test_rotation_vector_between_is_the_log_of_the_relative_rotation(rng):
+    # invariant: exp([w]x) R(b) = R(a), over the whole range of angles and for µrad misses; scipy's
+    # Rotation is the independent reference (round-off: 1e-14 rad large, 1e-15 rad for 1e-6 rad misses)
+    from scipy.spatial.transform import Rotation
+
+    a = rng.uniform(-180.0, 180.0, (2000, 3))
+    b = rng.uniform(-180.0, 180.0, (2000, 3))
+    for reached in (a, b + rng.normal(0.0, 1e-4, b.shape)):
+        w = rotation_vector_between(reached, b)
+        assert np.linalg.norm(w, axis=-1).max() <= np.pi + 1e-12
+        np.testing.assert_allclose(
+            (Rotation.from_rotvec(w) * Rotation.from_euler("xyz", b, degrees=True)).as_matrix(),
+            rotation_matrix(reached),
+            atol=1e-13,
+        )
+    small = rotation_vector_between(b + [1e-6, 0.0, 0.0], b)
+    np.testing.assert_allclose(np.linalg.norm(small, axis=-1), np.radians(1e-6), rtol=1e-6)
+    assert np.isnan(rotation_vector_between([np.nan, 0.0, 0.0], [0.0, 0.0, 0.0])).all()

@@ -132,6 +132,66 @@ def rotation_angles(R):
     return a.reshape(R.shape[:-2] + (3,))
 
 
+def rotation_vector_between(reached_deg, commanded_deg):
+    """Rotation vector ``w`` (rad) with ``R(reached) = exp([w]×) R(commanded)``, base frame.
+
+    The two orientations are fixed-axis angles (rx, ry, rz) in degrees (:func:`rotation_matrix`).
+    Computed with unit quaternions, ``q = q_z q_y q_x`` and ``q_w = q_reached q_commanded*``, so
+    a miss of 1e-6 rad keeps ≈ 1e-16 rad of absolute round-off (no ``arccos`` of a trace near 1);
+    NumPy only (scipy's ``Rotation`` costs ≈ 5 µs per row, a large sweep has 10⁶ rows).
+
+    Parameters
+    ----------
+    reached_deg, commanded_deg : array_like, shape (..., 3)
+        Broadcast against each other; NaN rows give NaN.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``angle · axis`` with the angle in [0, π].
+    """
+    q = _quaternion_multiply(_quaternion(reached_deg), _quaternion(commanded_deg) * [1.0, -1.0, -1.0, -1.0])
+    q = np.where(q[..., :1] < 0.0, -q, q)  # the shorter of the two equivalent rotations
+    v = q[..., 1:]
+    sin_half = np.linalg.norm(v, axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(sin_half, q[..., :1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(sin_half > 1e-8, angle / sin_half, 2.0 / q[..., :1])  # angle/sin(angle/2) -> 2/cos
+    return scale * v
+
+
+def _quaternion(rotations_deg):
+    """Unit quaternions (w, x, y, z) of fixed-axis angles (rx, ry, rz), degrees: ``q_z q_y q_x``."""
+    half = np.radians(np.asarray(rotations_deg, dtype=float)) / 2.0
+    c, s = np.cos(half), np.sin(half)
+    cx, cy, cz = c[..., 0], c[..., 1], c[..., 2]
+    sx, sy, sz = s[..., 0], s[..., 1], s[..., 2]
+    return np.stack(
+        [
+            cz * cy * cx + sz * sy * sx,
+            cz * cy * sx - sz * sy * cx,
+            cz * sy * cx + sz * cy * sx,
+            sz * cy * cx - cz * sy * sx,
+        ],
+        axis=-1,
+    )
+
+
+def _quaternion_multiply(a, b):
+    """Hamilton product of quaternions (w, x, y, z), broadcast over leading axes."""
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
+
+
 def euler_rate_matrix(rotations_deg):
     """Map from fixed-axis angle rates to the angular velocity, base frame.
 

@@ -27,6 +27,7 @@ import numpy as np
 from .._version import __version__
 from ..errors import ConfigError
 from ..platform import Platform
+from ..transforms import rotation_vector_between
 from ..resources import MAX_SWEEP_EVALUATIONS, POSE_COST, require_within
 from .calibrated import CalibrationSettings, calibrate_variant, noise_rng
 from .calibrated import plan as calibration_plan
@@ -336,16 +337,7 @@ def rotation_error(poses, error) -> np.ndarray:
     error : ndarray, shape (..., n, 6)
         Reached − commanded, mm and degrees; NaN rows give NaN.
     """
-    from scipy.spatial.transform import Rotation
-
-    angles = (error[..., 3:] + poses[:, 3:]).reshape(-1, 3)
-    commanded = np.broadcast_to(poses[:, 3:], error.shape[:-1] + (3,)).reshape(-1, 3)
-    out = np.full(angles.shape, np.nan)
-    fine = np.isfinite(angles).all(axis=1)
-    if fine.any():
-        reached = Rotation.from_euler("xyz", angles[fine], degrees=True)
-        out[fine] = (reached * Rotation.from_euler("xyz", commanded[fine], degrees=True).inv()).as_rotvec()
-    return out.reshape(error.shape[:-1] + (3,))
+    return rotation_vector_between(error[..., 3:] + poses[:, 3:], poses[:, 3:])
 
 
 def _tolerance_chunk(
