@@ -24,6 +24,7 @@ import numpy as np
 from scipy.linalg import qr
 from scipy.optimize import least_squares
 
+from .._model_options import model_factory
 from ..errors import ConfigError
 from ..platform import Platform
 from .measurements import Measurements
@@ -47,6 +48,7 @@ def calibrate(
     measurements: Measurements,
     *,
     model: str = "nonlinear",
+    model_options=None,
     parameters: str = "geometry",
     fit_frame: bool = False,
     sigma_translation: float = 1e-4,
@@ -65,6 +67,11 @@ def calibrate(
         Commanded inputs and measured poses (any subset of components per row).
     model : {"nonlinear", "linear", "rigid"}
         The kinematic model whose forward solve predicts the poses.
+    model_options : mapping, optional
+        Keyword arguments of the model's constructor, e.g. ``{"shear": True}``: shear-deformable
+        legs (``NonlinearModel(shear=True)``); every forward solve of the fit, and the residuals
+        before and after, use them.  An option the model does not take is a ConfigError naming
+        those it does.
     parameters : {"geometry", "geometry+stiffness"}
         Per leg: base joint (3), rail direction (2), platform joint (3), leg length (1);
         ``"geometry+stiffness"`` adds the lower and upper flexure diameter.
@@ -96,14 +103,11 @@ def calibrate(
     ConvergenceError
         The model's forward solve failed at some measured input.
     """
-    from ..models import MODELS
-
     if not isinstance(platform, Platform):
         raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")
     if not isinstance(measurements, Measurements):
         raise ConfigError(f"expected Measurements (see elastokin.read_measurements), got {type(measurements).__name__}")
-    if model not in MODELS:
-        raise ConfigError(f"model must be one of {', '.join(sorted(MODELS))}, got {model!r}")
+    make_model = model_factory(model, model_options, platform)
     if loss not in LOSSES:
         raise ConfigError(f"loss must be one of {', '.join(LOSSES)}, got {loss!r}")
     for name, value in (
@@ -124,7 +128,7 @@ def calibrate(
             f"more components (e.g. {-(-missing // 6)} more full poses)"
         )
 
-    problem = _Problem(par, measurements, MODELS[model], np.r_[[sigma_translation] * 3, [sigma_rotation] * 3])
+    problem = _Problem(par, measurements, make_model, np.r_[[sigma_translation] * 3, [sigma_rotation] * 3])
     r0 = problem.residual(par.nominal)
     J0 = problem.jacobian(par.nominal, r0)
     _, sv0, Vt = np.linalg.svd(J0, full_matrices=False)
@@ -177,7 +181,7 @@ def calibrate(
     meas = measurements.poses
     calibrated = par.platform_of(theta).replace(
         name=f"{platform.name}-calibrated",
-        description=f"{platform.name} calibrated ({parameters}, model {model}) from {len(measurements)} "
+        description=f"{platform.name} calibrated ({parameters}, model {model}{_options_text(make_model)}) from {len(measurements)} "
         f"measurements in {measurements.source}",
     )
     return CalibrationResult(
@@ -191,6 +195,7 @@ def calibrate(
         converged=bool(fit.status > 0),
         message=str(fit.message),
         model=model,
+        model_options=dict(make_model.keywords),
         n_measured=measurements.count,
         evaluations=problem.evaluations,
         frame=par.frame_of(theta),
@@ -200,10 +205,10 @@ def calibrate(
 class _Problem:
     """The residual and its forward-difference Jacobian over the whole data set."""
 
-    def __init__(self, par: Parametrisation, data: Measurements, model_class, sigma):
+    def __init__(self, par: Parametrisation, data: Measurements, make_model, sigma):
         self.par = par
         self.data = data
-        self.model_class = model_class
+        self.make_model = make_model  # platform -> model (a model class, or a model_factory)
         self.mask = data.measured
         self.weights = np.broadcast_to(1.0 / sigma, data.poses.shape)[self.mask]
         self.evaluations = 0
@@ -215,7 +220,7 @@ class _Problem:
     def poses(self, theta) -> np.ndarray:
         """Poses of P the model predicts at the measured inputs, shape (n, 6), mm and deg."""
         self.evaluations += 1
-        model = self.model_class(self.par.platform_of(theta))
+        model = self.make_model(self.par.platform_of(theta))
         return model.forward(self.data.actuators, check_limits=False).reshape(-1, 6)
 
     def predict(self, theta, poses=None) -> np.ndarray:
@@ -242,6 +247,11 @@ class _Problem:
                     base_poses = self.poses(theta)
                 J[:, m] = (self.residual(t, base_poses) - r) / FD_STEP
         return J
+
+
+def _options_text(make_model) -> str:
+    """E.g. ``", shear=True"`` (the model's options for the calibrated platform's description)."""
+    return "".join(f", {k}={v!r}" for k, v in make_model.keywords.items())
 
 
 def _held_combinations(names, V_held, singular_values, largest) -> tuple[str, ...]:

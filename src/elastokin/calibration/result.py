@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -101,6 +101,9 @@ class CalibrationResult:
     frame : ndarray, shape (6,)
         The fitted instrument-frame offset ``(x, y, z, rx, ry, rz)``, mm and degrees (zeros when
         not fitted).
+    model_options : dict
+        The model's constructor options of the fit (``ek.calibrate``'s ``model_options``, e.g.
+        ``{"shear": True}``); the calibrated platform is meant for that model.
     """
 
     platform: Platform
@@ -116,6 +119,7 @@ class CalibrationResult:
     n_measured: int
     evaluations: int
     frame: np.ndarray
+    model_options: dict = field(default_factory=dict)
 
     def largest_changes(self, count: int = 10) -> list:
         """The ``count`` parameters that changed most relative to their 1σ."""
@@ -145,6 +149,7 @@ class CalibrationResult:
             "singular_values": self.singular_values,
             "message": self.message,
             "model": self.model,
+            "model_options": dict(self.model_options),
             "n_measured": self.n_measured,
         }
 

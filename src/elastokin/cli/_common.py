@@ -71,14 +71,21 @@ def add_shear_arg(parser):
     )
 
 
-def model_or_sheared(args, platform):
-    """``args.model`` (a name), or ``NonlinearModel(platform, shear=True)`` with ``--shear``
-    (for the subcommands that take a model name: view, serve)."""
+def shear_options(args) -> dict:
+    """``{"shear": True}`` with ``--shear`` (refused unless ``--model nonlinear``), else ``{}``: the
+    ``model_options`` of the subcommands whose functions build the models (calibrate, sweep)."""
     if not getattr(args, "shear", None):
-        return args.model
+        return {}
     if args.model != "nonlinear":
         raise ConfigError(f"--shear does not apply to --model {args.model}")
-    return MODELS["nonlinear"](platform, shear=True)
+    return {"shear": True}
+
+
+def model_or_sheared(args, platform):
+    """``args.model`` (a name), or ``NonlinearModel(platform, shear=True)`` with ``--shear``
+    (for the subcommands that take a model name: view, serve, align)."""
+    options = shear_options(args)
+    return MODELS["nonlinear"](platform, **options) if options else args.model
 
 
 def ceiling(text) -> int:

@@ -59,6 +59,7 @@ def register(sub):
         choices=["nonlinear", "linear", "rigid"],
         help="model whose forward solve is fitted (default: nonlinear)",
     )
+    c.add_shear_arg(p)
     p.add_argument(
         "--loss",
         default="linear",
@@ -133,6 +134,7 @@ def run(args) -> int:
         platform,
         data,
         model=args.model,
+        model_options=c.shear_options(args),
         parameters="geometry+stiffness" if args.stiffness else "geometry",
         fit_frame=args.fit_frame,
         sigma_translation=args.sigma_translation,
@@ -154,7 +156,8 @@ def run(args) -> int:
         return 0
     print(
         f"calibrated {platform.name} from {len(data)} measurements ({res.n_measured} components), "
-        f"model {res.model}: written {args.output}"
+        f"model {res.model}{' (shear-deformable legs)' if res.model_options.get('shear') else ''}: "
+        f"written {args.output}"
     )
     rows = []
     for comp in res.residuals_before.rms:

@@ -1,0 +1,128 @@
+"""Calibration with shear-deformable legs: ``ek.calibrate(..., model_options={"shear": True})``, ``--shear``.
+
+The machine is the seeded as-built platform ``as_built(hou-6pss, 13)`` (joints ±20 µm, rails
+±0.5 mrad, flexure diameters ±0.4 %) simulated by ``NonlinearModel(shear=True)`` — the
+shear-deformable rod that tests/test_shear_exudyn.py checks against Exudyn to 4e-6 µm — at the
+nominal model's inputs of 30 random poses within ±5 mm / ±2.5° (the first 30 within the
+stroke).  The truth (the as-built
+parameters) is known, so the fit is judged on the parameters as well as on its residuals.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import elastokin as ek
+from elastokin.calibration import as_built
+from elastokin.cli import main
+
+SIGMA_T, SIGMA_R = 0.05e-3, np.degrees(1e-6)  # the instrument's noise: 0.05 µm, 1 µrad (mm, deg)
+
+
+@pytest.fixture(scope="module")
+def bench(platform):
+    truth = as_built(platform, 13)
+    rng = np.random.default_rng(19)
+    poses = np.hstack([rng.uniform(-5.0, 5.0, (40, 3)), rng.uniform(-2.5, 2.5, (40, 3))])
+    ik = ek.NonlinearModel(platform).solve_inverse(poses)
+    actuators = ik.actuators[ik.status == "ok"][:30]  # within the stroke
+    assert len(actuators) == 30
+    exact = ek.NonlinearModel(truth, shear=True).forward(actuators)
+    noisy = exact + rng.normal(size=exact.shape) * np.r_[[SIGMA_T] * 3, [SIGMA_R] * 3]
+    return truth, actuators, exact, noisy
+
+
+def _fit(platform, actuators, poses, **kw):
+    data = ek.Measurements(actuators, poses, source="simulated instrument")
+    return ek.calibrate(
+        platform, data, parameters="geometry+stiffness", sigma_translation=SIGMA_T, sigma_rotation=SIGMA_R, **kw
+    )
+
+
+def _length_errors_um(result, truth):
+    p = {q.name: q for q in result.parameters}
+    return np.array([1e3 * (p[f"leg{i + 1}.length"].identified - leg.length) for i, leg in enumerate(truth.legs)])
+
+
+def test_shear_fit_of_shear_measurements_reaches_the_noise_level(platform, bench):
+    truth, actuators, _, noisy = bench
+    res = _fit(platform, actuators, noisy, model_options={"shear": True})
+    assert res.converged and res.model_options == {"shear": True}
+    # residual at the noise level: RMS within 1.5 σ (180 components, 66 parameters, model = machine)
+    for comp in ("x", "y", "z"):
+        assert res.residuals_after.rms[comp] < 1.5 * SIGMA_T
+    for comp in ("rx", "ry", "rz"):
+        assert res.residuals_after.rms[comp] < 1.5 * SIGMA_R
+    # the residuals after are those of the shear model of the calibrated platform
+    again = ek.NonlinearModel(res.platform, shear=True).forward(actuators) - noisy
+    np.testing.assert_allclose(res.residuals_after.values, again, atol=1e-9)  # mm, deg: same solves
+    # the leg lengths (the best-seen parameters) are the truth within 3 σ
+    p = {q.name: q for q in res.parameters}
+    sigma_um = np.array([1e3 * p[f"leg{i}.length"].sigma for i in range(1, 7)])
+    assert (np.abs(_length_errors_um(res, truth)) < 3 * sigma_um + 0.01).all()
+    assert "shear=True" in res.platform.description
+    assert json.loads(res.to_json())["model_options"] == {"shear": True}
+
+
+def test_shear_free_fit_absorbs_shear_into_the_leg_lengths(platform, bench):
+    """Noise-free shear measurements, every direction the data see fitted (min_singular_value 1e-3):
+    the shear model recovers the machine exactly; a shear-free model absorbs shear into the leg
+    lengths (≈ +9 µm each) and leaves a residual below the instrument's noise."""
+    truth, actuators, exact, _ = bench
+    free = _fit(platform, actuators, exact, min_singular_value=1e-3)
+    sheared = _fit(platform, actuators, exact, model_options={"shear": True}, min_singular_value=1e-3)
+    assert free.converged and sheared.converged and free.model_options == {}
+
+    def rms(res):
+        after = res.residuals_after.rms
+        return 1e3 * np.array([after[c] for c in "xyz"]), 1e6 * np.radians([after[c] for c in ("rx", "ry", "rz")])
+
+    # measured (2026-12-20): shear model 4e-11 µm, 2e-9 µrad RMS, lengths to 1.4e-8 µm: the fit's
+    # own convergence (xtol 1e-10 of the parameters' scales); bound 1e-6 µm
+    um, urad = rms(sheared)
+    assert um.max() < 1e-6 and urad.max() < 1e-4
+    assert np.abs(_length_errors_um(sheared, truth)).max() < 1e-6
+    # shear-free: 0.0053-0.0085 µm, 0.22-0.25 µrad RMS (a real misfit: 1e8 x the shear model's), below
+    # the 0.05 µm / 1 µrad noise of the instrument — invisible in a noisy fit's residual
+    um, urad = rms(free)
+    assert (um > 2e-3).all() and (um < 0.5e3 * SIGMA_T).all()
+    assert (urad > 0.1).all() and (urad < 0.5).all()
+    # absorbed: every leg length +6.0 to +10.9 µm (the noisy shear fit finds them within 3 σ ≈ 4 µm)
+    bias = _length_errors_um(free, truth)
+    assert (bias > 4.0).all() and (bias < 15.0).all()
+
+
+def test_bad_model_options_are_config_errors(platform, bench):
+    _, actuators, exact, _ = bench
+    data = ek.Measurements(actuators[:12], exact[:12], source="simulated instrument")
+    with pytest.raises(ek.ConfigError, match=r"model 'linear' has no option 'shear'; it accepts actuator_compliance"):
+        ek.calibrate(platform, data, model="linear", model_options={"shear": True})
+    with pytest.raises(ek.ConfigError, match="has no option 'sheer'.*shear"):
+        ek.calibrate(platform, data, model_options={"sheer": True})
+    with pytest.raises(ek.ConfigError, match="shear must be True or False"):
+        ek.calibrate(platform, data, model_options={"shear": "yes"})
+    with pytest.raises(ek.ConfigError, match="mapping"):
+        ek.calibrate(platform, data, model_options=["shear"])
+
+
+def test_cli_shear(platform, bench, tmp_path, capsys):
+    _, actuators, exact, _ = bench
+    csv = tmp_path / "m.csv"
+    rows = np.hstack([actuators[:12], exact[:12]])
+    csv.write_text("s1,s2,s3,s4,s5,s6,x,y,z,rx,ry,rz\n" + "\n".join(",".join(f"{v:.15g}" for v in r) for r in rows))
+    out = tmp_path / "cal.toml"
+    args = ["calibrate", "--measurements", str(csv), "--output", str(out)]
+    assert main([*args, "--shear", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["model"] == "nonlinear" and doc["model_options"] == {"shear": True}
+    # the fit of ek.calibrate(model_options={"shear": True}) with the CLI's defaults, number for number
+    api = ek.calibrate(platform, ek.read_measurements(csv), model_options={"shear": True})
+    for comp, value in api.residuals_after.rms.items():
+        assert doc["rms_after"][comp] == pytest.approx(value, rel=1e-9, abs=1e-15)
+    assert "shear=True" in out.read_text()
+    assert main([*args, "--shear"]) == 0
+    assert "model nonlinear (shear-deformable legs)" in capsys.readouterr().out
+    for model in ("linear", "rigid"):
+        assert main([*args, "--shear", "--model", model]) == 2
+        assert f"--shear does not apply to --model {model}" in capsys.readouterr().err
