@@ -189,8 +189,8 @@ def test_a_variant_that_does_not_converge_is_recorded_not_averaged(platform, tmp
 
 
 def test_bad_arguments_are_config_errors(platform):
-    with pytest.raises(ek.ConfigError, match="model_options"):
-        linear_sweep(platform, calibrated=True, model_options={"actuator_compliance": 10.0})
+    with pytest.raises(ek.ConfigError, match="model 'linear' has no option 'shear'; it accepts actuator_compliance"):
+        linear_sweep(platform, model_options={"shear": True})
     with pytest.raises(ek.ConfigError, match="CalibrationSettings"):
         linear_sweep(platform, calibrated=True, calibration={"poses": 3})
     with pytest.raises(ek.ConfigError, match="samples"):

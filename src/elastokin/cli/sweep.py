@@ -69,6 +69,7 @@ def register(sub):
         choices=("nonlinear", "linear", "rigid"),
         help="model of the nominal inverse and each variant's forward (default nonlinear)",
     )
+    c.add_shear_arg(t)
     t.add_argument(
         "--calibrated",
         action="store_true",
@@ -124,6 +125,7 @@ def register(sub):
         choices=("nonlinear", "linear"),
         help="model of the travel search and stress check (default nonlinear)",
     )
+    c.add_shear_arg(d)
     _execution_args(d)
     _ceiling_args(d, MAX_DESIGN_CELLS, "designs (the product of the --grid counts)")
     d.add_argument("--output", required=True, metavar="FILE.parquet", help="one row per design")
@@ -174,6 +176,7 @@ def run_tolerance(args) -> int:
         poses,
         samples=args.samples,
         model=args.model,
+        model_options=c.shear_options(args),
         seed=args.seed,
         calibrated=args.calibrated,
         calibration=settings,
@@ -196,7 +199,8 @@ def run_tolerance(args) -> int:
         return 0
     e = result.error_um
     print(
-        f"tolerance sweep · {result.samples} variants x {len(result.poses)} poses · model {args.model} · "
+        f"tolerance sweep · {result.samples} variants x {len(result.poses)} poses · model {args.model}"
+        f"{' (shear)' if args.shear else ''} · "
         f"{result.engine} ({result.workers} workers) · {result.elapsed_s:.1f} s"
     )
     r = result.error_urad
@@ -288,6 +292,7 @@ def run_design(args) -> int:
         _grid(args.grid, args.max_cells),
         poses,
         model=args.model,
+        model_options=c.shear_options(args),
         cluster=None if args.cluster == "none" else "local",
         scheduler=args.scheduler,
         workers=args.workers,

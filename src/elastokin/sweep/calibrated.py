@@ -139,7 +139,7 @@ def calibrate_variant(platform, machine, plan_, poses, model, options, settings,
     model : str
         The sweep's model (fit and commands).
     options : dict
-        The model's options.
+        The model's options (the fit's ``model_options`` too, e.g. ``{"shear": True}``).
     settings : CalibrationSettings
     rng : numpy.random.Generator
         The instrument noise.
@@ -179,6 +179,7 @@ def calibrate_variant(platform, machine, plan_, poses, model, options, settings,
             platform,
             Measurements(plan_.actuators, readings, source="simulated 6-DOF instrument"),
             model=model,
+            model_options=options,
             parameters=settings.parameters,
             sigma_translation=sigma_t,
             sigma_rotation=sigma_r,

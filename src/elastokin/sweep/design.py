@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._model_options import check_model_options, model_factory
 from .._version import __version__
 from ..errors import ConfigError, ElastokinError
 from ..platform import Platform
@@ -183,6 +184,7 @@ def design(
     poses,
     *,
     model="nonlinear",
+    model_options=None,
     cluster="local",
     scheduler=None,
     workers=None,
@@ -205,6 +207,11 @@ def design(
         Poses (mm, degrees) for the stress check and the linear model's error.
     model : str
         Model of the travel search and the stress check (``"nonlinear"`` or ``"linear"``).
+    model_options : dict, optional
+        Keyword arguments of that model's class, e.g. ``{"shear": True}`` (shear-deformable
+        legs; with ``model="nonlinear"`` the linear model's error is then measured against the
+        shear-deformable forward too).  An option the model does not take is a ConfigError
+        naming those it does.
     cluster, scheduler, workers, chunk_size, output, progress :
         As for :func:`~elastokin.sweep.tolerance`.
     max_distance : float
@@ -221,6 +228,8 @@ def design(
         ``travel_neg_*`` (mm, deg), ``max_stress_MPa``, ``stress_margin_MPa``, the stiffness
         diagonal (N/mm, N·mm/rad) and ``linear_error_um``.
     """
+    options = check_model_options(model, model_options)
+    model_factory(model, options, platform)  # the option values checked by the model, before any work
     if not grid:
         raise ConfigError("grid is empty; give at least one parameter, e.g. {'flexure_diameter': [0.8, 1.0]}")
     names = list(grid)
@@ -241,7 +250,8 @@ def design(
     if poses.ndim != 2 or poses.shape[1] != 6 or poses.shape[0] == 0:
         raise ConfigError(f"poses must have shape (n, 6) (mm, degrees), got shape {poses.shape}")
     chunks = [
-        (platform, points[k : k + chunk_size], k, poses, model, max_distance) for k in range(0, len(points), chunk_size)
+        (platform, points[k : k + chunk_size], k, poses, model, max_distance, options)
+        for k in range(0, len(points), chunk_size)
     ]
     parameters = {
         "kind": "design",
@@ -251,6 +261,7 @@ def design(
         "grid": {n: np.atleast_1d(grid[n]) for n in names},
         "poses": poses,
         "model": model,
+        "model_options": options,
         "max_distance": max_distance,
     }
     parts = []
@@ -275,7 +286,7 @@ def design(
     return DesignResult(columns, execution.engine, execution.workers, time.perf_counter() - t0)
 
 
-def _design_chunk(platform, points, first, poses, model, max_distance) -> dict:
+def _design_chunk(platform, points, first, poses, model, max_distance, options=None) -> dict:
     from ..models import MODELS, LinearModel, NonlinearModel
     from ..motion import check, max_travel
 
@@ -285,7 +296,7 @@ def _design_chunk(platform, points, first, poses, model, max_distance) -> dict:
         row.update({"status": "ok", "reason": ""})
         try:
             p = apply_design(platform, values)
-            mdl = MODELS[model](p)
+            mdl = MODELS[model](p, **(options or {}))
             directions = np.vstack([np.eye(6), -np.eye(6)])
             travel = max_travel(p, np.zeros(6), directions, model=mdl, max_distance=max_distance).distance
             row.update({f"travel_pos_{a}": travel[j] for j, a in enumerate(AXES)})
@@ -295,7 +306,8 @@ def _design_chunk(platform, points, first, poses, model, max_distance) -> dict:
             row["stress_margin_MPa"] = float(np.nanmin(c.margins["stress"])) if "stress" in c.margins else math.nan
             linear = LinearModel(p)
             row.update(dict(zip(STIFFNESS, np.diag(linear.stiffness().platform))))
-            miss = NonlinearModel(p).forward(linear.inverse(poses))[:, :3] - poses[:, :3]
+            truth = NonlinearModel(p, shear=getattr(mdl, "shear", False))
+            miss = truth.forward(linear.inverse(poses))[:, :3] - poses[:, :3]
             row["linear_error_um"] = float(1e3 * np.linalg.norm(miss, axis=1).max())
         except ElastokinError as exc:
             row.update({"status": type(exc).__name__, "reason": str(exc)})

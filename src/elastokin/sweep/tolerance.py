@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._model_options import check_model_options, model_factory
 from .._version import __version__
 from ..errors import ConfigError
 from ..platform import Platform
@@ -186,7 +187,10 @@ def tolerance(
         Measurement poses, noise, fit parameters and iterations (defaults: 12 poses, 0.1 µm /
         1e-4°, geometry, 4 iterations).  Only with ``calibrated=True``.
     model_options : dict, optional
-        Keyword arguments of the model class (e.g. ``{"max_iterations": 10}``).
+        Keyword arguments of the model class (e.g. ``{"shear": True}``: shear-deformable legs, or
+        ``{"max_iterations": 10}``), for the nominal inverse, each variant's forward and, with
+        ``calibrated=True``, the fit (``ek.calibrate``'s ``model_options``) and the calibrated
+        model's commands.  An option the model does not take is a ConfigError naming those it does.
     cluster, scheduler, workers :
         Where the chunks run (:func:`~elastokin.sweep.execution.run_chunks`).
     chunk_size : int
@@ -225,18 +229,13 @@ def tolerance(
         detail=f"{samples} samples × {len(poses)} poses",
         fix="lower --samples or give fewer poses",
     )
-    options = dict(model_options or {})
+    options = check_model_options(model, model_options)
     if calibration is not None and not isinstance(calibration, CalibrationSettings):
         raise ConfigError(
             f"calibration must be an elastokin.sweep.CalibrationSettings, got {type(calibration).__name__}"
         )
     settings = (calibration or CalibrationSettings()) if calibrated else None
-    if calibrated and options:
-        raise ConfigError(
-            "calibrated=True fits each variant with the model's default options (ek.calibrate takes none); "
-            f"drop model_options {options} or run with calibrated=False"
-        )
-    actuators = MODELS[model](platform, **options).inverse(poses)
+    actuators = model_factory(model, options, platform)(platform).inverse(poses)
     cal_plan = calibration_plan(platform, settings, model) if calibrated else None
 
     seeds = variant_seeds(seed, samples)
