@@ -104,7 +104,7 @@ def test_cli_align_two_channels_json(tmp_path, capsys):
     assert set(out["balance"]) == {"rz_deg", "time_s"} and abs(out["rotation_error_urad"]) < 200
 
 
-@pytest.mark.parametrize("argv", [["--channels", "0"], ["--pitch", "-5"], ["--pitch", "nan"]])
+@pytest.mark.parametrize("argv", [["--channels", "0"], ["--pitch", "-5"], ["--pitch", "nan"], ["--seed", "-1"]])
 def test_cli_align_bad_array_input_is_exit_2(argv, capsys):
     assert main(["align", "--sim", *argv]) == 2
     err = capsys.readouterr().err

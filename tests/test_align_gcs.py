@@ -166,6 +166,7 @@ def test_serve_align_builds_the_bench_server_and_rejects_bad_input(capsys):
         assert abs(server.device.bench.alignment_error()[0]) < 50.0  # nm: the Gaussian fit of the area scan
     assert main(["serve", "--align", "--channels", "0", "--port", "0"]) == 2
     assert main(["serve", "--align", "--pitch", "-1", "--port", "0"]) == 2
+    assert main(["serve", "--align", "--seed", "-1", "--port", "0"]) == 2
     assert "--channels" in capsys.readouterr().err
 
 

@@ -103,6 +103,41 @@ def add_max_rows_arg(parser):
     )
 
 
+def add_bench_args(parser):
+    """``--seed``, ``--offset``, ``--channels``, ``--pitch``: the simulated alignment bench
+    (``align --sim``, ``serve --align``); :func:`bench_options` checks and converts them."""
+    parser.add_argument("--seed", type=int, default=0, help="seed of the target placement and the noise (default 0)")
+    parser.add_argument(
+        "--offset",
+        nargs=6,
+        type=float,
+        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+        help="target placement from the aligned pose: mm (z adds to the 25 µm gap), deg",
+    )
+    parser.add_argument(
+        "--channels",
+        type=int,
+        default=1,
+        metavar="N",
+        help="channels of the fibre and waveguide arrays (default 1; 2 or more: array alignment)",
+    )
+    parser.add_argument(
+        "--pitch", type=float, default=127.0, metavar="UM", help="channel pitch of both arrays, µm (default 127)"
+    )
+
+
+def bench_options(args) -> dict:
+    """The bench arguments of :func:`add_bench_args` as keyword arguments of
+    ``simulated_bench``/``simulate_alignment`` (pitch in mm); :class:`ConfigError` if out of range."""
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.channels < 1:
+        raise ConfigError(f"--channels must be 1 or more, got {args.channels}")
+    if not (math.isfinite(args.pitch) and args.pitch > 0):
+        raise ConfigError(f"--pitch must be a positive distance in µm, got {args.pitch!r}")
+    return dict(offset=args.offset, seed=args.seed, channels=args.channels, pitch=1e-3 * args.pitch)
+
+
 def load_platform_arg(args):
     return load_platform(args.platform)
 

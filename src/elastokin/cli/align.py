@@ -42,14 +42,7 @@ def register(sub):
         default=None,
         help="the simulated machine as it really is (default: the --platform file itself)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the target placement and the noise (default 0)")
-    p.add_argument(
-        "--offset",
-        nargs=6,
-        type=float,
-        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-        help="target placement from the aligned pose: mm (z adds to the 25 µm gap), deg",
-    )
+    c.add_bench_args(p)
     p.add_argument(
         "--mfd",
         nargs=2,
@@ -72,16 +65,6 @@ def register(sub):
         choices=("nonlinear", "linear", "rigid"),
         help="the controller's kinematic model (default: nonlinear)",
     )
-    p.add_argument(
-        "--channels",
-        type=int,
-        default=1,
-        metavar="N",
-        help="channels of the fibre and waveguide arrays (default 1; 2 or more: array alignment)",
-    )
-    p.add_argument(
-        "--pitch", type=float, default=127.0, metavar="UM", help="channel pitch of both arrays, µm (default 127)"
-    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw the area-scan map and the path of the search")
     p.set_defaults(handler=run)
@@ -95,10 +78,7 @@ def run(args) -> int:
         raise ConfigError("no hardware bench driver is available yet: run the simulated bench with --sim")
     if not (math.isfinite(args.noise) and args.noise >= 0):
         raise ConfigError(f"--noise must be >= 0, got {args.noise!r}")
-    if args.channels < 1:
-        raise ConfigError(f"--channels must be 1 or more, got {args.channels}")
-    if not (math.isfinite(args.pitch) and args.pitch > 0):
-        raise ConfigError(f"--pitch must be a positive distance in µm, got {args.pitch!r}")
+    bench_options = c.bench_options(args)
     platform = c.load_platform_arg(args)
     as_built = load_platform(args.as_built) if args.as_built else None
     coupling = GaussianCoupling(args.mfd[0], args.mfd[1], args.wavelength)
@@ -106,12 +86,9 @@ def run(args) -> int:
         platform,
         as_built=as_built,
         model=args.model,
-        offset=args.offset,
-        seed=args.seed,
         coupling=coupling,
         power_noise=args.noise,
-        channels=args.channels,
-        pitch=1e-3 * args.pitch,
+        **bench_options,
     )
     out = report_json(run_.report, run_.bench)
     if args.plot:

@@ -86,16 +86,7 @@ def register(subparsers):
     a.add_argument(
         "--align", action="store_true", help="serve the simulated alignment bench with fast-alignment commands"
     )
-    a.add_argument("--seed", type=int, default=0, help="seed of the target placement and the noise (default 0)")
-    a.add_argument(
-        "--offset",
-        nargs=6,
-        type=float,
-        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-        help="target placement from the aligned pose: mm (z adds to the 25 µm gap), deg",
-    )
-    a.add_argument("--channels", type=int, default=1, metavar="N", help="channels of the arrays (default 1)")
-    a.add_argument("--pitch", type=float, default=127.0, metavar="UM", help="channel pitch, µm (default 127)")
+    c.add_bench_args(a)
     p.set_defaults(handler=run)
 
 
@@ -134,25 +125,11 @@ def build_server(args):
 
 def _align_server(args, platform, as_built):
     """The alignment bench of ``align --sim`` behind a GCS server with the fast-alignment commands."""
-    import math
-
     from ..align.gcs import AlignmentGCSDevice
     from ..align.simulation import simulated_bench
     from ..device.server import GCSServer
 
-    if args.channels < 1:
-        raise ConfigError(f"--channels must be 1 or more, got {args.channels}")
-    if not (math.isfinite(args.pitch) and args.pitch > 0):
-        raise ConfigError(f"--pitch must be a positive distance in µm, got {args.pitch!r}")
-    bench = simulated_bench(
-        platform,
-        as_built=as_built,
-        model=args.model,
-        offset=args.offset,
-        seed=args.seed,
-        channels=args.channels,
-        pitch=1e-3 * args.pitch,
-    )
+    bench = simulated_bench(platform, as_built=as_built, model=args.model, **c.bench_options(args))
     bench.device.model.solve_inverse(np.zeros(6))  # kernels loaded before clients arrive
     device = AlignmentGCSDevice(bench, sensor=bench.axes.pose_sensor())
     try:
