@@ -50,6 +50,7 @@ __all__ = [
     "MAX_ROTATION",
     "POSE_COST",
     "require_within",
+    "require_samples",
     "check_input_file",
     "pose_bound",
     "check_plausible",
@@ -211,6 +212,25 @@ def require_within(
         + f"raise the ceiling with {override} if you mean it"
     )
     raise ResourceLimitError(message, what=what, requested=n, limit=limit, override=override)
+
+
+def require_samples(count, max_samples=MAX_SAMPLES, *, cost=POSE_COST["linear"], detail="", fix="") -> None:
+    """Refuse a trajectory of more than ``max_samples`` samples (``--max-samples``) before sampling it.
+
+    ``count`` is the sample count (or a lower bound of it); ``cost`` the (bytes, seconds) of one
+    sample (a :data:`POSE_COST` entry); ``detail`` and ``fix`` as in :func:`require_within`.
+    """
+    require_within(
+        "trajectory samples",
+        count,
+        max_samples,
+        keyword="max_samples",
+        flag="--max-samples",
+        bytes_each=cost[0],
+        seconds_each=cost[1],
+        detail=detail,
+        fix=fix,
+    )
 
 
 def check_input_file(path, max_rows=MAX_INPUT_ROWS, rows=None) -> None:

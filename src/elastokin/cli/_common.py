@@ -103,17 +103,26 @@ def add_max_rows_arg(parser):
     )
 
 
+#: Metavars of a pose (mm, deg) and of a set of slider inputs (mm) on the command line.
+POSE_METAVAR = ("X", "Y", "Z", "RX", "RY", "RZ")
+ACTUATORS_METAVAR = ("S1", "S2", "S3", "S4", "S5", "S6")
+
+
+def add_pose_arg(parser, help, flag="--pose", **kwargs):
+    """A six-number pose option (mm, mm, mm, deg, deg, deg); ``kwargs`` go to ``add_argument``."""
+    parser.add_argument(flag, nargs=6, type=float, metavar=POSE_METAVAR, help=help, **kwargs)
+
+
+def add_actuators_arg(parser, help, flag="--actuators", **kwargs):
+    """A six-number slider-input option (mm); ``kwargs`` go to ``add_argument``."""
+    parser.add_argument(flag, nargs=6, type=float, metavar=ACTUATORS_METAVAR, help=help, **kwargs)
+
+
 def add_bench_args(parser):
     """``--seed``, ``--offset``, ``--channels``, ``--pitch``: the simulated alignment bench
     (``align --sim``, ``serve --align``); :func:`bench_options` checks and converts them."""
     parser.add_argument("--seed", type=int, default=0, help="seed of the target placement and the noise (default 0)")
-    parser.add_argument(
-        "--offset",
-        nargs=6,
-        type=float,
-        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-        help="target placement from the aligned pose: mm (z adds to the 25 µm gap), deg",
-    )
+    add_pose_arg(parser, "target placement from the aligned pose: mm (z adds to the 25 µm gap), deg", "--offset")
     parser.add_argument(
         "--channels",
         type=int,

@@ -27,20 +27,8 @@ exit codes: 0 every pose within every limit, 3 a limit violated (violations on s
 # -- options shared by the motion subcommands ---------------------------------------------------
 def add_frames_args(p):
     g = p.add_argument_group("frames (docs/motion.md)")
-    g.add_argument(
-        "--work",
-        nargs=6,
-        type=float,
-        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-        help="work frame W in the home frame (origin at P at home, base axes): mm, deg",
-    )
-    g.add_argument(
-        "--tool",
-        nargs=6,
-        type=float,
-        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-        help="tool frame T in the platform frame P: mm, deg",
-    )
+    c.add_pose_arg(g, "work frame W in the home frame (origin at P at home, base axes): mm, deg", "--work")
+    c.add_pose_arg(g, "tool frame T in the platform frame P: mm, deg", "--tool")
     g.add_argument(
         "--pivot",
         nargs=3,
@@ -95,14 +83,7 @@ def register(sub):
         formatter_class=c.formatter(),
     )
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument(
-        "--pose",
-        nargs=6,
-        type=float,
-        action="append",
-        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-        help="a pose (mm, deg); repeat for several",
-    )
+    c.add_pose_arg(src, "a pose (mm, deg); repeat for several", action="append")
     src.add_argument(
         "--poses",
         metavar="FILE.csv",

@@ -40,27 +40,13 @@ def register(sub):
         epilog=EPILOG,
         formatter_class=c.formatter(),
     )
-    ik.add_argument(
-        "--pose",
-        nargs=6,
-        type=float,
-        required=True,
-        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-        help="mm, mm, mm, deg, deg, deg",
-    )
+    c.add_pose_arg(ik, "mm, mm, mm, deg, deg, deg", required=True)
     _common_args(ik)
     ik.set_defaults(handler=run_ik)
     fk = fsub.add_parser(
         "fk", help="slider travel (mm) -> pose (mm, deg), platform free", epilog=EPILOG, formatter_class=c.formatter()
     )
-    fk.add_argument(
-        "--actuators",
-        nargs=6,
-        type=float,
-        required=True,
-        metavar=("S1", "S2", "S3", "S4", "S5", "S6"),
-        help="slider travel, mm",
-    )
+    c.add_actuators_arg(fk, "slider travel, mm", required=True)
     _common_args(fk)
     fk.set_defaults(handler=run_fk)
 
@@ -92,39 +78,26 @@ def _common_args(p):
 
 
 def run_ik(args) -> int:
-    from .. import fea
-
-    platform = c.load_platform_arg(args)
-    res = fea.inverse(
-        platform,
-        np.array(args.pose),
-        solver=args.solver,
-        nlgeom=not args.linear,
-        keep=args.keep,
-        timeout=args.timeout,
-        **_solver_options(args),
-    )
-    return _report(args, platform, res, "inverse")
+    return _run(args, "inverse", args.pose)
 
 
 def run_fk(args) -> int:
+    return _run(args, "forward", args.actuators)
+
+
+def _run(args, analysis, values) -> int:
+    """``fea.inverse`` (a pose) or ``fea.forward`` (slider inputs) with the solver options of the command line."""
     from .. import fea
 
     platform = c.load_platform_arg(args)
-    res = fea.forward(
-        platform,
-        np.array(args.actuators),
-        solver=args.solver,
-        nlgeom=not args.linear,
-        keep=args.keep,
-        timeout=args.timeout,
-        **_solver_options(args),
-    )
-    return _report(args, platform, res, "forward")
+    solve = fea.inverse if analysis == "inverse" else fea.forward
+    res = solve(platform, np.array(values), **_solver_options(args))
+    return _report(args, platform, res, analysis)
 
 
 def _solver_options(args) -> dict:
-    """CalculiX step controls from the command line (ConfigError for another solver or bad values)."""
+    """Solver, analysis, work folder, timeout and CalculiX step controls from the command line
+    (ConfigError for step controls with another solver, or bad values)."""
     options = {}
     if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise ConfigError(f"--timeout must be a positive number of seconds, got {args.timeout:g}")
@@ -141,7 +114,7 @@ def _solver_options(args) -> dict:
         options["max_increments"] = args.max_increments
     if options and args.solver != "calculix":
         raise ConfigError("--increments and --max-increments apply to --solver calculix only")
-    return options
+    return dict(solver=args.solver, nlgeom=not args.linear, keep=args.keep, timeout=args.timeout, **options)
 
 
 def _report(args, platform, res, analysis) -> int:

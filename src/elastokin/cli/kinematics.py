@@ -23,13 +23,7 @@ def register(sub):
         formatter_class=c.formatter(),
     )
     src = ik.add_mutually_exclusive_group(required=True)
-    src.add_argument(
-        "--pose",
-        nargs=6,
-        type=float,
-        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-        help="one pose: mm, mm, mm, deg, deg, deg",
-    )
+    c.add_pose_arg(src, "one pose: mm, mm, mm, deg, deg, deg")
     src.add_argument("--poses", metavar="FILE.csv", help="a batch of poses (header x,y,z,rx,ry,rz)")
     _common_args(ik)
     ik.set_defaults(handler=run_ik)
@@ -42,13 +36,7 @@ def register(sub):
         formatter_class=c.formatter(),
     )
     src = fk.add_mutually_exclusive_group(required=True)
-    src.add_argument(
-        "--actuators",
-        nargs=6,
-        type=float,
-        metavar=("S1", "S2", "S3", "S4", "S5", "S6"),
-        help="one set of slider inputs, mm",
-    )
+    c.add_actuators_arg(src, "one set of slider inputs, mm")
     src.add_argument(
         "--inputs", dest="actuator_file", metavar="FILE.csv", help="a batch of actuator inputs (header s1,...,s6)"
     )

@@ -27,9 +27,7 @@ def register(sub):
     )
     c.add_platform_arg(p)
     what = p.add_mutually_exclusive_group(required=True)
-    what.add_argument(
-        "--pose", nargs=6, type=float, metavar=("X", "Y", "Z", "RX", "RY", "RZ"), help="one pose: mm and deg"
-    )
+    c.add_pose_arg(what, "one pose: mm and deg")
     what.add_argument("--trajectory", metavar="TRACK.csv", help="trajectory CSV (elastokin trajectory -o)")
     what.add_argument("--workspace", metavar="WS.csv", help="workspace slice CSV (elastokin workspace slice -o)")
     p.add_argument(

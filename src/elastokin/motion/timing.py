@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError
-from ..resources import MAX_SAMPLES, POSE_COST, require_within
+from ..resources import MAX_SAMPLES, POSE_COST, require_samples, require_within
 from ._validate import positive as _positive
 from .limits import MotionLimits
 from .paths import Path
@@ -187,14 +187,10 @@ def time_parametrize(
         if actuator_rates.shape != (len(path.segments), 6):
             raise ConfigError(f"actuator_rates must have shape ({len(path.segments)}, 6), got {actuator_rates.shape}")
     vel, acc = np.array(limits.velocity), np.array(limits.acceleration)
-    require_within(  # every segment takes at least one sample besides the first
-        "trajectory samples",
+    require_samples(  # every segment takes at least one sample besides the first
         len(path.segments) + 1,
         max_samples,
-        keyword="max_samples",
-        flag="--max-samples",
-        bytes_each=_sample_cost[0],
-        seconds_each=_sample_cost[1],
+        cost=_sample_cost,
         detail=f"at least one a segment, {len(path.segments)} segments",
         fix="use fewer segments (waypoints, raster lines)",
     )
@@ -214,14 +210,10 @@ def time_parametrize(
         v, a = _rate_bounds(seg, limits, None if actuator_rates is None else actuator_rates[i])
         profiles.append(_Profile.build(v, a, rate))
     n_samples = 1 + sum(prof.steps for prof in profiles)
-    require_within(
-        "trajectory samples",
+    require_samples(
         n_samples,
         max_samples,
-        keyword="max_samples",
-        flag="--max-samples",
-        bytes_each=_sample_cost[0],
-        seconds_each=_sample_cost[1],
+        cost=_sample_cost,
         detail=f"{rate:g} Hz × {(n_samples - 1) / rate:.4g} s",
         fix="lower --rate, shorten the path or raise the speed limits",
     )
