@@ -82,6 +82,10 @@ def _wait_for_temporary(proc, folder, timeout=300.0):
     return False
 
 
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_sigterm_during_a_slow_write_leaves_the_old_file(tmp_path):
     """A writer that takes seconds (chunks with pauses), in its own process, SIGTERM mid-way."""
     out = tmp_path / "out.csv"
@@ -110,9 +114,12 @@ def test_sigterm_during_a_slow_write_leaves_the_old_file(tmp_path):
     assert temporary_files(tmp_path) == []
 
 
-def test_sigterm_during_a_long_trajectory_write_from_the_cli(tmp_path):
-    """``elastokin trajectory`` writing ~2·10⁵ rows: SIGTERM while the temporary file is being
-    written gives exit 143, one sentence, the old file intact and no temporary file."""
+@pytest.mark.parametrize(
+    "signum, code, name", [(signal.SIGTERM, 143, "SIGTERM"), (signal.SIGINT, 130, "Ctrl-C")], ids=["SIGTERM", "SIGINT"]
+)
+def test_signal_during_a_long_trajectory_write_from_the_cli(tmp_path, signum, code, name):
+    """``elastokin trajectory`` writing ~2·10⁵ rows: SIGTERM (SIGINT, Ctrl-C) while the temporary
+    file is being written gives exit 143 (130), one sentence, the old file intact and no temporary file."""
     out = tmp_path / "t.csv"
     out.write_text("old\n")
     argv = ["trajectory", "line", "--to", "10", "0", "0", "0", "0", "0", "--model", "rigid"]
@@ -123,14 +130,15 @@ def test_sigterm_during_a_long_trajectory_write_from_the_cli(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_default_sigint,  # a test run in a background job inherits SIGINT ignored
     )
     assert _wait_for_temporary(proc, tmp_path), "the trajectory was written before it could be interrupted"
-    proc.send_signal(signal.SIGTERM)
-    code = proc.wait(timeout=120)
+    proc.send_signal(signum)
+    got = proc.wait(timeout=120)
     err = proc.stderr.read()
-    assert code == 143, err
+    assert got == code, err
     assert [ln for ln in err.splitlines() if ln.strip()] == [
-        "elastokin: interrupted by SIGTERM; no partial output file was left"
+        f"elastokin: interrupted by {name}; no partial output file was left"
     ]
     assert out.read_text() == "old\n"
     assert temporary_files(tmp_path) == []
@@ -209,3 +217,50 @@ def test_sigterm_while_the_temporary_file_is_created_is_deferred(tmp_path):
                 os.kill(os.getpid(), signal.SIGTERM)
                 time.sleep(5)
     assert not f.exists() and temporary_files(tmp_path) == []
+
+
+@pytest.fixture
+def python_sigint_handler():
+    """Python's own Ctrl-C handler installed (a test run as a background job has SIGINT ignored)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_sigint_while_the_temporary_file_is_created_is_deferred(tmp_path, python_sigint_handler):
+    """Ctrl-C (SIGINT) is deferred in the same critical section as SIGTERM and raised as a
+    ``KeyboardInterrupt`` (not :class:`Terminated`: the CLI reports Ctrl-C, exit 130) when it ends,
+    the temporary file removed; outside it, it interrupts at once; the handler is restored."""
+    from elastokin import _atomic
+
+    with terminate_on_sigterm():
+        assert signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+        _atomic._defer()
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)  # would raise here without the deferral
+        assert _atomic._undefer() == signal.SIGINT
+        f = tmp_path / "a.txt"
+        original = _atomic.tempfile.mkstemp
+
+        def mkstemp_then_ctrl_c(*args, **kwargs):  # the signal arrives inside atomic_path.__enter__
+            made = original(*args, **kwargs)
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            return made
+
+        _atomic.tempfile.mkstemp = mkstemp_then_ctrl_c
+        try:
+            with pytest.raises(KeyboardInterrupt) as info:
+                with atomic_write(f):
+                    pass  # never reached: raised as the deferral ends
+        finally:
+            _atomic.tempfile.mkstemp = original
+        assert not isinstance(info.value, Terminated) and _atomic._DEFER == [0, None]
+        assert not f.exists() and temporary_files(tmp_path) == []
+        with pytest.raises(KeyboardInterrupt):
+            with atomic_write(f) as fh:
+                fh.write("x")
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(5)
+        assert not f.exists() and temporary_files(tmp_path) == []
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

@@ -290,3 +290,35 @@ def test_gcs_overlong_line_is_refused_and_the_connection_survives(platform):
             fh.flush()
             assert fh.readline() == b"0\n"
             assert b"elastokin" in fh.readline()
+
+
+def test_sweep_workers_ceiling_exact_boundary_and_override():
+    """``MAX_WORKERS`` passes, one more is refused with the estimate; 0 / None lift the ceiling;
+    checked before any cluster starts (a refusal through the CLI is exit 2, no process started)."""
+    from elastokin.resources import MAX_WORKERS, WORKER_COST
+    from elastokin.sweep.execution import check_workers
+
+    check_workers(MAX_WORKERS)
+    check_workers(None)
+    with pytest.raises(ResourceLimitError) as info:
+        check_workers(MAX_WORKERS + 1)
+    assert info.value.requested == MAX_WORKERS + 1 and info.value.limit == MAX_WORKERS
+    assert "--max-workers" in str(info.value)
+    check_workers(10**6, max_workers=0)
+    check_workers(10**6, max_workers=None)
+    for bad in (0, -3, 2.5, "two"):
+        with pytest.raises(ConfigError, match="workers must be a positive integer"):
+            check_workers(bad)
+    assert WORKER_COST[0] * MAX_WORKERS < 20e9  # the default ceiling stays under 20 GB of worker memory
+
+
+@pytest.mark.parametrize(
+    "command", [["tolerance", "--samples", "4"], ["design", "--grid", "rod_length", "90", "110", "2"]]
+)
+def test_sweep_cli_refuses_too_many_workers(command, capsys, tmp_path):
+    code, err = _run(
+        ["sweep", *command, "--model", "linear", "--workers", "100000", "--output", str(tmp_path / "s.parquet")], capsys
+    )
+    line = _one_sentence(err)
+    assert code == 2 and "100,000 local Dask workers" in line and "--max-workers N" in line
+    assert list(tmp_path.iterdir()) == []

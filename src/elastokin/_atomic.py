@@ -3,7 +3,8 @@
 A writer writes a temporary file in the destination's folder (same file system) and renames it
 over the destination with :func:`os.replace` only when everything succeeded.  On any exception,
 ``KeyboardInterrupt`` and ``SystemExit`` included (the CLI turns ``SIGTERM`` into a
-:class:`Terminated`, see :func:`terminate_on_sigterm`), the temporary file is removed and the
+:class:`Terminated` and defers it and Ctrl-C while a temporary file is created, see
+:func:`terminate_on_sigterm`), the temporary file is removed and the
 old file, if there was one, is untouched.  A reader never sees a truncated file.
 
 * :func:`atomic_write` — a file object to write text or bytes into;
@@ -58,9 +59,16 @@ def _mode_bits() -> int:
     return 0o666 & ~umask
 
 
-#: SIGTERM handling (see :func:`terminate_on_sigterm`): while ``_DEFER[0]`` > 0 the handler only
-#: records the signal in ``_DEFER[1]``; the code that deferred it raises when it is safe.
+#: SIGTERM and SIGINT handling (see :func:`terminate_on_sigterm`): while ``_DEFER[0]`` > 0 the
+#: handler only records the signal in ``_DEFER[1]``; the code that deferred it raises when it is safe.
 _DEFER = [0, None]
+
+
+def _interruption(signum) -> KeyboardInterrupt:
+    """The exception a signal becomes: ``KeyboardInterrupt`` for SIGINT (Ctrl-C), :class:`Terminated` otherwise."""
+    if signum == signal.SIGINT:
+        return KeyboardInterrupt()
+    return Terminated(f"terminated by signal {signum}")
 
 
 def _defer():
@@ -86,7 +94,7 @@ class atomic_path:
 
     The ``with`` target is the temporary :class:`~pathlib.Path`; it exists (empty) at the start
     of the block and is removed on any exception.  (A class, not a generator: ``SIGTERM``, which
-    the handler of :func:`terminate_on_sigterm` turns into an exception at any bytecode, cannot
+    and Ctrl-C, which the handlers of :func:`terminate_on_sigterm` turn into an exception at any bytecode, cannot
     fall between creating the file and the start of the block.)
     """
 
@@ -106,8 +114,8 @@ class atomic_path:
             finally:
                 signum = _undefer()
             if signum is not None:
-                raise Terminated(f"terminated by signal {signum}")
-        except BaseException:  # also a SIGTERM handled just after the deferral ended
+                raise _interruption(signum)
+        except BaseException:  # also a SIGTERM/SIGINT handled just after the deferral ended
             self._remove()
             raise
         return self.tmp
@@ -163,7 +171,7 @@ class atomic_write:
             finally:
                 signum = _undefer()
             if signum is not None:
-                raise Terminated(f"terminated by signal {signum}")
+                raise _interruption(signum)
         except BaseException:
             if self._fh is not None:
                 self._fh.close()
@@ -205,27 +213,34 @@ def temporary_files(folder) -> list[Path]:
 
 @contextmanager
 def terminate_on_sigterm():
-    """Within the block, ``SIGTERM`` raises :class:`Terminated` in the main thread (so every
-    ``finally`` and atomic writer cleans up); the previous handler is restored afterwards.
+    """Within the block, ``SIGTERM`` raises :class:`Terminated` and ``SIGINT`` (Ctrl-C)
+    ``KeyboardInterrupt`` in the main thread (so every ``finally`` and atomic writer cleans up);
+    both are deferred while :class:`atomic_path` / :class:`atomic_write` create their temporary
+    file (raised, the file removed, when that ends).  The previous handlers are restored afterwards.
 
-    Outside the main thread (where handlers cannot be installed) the block runs unchanged.
+    SIGINT is handled only where Python's own Ctrl-C handler is installed (not where it is
+    ignored, e.g. a background job).  Outside the main thread (where handlers cannot be
+    installed) the block runs unchanged.
     """
 
     def handler(signum, frame):
         if _DEFER[0] > 0:  # inside a critical section of atomic_path: raised when it ends
             _DEFER[1] = signum
             return
-        raise Terminated(f"terminated by signal {signum}")
+        raise _interruption(signum)
 
     try:
-        previous = signal.signal(signal.SIGTERM, handler)
+        previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, handler)}
     except ValueError:  # not the main thread
         yield
         return
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        previous[signal.SIGINT] = signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for signum, old in previous.items():
+            signal.signal(signum, old)
 
 
 def savefig(fig, path, **kwargs) -> Path:

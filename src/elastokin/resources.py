@@ -17,6 +17,7 @@ rows of an input file     :data:`MAX_INPUT_ROWS`         ``max_rows``      ``--m
 calibration plan poses    :data:`MAX_PLAN_POSES`         ``max_poses``     ``--max-poses``
 FEA mesh elements         :data:`MAX_MESH_ELEMENTS`      ``max_elements``  (API only)
 GCS command line (bytes)  :data:`MAX_GCS_LINE`           ``max_line``      ``--max-line``
+local sweep workers       :data:`MAX_WORKERS`            ``max_workers``   ``--max-workers``
 ========================  =============================  ================  =================
 
 Passing ``0`` (or ``None`` in the API) as the override lifts a ceiling entirely.  Geometric
@@ -47,6 +48,7 @@ __all__ = [
     "MAX_INPUT_BYTES_PER_ROW",
     "MAX_MESH_ELEMENTS",
     "MAX_GCS_LINE",
+    "MAX_WORKERS",
     "MAX_ROTATION",
     "POSE_COST",
     "require_within",
@@ -80,6 +82,14 @@ MAX_MESH_ELEMENTS = 20_000
 #: Bytes of one GCS command line; a longer line is dropped and latches GCS error 3, the
 #: connection stays open (:data:`elastokin.device.gcs.MAX_LINE`, the same number).
 MAX_GCS_LINE = 4096
+#: Worker processes of a sweep's local Dask cluster (``--workers``): each is a Python process
+#: with elastokin, numba and its kernels loaded, ≈ 200 MB resident and seconds to start
+#: (:data:`WORKER_COST`); 64 is 12.8 GB.  The default (one per core) is not checked.
+MAX_WORKERS = 64
+#: Rough cost of one local worker process: (bytes, seconds) — peak RSS of a process that imported
+#: elastokin.sweep and dask.distributed and solved one nonlinear forward pose (199 MB measured),
+#: and its start-up and kernel load (cached kernels; under load, an upper bound).
+WORKER_COST = (200e6, 3.0)
 #: Largest magnitude of a rotation coordinate of a pose, degrees (beyond, fixed-axis angles
 #: repeat themselves; no compliant platform turns this far).
 MAX_ROTATION = 180.0

@@ -7,7 +7,7 @@ import numpy as np
 from .._atomic import savefig
 from ..conventions import POSE_AXES
 from ..errors import ConfigError
-from ..resources import MAX_DESIGN_CELLS, MAX_SWEEP_EVALUATIONS, require_within
+from ..resources import MAX_DESIGN_CELLS, MAX_SWEEP_EVALUATIONS, MAX_WORKERS, require_within
 from . import _common as c
 
 EPILOG = """\
@@ -141,6 +141,13 @@ def _execution_args(p):
     )
     p.add_argument("--scheduler", metavar="URL", help="address of a running Dask scheduler (overrides --cluster)")
     p.add_argument("--workers", type=int, metavar="K", help="local cluster workers (default: one per core)")
+    p.add_argument(
+        "--max-workers",
+        type=c.ceiling,
+        default=MAX_WORKERS,
+        metavar="N",
+        help=f"refuse more than N --workers, ≈ 200 MB each (default {MAX_WORKERS}; 0: no ceiling)",
+    )
     p.add_argument("--progress", action="store_true", help="progress bar on stderr")
 
 
@@ -180,6 +187,7 @@ def run_tolerance(args) -> int:
         cluster=None if args.cluster == "none" else "local",
         scheduler=args.scheduler,
         workers=args.workers,
+        max_workers=args.max_workers,
         chunk_size=args.chunk_size,
         output=args.output,
         progress=args.progress,
@@ -291,6 +299,7 @@ def run_design(args) -> int:
         cluster=None if args.cluster == "none" else "local",
         scheduler=args.scheduler,
         workers=args.workers,
+        max_workers=args.max_workers,
         output=args.output,
         progress=args.progress,
         max_cells=args.max_cells,

@@ -23,8 +23,8 @@ import numpy as np
 from .._version import __version__
 from ..errors import ConfigError, ElastokinError
 from ..platform import Platform
-from ..resources import MAX_DESIGN_CELLS, require_within
-from .execution import OrderedSink, run_chunks
+from ..resources import MAX_DESIGN_CELLS, MAX_WORKERS, require_within
+from .execution import OrderedSink, check_workers, run_chunks
 from .parquet import ParquetStream
 
 #: Grid parameters and what each changes (mm).
@@ -191,6 +191,7 @@ def design(
     progress=False,
     max_distance: float = 30.0,
     max_cells=MAX_DESIGN_CELLS,
+    max_workers=MAX_WORKERS,
 ) -> DesignResult:
     """Evaluate every design of a grid: travel, stress, stiffness and the linear model's error.
 
@@ -212,6 +213,8 @@ def design(
     max_cells : int or None
         Ceiling on the designs (the product of the value counts), checked before the grid is
         made (default :data:`elastokin.resources.MAX_DESIGN_CELLS`; 0 or None: none).
+    max_workers : int or None
+        As for :func:`~elastokin.sweep.tolerance`.
 
     Returns
     -------
@@ -221,6 +224,7 @@ def design(
         ``travel_neg_*`` (mm, deg), ``max_stress_MPa``, ``stress_margin_MPa``, the stiffness
         diagonal (N/mm, N·mm/rad) and ``linear_error_um``.
     """
+    check_workers(workers, max_workers)
     if not grid:
         raise ConfigError("grid is empty; give at least one parameter, e.g. {'flexure_diameter': [0.8, 1.0]}")
     names = list(grid)

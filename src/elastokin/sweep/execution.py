@@ -14,8 +14,41 @@ import time
 from dataclasses import dataclass
 
 from ..errors import ConfigError
+from ..resources import MAX_WORKERS, WORKER_COST, require_within
 
 CLUSTERS = ("local", None)
+
+
+def check_workers(workers, max_workers=MAX_WORKERS):
+    """Refuse a local cluster of ``workers`` processes that is not a positive integer or is over
+    ``max_workers`` (0 or None: no ceiling) before anything starts; ``None`` (one per core) passes.
+
+    Raises
+    ------
+    ConfigError
+        Not a positive integer.
+    ResourceLimitError
+        Over the ceiling (its message estimates the memory and start-up time).
+    """
+    if workers is None:
+        return
+    try:
+        n = int(workers)
+    except (TypeError, ValueError, OverflowError):
+        raise ConfigError(f"workers must be a positive integer, got {workers!r}") from None
+    if n < 1 or n != workers:
+        raise ConfigError(f"workers must be a positive integer (>= 1), got {workers!r}")
+    require_within(
+        "local Dask workers",
+        n,
+        max_workers,
+        keyword="max_workers",
+        flag="--max-workers",
+        bytes_each=WORKER_COST[0],
+        seconds_each=WORKER_COST[1],
+        detail="one process each",
+        fix=f"give fewer --workers (this machine has {os.cpu_count() or 1} cores)",
+    )
 
 
 @dataclass(frozen=True)
@@ -55,8 +88,7 @@ def run_chunks(
     """
     if cluster not in CLUSTERS:
         raise ConfigError(f"cluster must be 'local' or None (in-process), got {cluster!r}")
-    if workers is not None and int(workers) < 1:
-        raise ConfigError(f"workers must be >= 1, got {workers!r}")
+    check_workers(workers, max_workers=None)
     report = _progress(progress, len(chunks))
     start = time.perf_counter()
     if scheduler is None and cluster is None:

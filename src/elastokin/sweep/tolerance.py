@@ -27,10 +27,10 @@ import numpy as np
 from .._version import __version__
 from ..errors import ConfigError
 from ..platform import Platform
-from ..resources import MAX_SWEEP_EVALUATIONS, POSE_COST, require_within
+from ..resources import MAX_SWEEP_EVALUATIONS, MAX_WORKERS, POSE_COST, require_within
 from .calibrated import CalibrationSettings, calibrate_variant, noise_rng
 from .calibrated import plan as calibration_plan
-from .execution import OrderedSink, run_chunks
+from .execution import OrderedSink, check_workers, run_chunks
 from .parquet import ParquetStream
 from .variants import Tolerances, deviation_columns, draw, parameter_names, variant_seeds
 
@@ -160,6 +160,7 @@ def tolerance(
     output=None,
     progress=False,
     max_cells=MAX_SWEEP_EVALUATIONS,
+    max_workers=MAX_WORKERS,
 ) -> ToleranceResult:
     """Seeded as-built variants driven with the nominal model's inputs: pose error and its causes.
 
@@ -199,6 +200,9 @@ def tolerance(
     max_cells : int or None
         Ceiling on ``samples × n`` forward solves, checked first (default
         :data:`elastokin.resources.MAX_SWEEP_EVALUATIONS`; 0 or None: none).
+    max_workers : int or None
+        Ceiling on an explicit ``workers`` of the local cluster, checked first (default
+        :data:`elastokin.resources.MAX_WORKERS`; 0 or None: none).
 
     Returns
     -------
@@ -211,6 +215,7 @@ def tolerance(
     if model not in MODELS:
         raise ConfigError(f"model must be one of {', '.join(map(repr, sorted(MODELS)))}, got {model!r}")
     samples, chunk_size = _positive_int(samples, "samples"), _positive_int(chunk_size, "chunk_size")
+    check_workers(workers, max_workers)
     poses = np.asarray(poses, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 6 or poses.shape[0] == 0 or not np.isfinite(poses).all():
         raise ConfigError(f"poses must be a finite array of shape (n, 6) (mm, degrees), got shape {poses.shape}")
