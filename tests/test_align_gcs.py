@@ -154,9 +154,10 @@ def test_serve_align_builds_the_bench_server_and_rejects_bad_input(capsys):
     from elastokin.cli.serve import build_server
 
     args = build_parser().parse_args(
-        ["serve", "--align", "--offset", "0.004", "0.003", "0", "0", "0", "0", "--port", "0"]
+        ["serve", "--align", "--offset", "0.004", "0.003", "0", "0", "0", "0", "--port", "0", "--max-line", "512"]
     )
     server = build_server(args)
+    assert server.max_line == 512  # --max-line applies to the bench server too (it was dropped)
     with server, socket.create_connection(server.address, timeout=60) as s:
         s.sendall(b"FDR a X 0.03 Y 0.03\nFRS a\nFRR? a 1\n")
         buf = b""

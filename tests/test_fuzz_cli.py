@@ -4,14 +4,17 @@ The property (``fuzz_support.assert_contract``): exit code in {0, 1, 2, 3}, no t
 warning, one error sentence on stderr when non-zero, only finite numbers printed on success,
 no file left behind on failure.  Each run happens in a fresh temporary folder.
 
-Subcommands not driven here, and why: ``reproduce`` (minutes per run), ``fea`` (CalculiX, seconds
-per pose; tests/test_fea_*.py), ``serve`` (a server that runs until stopped;
-tests/test_device_server.py), ``sweep`` (a Dask cluster per run: only its flag checks that run
-before the cluster, in-process).
+``reproduce`` (minutes a run), ``fea`` (CalculiX, seconds a pose; its faults: tests/test_fea_faults.py),
+``serve`` (a server that runs until stopped) and ``align`` (seconds a run) are driven through their
+refusals only: every example carries a bad value (one is forced when all drawn values are valid),
+must exit 2, and runs with no ``ccx`` on PATH and ``serve_forever`` an error, so that no solve or
+server can start.  ``sweep``: only its flag checks that run before the cluster, in-process.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 import subprocess
@@ -270,6 +273,187 @@ def _finite_nonnegative(token):
         return math.isfinite(float(token)) and float(token) >= 0
     except ValueError:
         return False
+
+
+# -- reproduce, fea, serve, align: refusals only (no report run, no FEA solve, no server) -----------
+# Each draws its flags freely; when every value is valid (argparse reads them all and they pass
+# the command's checks) one bad value is forced, because the runs that would proceed take
+# seconds to minutes (reproduce, fea, align) or run until stopped (serve).  So every example
+# must be refused: exit 2, one sentence.  As a safety net no ccx is on PATH and serve_forever
+# is an error: a case wrongly let through fails (exit 1 or an AssertionError) instead of running.
+def _finite(x, low=0.0, strict=True):
+    return math.isfinite(x) and (x > low if strict else x >= low)
+
+
+def _parsed(argv):
+    """The parsed arguments, or None where argparse refuses ``argv`` (then the run is exit 2)."""
+    with contextlib.redirect_stderr(io.StringIO()):
+        try:
+            return build_parser().parse_args(argv)
+        except SystemExit:
+            return None
+
+
+def _bench_ok(a):
+    """``align --sim`` / ``serve --align`` bench flags within their checks (cli._common.bench_options)."""
+    from elastokin.align.simulation import NOMINAL_GAP
+
+    ok = a.seed >= 0 and a.channels >= 1 and _finite(a.pitch)
+    return ok and (a.offset is None or (all(map(math.isfinite, a.offset)) and NOMINAL_GAP + a.offset[2] > 0))
+
+
+def _refused(argv, d):
+    """Run ``argv`` in ``d`` with no solver or server reachable; the contract holds and it is exit 2."""
+    from elastokin.device.server import GCSServer
+
+    def never(self, *a, **k):
+        raise AssertionError(f"fuzz case was not refused, a server would run: {argv}")
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("PATH", str(d))
+        mp.setattr(GCSServer, "serve_forever", never)
+        run = run_cli(argv, d)
+    assert_contract(run)
+    assert run.code == 2, f"not refused: {argv}\n{run.err}"
+
+
+@settings(max_examples=examples(15))
+@given(
+    platform=st.one_of(st.just("hou-6pss"), st.sampled_from(["no-such", "bad.toml", ""]), st.text(max_size=6)),
+    out=st.sampled_from(["report", "file.txt", "file.txt/sub"]),
+)
+@example(platform="hou-6pss", out="file.txt")  # was exit 1 "File exists ...; free space or fix the permissions"
+def test_reproduce_refusals(platform, out):
+    """``reproduce`` has no numeric flag: its platform and output folder, refused before any work."""
+    from elastokin.platform import load_platform
+
+    with workdir() as d:
+        (d / "file.txt").write_text("not a folder\n")
+        (d / "bad.toml").write_text("[geometry\nnot toml")
+        cwd = os.getcwd()
+        os.chdir(d)
+        try:
+            load_platform(platform)
+            valid_platform = True
+        except Exception:
+            valid_platform = False
+        finally:
+            os.chdir(cwd)
+        if valid_platform and out == "report":
+            out = "file.txt"  # a report run takes minutes
+        _refused(["reproduce", "--platform", platform, "--out", out, "--quick", "--no-views"], d)
+
+
+@settings(max_examples=examples(40))
+@given(
+    which=st.sampled_from(["ik", "fk"]),
+    values=some,
+    solver=st.sampled_from(["calculix", "opensees"]),
+    timeout=st.one_of(st.none(), st.sampled_from(["600", "1"]), number_token),
+    increments=st.one_of(
+        st.none(), st.lists(st.one_of(st.floats(0, 1).map(repr), number_token), min_size=3, max_size=3)
+    ),
+    max_increments=st.one_of(st.none(), st.integers(1, 100).map(str), int_token),
+    linear=st.booleans(),
+)
+def test_fea_refusals(which, values, solver, timeout, increments, max_increments, linear):
+    """``fea ik/fk`` flags refused before a deck is written (never a CalculiX or OpenSees run)."""
+
+    def argv():
+        a = ["fea", which, "--pose" if which == "ik" else "--actuators", *values, "--solver", solver]
+        a += _flag("--timeout", [timeout] if timeout is not None else None) + _flag("--increments", increments)
+        a += _flag("--max-increments", [max_increments] if max_increments is not None else None)
+        return a + (["--linear"] if linear else [])
+
+    a = _parsed(argv())
+    if a is not None:  # the options' own checks (cli/fea.py _solver_options), the pose aside
+        ok = _finite(a.timeout) and (a.max_increments is None or a.max_increments >= 1)
+        ok &= a.increments is None or 0 < a.increments[1] <= a.increments[0] <= a.increments[2] <= 1
+        ok &= solver == "calculix" or (a.increments is None and a.max_increments is None)
+        if ok:
+            timeout = "0"
+    with workdir() as d:
+        _refused(argv(), d)
+
+
+positive = st.one_of(st.sampled_from(["10", "100", "1e-6", "1000"]), number_token)
+offset = st.one_of(
+    st.none(), st.lists(st.one_of(st.floats(-0.02, 0.02).map(repr), number_token), min_size=6, max_size=6)
+)
+
+
+@settings(max_examples=examples(40))
+@given(
+    port=st.one_of(st.just("0"), int_token),
+    flags=st.lists(positive, min_size=4, max_size=4),
+    max_line=st.one_of(st.just("4096"), int_token),
+    align=st.booleans(),
+    seed=st.one_of(st.just("0"), int_token),
+    channels=st.one_of(st.just("1"), int_token),
+    pitch=st.one_of(st.just("127"), number_token),
+    off=offset,
+)
+# --align accepted and ignored a NaN --servo-rate, and dropped --max-line
+@example(
+    port="0",
+    flags=["10", "100", "1e-6", "nan"],
+    max_line="4096",
+    align=True,
+    seed="0",
+    channels="1",
+    pitch="127",
+    off=None,
+)
+def test_serve_argument_refusals(port, flags, max_line, align, seed, channels, pitch, off):
+    """``serve``'s numeric flags: a bad value is refused before anything listens (no server starts)."""
+    names = ["--actuator-velocity", "--actuator-acceleration", "--encoder-resolution", "--servo-rate"]
+
+    def argv():
+        a = ["serve", "--model", "linear", "--port", port, "--max-line", max_line]
+        a += [tok for name, value in zip(names, flags) for tok in (name, value)]
+        return a + (
+            ["--align", "--seed", seed, "--channels", channels, "--pitch", pitch] + _flag("--offset", off)
+            if align
+            else []
+        )
+
+    a = _parsed(argv())
+    if a is not None:
+        ok = 0 <= a.port <= 65535 and all(_finite(v) for v in (a.actuator_velocity, a.actuator_acceleration))
+        ok &= _finite(a.encoder_resolution) and _finite(a.servo_rate) and (not align or _bench_ok(a))
+        if ok:
+            flags = [*flags[:3], "-1"]
+    with workdir() as d:
+        _refused(argv(), d)
+
+
+@settings(max_examples=examples(40))
+@given(
+    sim=st.booleans(),
+    seed=st.one_of(st.just("0"), int_token),
+    channels=st.one_of(st.just("1"), int_token),
+    pitch=st.one_of(st.just("127"), number_token),
+    off=offset,
+    mfd=st.lists(st.one_of(st.sampled_from(["10.4", "3"]), number_token), min_size=2, max_size=2),
+    wavelength=st.one_of(st.just("1.55"), number_token),
+    noise=st.one_of(st.just("0.001"), number_token),
+)
+@example(sim=True, seed="-1", channels="1", pitch="127", off=None, mfd=["10.4", "3"], wavelength="1.55", noise="0")
+def test_align_refusals(sim, seed, channels, pitch, off, mfd, wavelength, noise):
+    """``align``'s numeric flags, each refused before the bench is built (no alignment runs)."""
+
+    def argv():
+        a = ["align", "--model", "linear", "--seed", seed, "--channels", channels, "--pitch", pitch]
+        a += ["--mfd", *mfd, "--wavelength", wavelength, "--noise", noise] + _flag("--offset", off)
+        return a + (["--sim"] if sim else [])
+
+    a = _parsed(argv())
+    if a is not None:
+        ok = sim and _bench_ok(a) and all(_finite(v) for v in (*a.mfd, a.wavelength))
+        if ok and _finite(a.noise, strict=False):
+            noise = "-1"
+    with workdir() as d:
+        _refused(argv(), d)
 
 
 # -- a few subprocess smoke cases (what a shell sees: warnings and tracebacks on the real stderr) ---

@@ -6,6 +6,7 @@ import sys
 import time
 from pathlib import Path
 
+from ..errors import ConfigError
 from . import _common as c
 
 
@@ -73,7 +74,12 @@ def run(args) -> int:
 
     platform = c.load_platform_arg(args)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise ConfigError(
+            f"--out {out} is (or lies inside) a file, not a folder; give a folder (it is created)"
+        ) from None
     progress = Progress(total_hint=6 if args.quick else 16)
     results = reproduce(
         platform,

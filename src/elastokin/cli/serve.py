@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import sys
 
 import numpy as np
@@ -90,6 +91,15 @@ def register(subparsers):
     p.set_defaults(handler=run)
 
 
+#: Numeric options that must be positive and finite, with their units.
+POSITIVE_FLAGS = {
+    "--actuator-velocity": "mm/s",
+    "--actuator-acceleration": "mm/s^2",
+    "--encoder-resolution": "mm",
+    "--servo-rate": "Hz",
+}
+
+
 def build_server(args):
     """The server the options describe (not yet listening for clients), warmed up."""
     from ..device import Controller, SimulatedPlatform
@@ -101,6 +111,10 @@ def build_server(args):
     as_built = load_platform(args.as_built) if args.as_built else platform
     if not 0 <= args.port <= 65535:
         raise ConfigError(f"--port must be in 0..65535, got {args.port}")
+    for flag, unit in POSITIVE_FLAGS.items():  # checked here too with --align (whose bench has its own)
+        value = getattr(args, flag.lstrip("-").replace("-", "_"))
+        if not (math.isfinite(value) and value > 0):
+            raise ConfigError(f"{flag} must be a positive number of {unit}, got {value!r}")
     if args.align:
         return _align_server(args, platform, as_built)
     sim = SimulatedPlatform(
@@ -133,7 +147,7 @@ def _align_server(args, platform, as_built):
     bench.device.model.solve_inverse(np.zeros(6))  # kernels loaded before clients arrive
     device = AlignmentGCSDevice(bench, sensor=bench.axes.pose_sensor())
     try:
-        return GCSServer(device, host=args.host, port=args.port)
+        return GCSServer(device, host=args.host, port=args.port, max_line=args.max_line)
     except OSError as exc:
         raise ConfigError(
             f"cannot listen on {args.host}:{args.port} ({exc.strerror}); choose another --port or --host"
