@@ -88,6 +88,41 @@ def test_ccx_killed_mid_run(tmp_path):
     assert list(root.iterdir()) == []  # the work folder is gone
 
 
+def _cmdline(pid) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
+@pytest.mark.skipif(not ek.fea.opensees.available(), reason="openseespy is not installed")
+def test_opensees_killed_mid_run(tmp_path):
+    """The test kills the OpenSees worker process of a running ``elastokin fea ik --solver opensees``
+    with SIGKILL: one sentence naming the signal, exit 1, the work folder removed."""
+    root = tmp_path / "tmp"
+    root.mkdir()
+    env = dict(os.environ, TMPDIR=str(root), PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "elastokin", *POSE, "--solver", "opensees"],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    worker = None
+    t0 = time.monotonic()
+    while worker is None and proc.poll() is None and time.monotonic() - t0 < 300:
+        worker = next((pid for pid, _ in _children(proc.pid) if "elastokin.fea.opensees" in _cmdline(pid)), None)
+        time.sleep(0.01)
+    assert worker is not None, "the OpenSees worker never started (or finished before it could be killed)"
+    os.kill(worker, signal.SIGKILL)
+    assert proc.wait(timeout=120) == 1
+    line = _sentence(proc.stderr.read())
+    assert "OpenSees was killed by SIGKILL during the inverse analysis" in line
+    assert "nothing was read" in line
+    assert list(root.iterdir()) == []  # the work folder is gone
+
+
 @needs_ccx
 def test_deck_that_does_not_converge(workroot, capsys):
     """A minimum increment of 0.9 of the step with 3 increments cannot follow a 6 mm, 3° move."""

@@ -149,6 +149,18 @@ def solve(
             timeout=timeout,
             files={"job.json": json.dumps(job, indent=1)},
         )
+        signame = runner.killed_by(res.returncode)
+        if signame is not None:
+            where = (
+                f"the job and its log are in {wd}"
+                if keep is not None
+                else "pass --keep DIR (API: keep=DIR) to keep the job"
+            )
+            write_text(wd / "opensees.log", res.stdout + res.stderr)
+            raise SolverError(
+                f"OpenSees was killed by {signame} during the {analysis} analysis; nothing was read from its "
+                f"partial output ({where})"
+            )
         write_text(wd / "opensees.log", res.stdout + res.stderr)
         err = wd / "error.txt"
         if res.returncode != 0 or not (wd / "result.npz").is_file():
