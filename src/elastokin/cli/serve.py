@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import sys
 
 import numpy as np
@@ -86,17 +87,17 @@ def register(subparsers):
     a.add_argument(
         "--align", action="store_true", help="serve the simulated alignment bench with fast-alignment commands"
     )
-    a.add_argument("--seed", type=int, default=0, help="seed of the target placement and the noise (default 0)")
-    a.add_argument(
-        "--offset",
-        nargs=6,
-        type=float,
-        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-        help="target placement from the aligned pose: mm (z adds to the 25 µm gap), deg",
-    )
-    a.add_argument("--channels", type=int, default=1, metavar="N", help="channels of the arrays (default 1)")
-    a.add_argument("--pitch", type=float, default=127.0, metavar="UM", help="channel pitch, µm (default 127)")
+    c.add_bench_args(a)
     p.set_defaults(handler=run)
+
+
+#: Numeric options that must be positive and finite, with their units.
+POSITIVE_FLAGS = {
+    "--actuator-velocity": "mm/s",
+    "--actuator-acceleration": "mm/s^2",
+    "--encoder-resolution": "mm",
+    "--servo-rate": "Hz",
+}
 
 
 def build_server(args):
@@ -110,6 +111,10 @@ def build_server(args):
     as_built = load_platform(args.as_built) if args.as_built else platform
     if not 0 <= args.port <= 65535:
         raise ConfigError(f"--port must be in 0..65535, got {args.port}")
+    for flag, unit in POSITIVE_FLAGS.items():  # checked here too with --align (whose bench has its own)
+        value = getattr(args, flag.lstrip("-").replace("-", "_"))
+        if not (math.isfinite(value) and value > 0):
+            raise ConfigError(f"{flag} must be a positive number of {unit}, got {value!r}")
     if args.align:
         return _align_server(args, platform, as_built)
     sim = SimulatedPlatform(
@@ -134,29 +139,15 @@ def build_server(args):
 
 def _align_server(args, platform, as_built):
     """The alignment bench of ``align --sim`` behind a GCS server with the fast-alignment commands."""
-    import math
-
     from ..align.gcs import AlignmentGCSDevice
     from ..align.simulation import simulated_bench
     from ..device.server import GCSServer
 
-    if args.channels < 1:
-        raise ConfigError(f"--channels must be 1 or more, got {args.channels}")
-    if not (math.isfinite(args.pitch) and args.pitch > 0):
-        raise ConfigError(f"--pitch must be a positive distance in µm, got {args.pitch!r}")
-    bench = simulated_bench(
-        platform,
-        as_built=as_built,
-        model=args.model,
-        offset=args.offset,
-        seed=args.seed,
-        channels=args.channels,
-        pitch=1e-3 * args.pitch,
-    )
+    bench = simulated_bench(platform, as_built=as_built, model=args.model, **c.bench_options(args))
     bench.device.model.solve_inverse(np.zeros(6))  # kernels loaded before clients arrive
     device = AlignmentGCSDevice(bench, sensor=bench.axes.pose_sensor())
     try:
-        return GCSServer(device, host=args.host, port=args.port)
+        return GCSServer(device, host=args.host, port=args.port, max_line=args.max_line)
     except OSError as exc:
         raise ConfigError(
             f"cannot listen on {args.host}:{args.port} ({exc.strerror}); choose another --port or --host"

@@ -24,8 +24,8 @@ from .._model_options import check_model_options, model_factory
 from .._version import __version__
 from ..errors import ConfigError, ElastokinError
 from ..platform import Platform
-from ..resources import MAX_DESIGN_CELLS, require_within
-from .execution import OrderedSink, run_chunks
+from ..resources import MAX_DESIGN_CELLS, MAX_WORKERS, require_within
+from .execution import OrderedSink, check_workers, run_chunks
 from .parquet import ParquetStream
 
 #: Grid parameters and what each changes (mm).
@@ -193,6 +193,7 @@ def design(
     progress=False,
     max_distance: float = 30.0,
     max_cells=MAX_DESIGN_CELLS,
+    max_workers=MAX_WORKERS,
 ) -> DesignResult:
     """Evaluate every design of a grid: travel, stress, stiffness and the linear model's error.
 
@@ -219,6 +220,8 @@ def design(
     max_cells : int or None
         Ceiling on the designs (the product of the value counts), checked before the grid is
         made (default :data:`elastokin.resources.MAX_DESIGN_CELLS`; 0 or None: none).
+    max_workers : int or None
+        As for :func:`~elastokin.sweep.tolerance`.
 
     Returns
     -------
@@ -228,6 +231,7 @@ def design(
         ``travel_neg_*`` (mm, deg), ``max_stress_MPa``, ``stress_margin_MPa``, the stiffness
         diagonal (N/mm, N·mm/rad) and ``linear_error_um``.
     """
+    check_workers(workers, max_workers)
     options = check_model_options(model, model_options)
     model_factory(model, options, platform)  # the option values checked by the model, before any work
     if not grid:
