@@ -82,3 +82,60 @@ def test_cli_sweep_shear(platform, tmp_path, capsys):
         assert f"--shear does not apply to --model {model}" in capsys.readouterr().err
     assert main(["sweep", "design", *grid, "--model", "linear", "--shear"]) == 2
     assert "--shear does not apply to --model linear" in capsys.readouterr().err
+
+
+def _machine_follows(axes, shear, pose=(0.0, 0.0, 0.0, 3.0, 3.0, 3.0)):
+    """Drive a SimulatedPlatform to the sliders of ``pose`` and compare its true pose with the
+    nonlinear forward of its platform (shear-deformable or not): the largest difference, mm and deg."""
+    s = ek.NonlinearModel(axes.as_built, shear=True).inverse(np.asarray(pose))
+    axes.move_to(s)
+    while not axes.on_target().all():
+        axes.sleep(0.05)  # simulated clock: instant; the server's wall clock: real time (< 1 s)
+    reached = axes.true_actuators()
+    return np.abs(axes.true_pose() - ek.NonlinearModel(axes.as_built, shear=shear).forward(reached)).max()
+
+
+def test_simulated_bench_with_shear(platform):
+    from elastokin.align.simulation import simulated_bench
+
+    bench = simulated_bench(platform, seed=2, shear=True)
+    assert bench.device.model.shear is True
+    # the machine is the sheared rod: 1e-9 (both forward solves converge to 1e-10), shear-free 5e-5 away
+    assert _machine_follows(bench.axes, shear=True) < 1e-9
+    bench = simulated_bench(platform, seed=2, shear=True)
+    assert _machine_follows(bench.axes, shear=False) > 1e-5
+    linear = simulated_bench(platform, seed=2, model="linear", shear=True)  # the API may mix: a linear controller
+    assert linear.device.model.name == "linear" and _machine_follows(linear.axes, shear=True) < 1e-9
+    assert simulated_bench(platform, seed=2).device.model.shear is False
+    with pytest.raises(ek.ConfigError, match="shear must be True or False"):
+        simulated_bench(platform, shear="yes")
+
+
+def test_cli_align_shear(platform, capsys):
+    from elastokin.align import report_json, simulate_alignment
+
+    assert main(["align", "--sim", "--seed", "2", "--shear", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    # the CLI's run is the API's with shear=True, number for number (simulated clock, seeded noise);
+    # shear-free, the final lateral error differs (0.671 vs 0.734 nm, measured)
+    for shear in (True, False):
+        run = simulate_alignment(platform, seed=2, shear=shear)
+        error = report_json(run.report, run.bench)["final"]["position_error_nm"]
+        assert (doc["final"]["position_error_nm"] == pytest.approx(error, rel=1e-9)) is shear
+    assert doc["final"]["position_error_nm"] <= 20.0  # the recipe's target, as without shear
+    for model in ("linear", "rigid"):
+        assert main(["align", "--sim", "--model", model, "--shear"]) == 2
+        assert f"--shear does not apply to --model {model}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("align", [False, True])
+def test_serve_shear_builds_sheared_machine_and_controller(align):
+    from elastokin.cli import build_parser
+    from elastokin.cli.serve import build_server
+
+    argv = ["serve", "--shear", "--port", "0"] + (["--align"] if align else [])
+    server = build_server(build_parser().parse_args(argv))
+    with server:
+        controller = server.device.bench.device if align else server.device.controller
+        assert controller.model.shear is True
+        assert _machine_follows(controller.axes, shear=True) < 1e-9

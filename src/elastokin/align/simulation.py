@@ -87,6 +87,7 @@ def simulated_bench(
     fibre=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0),
     channels: int = 1,
     pitch: float = 0.127,
+    shear: bool = False,
 ) -> SimulatedBench:
     """The bench :func:`simulate_alignment` aligns on (same parameters, no recipe): machine,
     controller with its pivot at the fibre tip, target at ``offset`` (default: random from
@@ -109,8 +110,20 @@ def simulated_bench(
             f"the target placement puts the facet {1e3 * (gap + offset[2]):.3g} µm from the "
             "fibre tip: the gap must stay positive"
         )
+    if not isinstance(shear, (bool, np.bool_)):
+        raise ConfigError(f"shear must be True or False, got {shear!r}")
+    truth = None
+    if shear:
+        from ..models import NonlinearModel
+
+        truth = NonlinearModel(as_built or platform, shear=True)
+        if model == "nonlinear":
+            model = NonlinearModel(platform, shear=True)
     axes = SimulatedPlatform(
-        as_built or platform, actuator_velocity=SLIDER_VELOCITY, actuator_acceleration=SLIDER_ACCELERATION
+        as_built or platform,
+        actuator_velocity=SLIDER_VELOCITY,
+        actuator_acceleration=SLIDER_ACCELERATION,
+        model=truth,
     )
     controller = Controller(
         platform, axes, model=model, frames=fibre_frames(fibre), velocity=SLIDER_VELOCITY, acceleration=500.0
@@ -141,6 +154,7 @@ def simulate_alignment(
     fibre=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0),
     channels: int = 1,
     pitch: float = 0.127,
+    shear: bool = False,
     **recipe,
 ) -> SimulatedAlignment:
     """Align a fibre to a waveguide on a simulated compliant platform.
@@ -151,8 +165,8 @@ def simulate_alignment(
         What the controller believes (nominal or calibrated).
     as_built : Platform, optional
         The simulated machine as it really is (default: ``platform`` — a perfect calibration).
-    model : {"nonlinear", "linear", "rigid"}
-        The controller's kinematic model.
+    model : {"nonlinear", "linear", "rigid"} or KinematicModel
+        The controller's kinematic model (a name, or a model built for ``platform``).
     offset : array_like, shape (6,), optional
         Target placement relative to the aligned pose (mm, deg; ``z`` adds to ``gap``);
         default :func:`random_placement` of ``seed``.
@@ -171,6 +185,10 @@ def simulate_alignment(
         :func:`array_alignment` and the default placement adds a random rz within ±0.5°.
     pitch : float
         Channel pitch of both arrays, mm.
+    shear : bool
+        Shear-deformable legs: the simulated machine is ``NonlinearModel(as_built, shear=True)``
+        and, with ``model="nonlinear"``, the controller's model ``NonlinearModel(platform,
+        shear=True)`` (default False: both shear-free; docs/nonlinear.md, "Shear").
     **recipe
         Keyword arguments of :func:`align` (of :func:`array_alignment` with two or more channels).
     """
@@ -186,6 +204,7 @@ def simulate_alignment(
         fibre=fibre,
         channels=channels,
         pitch=pitch,
+        shear=shear,
     )
     report = array_alignment(bench, **recipe) if channels > 1 else align(bench, **recipe)
     offset = bench.target_pose - np.array([0.0, 0.0, gap, 0.0, 0.0, 0.0])

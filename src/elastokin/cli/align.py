@@ -65,6 +65,7 @@ def register(sub):
         choices=("nonlinear", "linear", "rigid"),
         help="the controller's kinematic model (default: nonlinear)",
     )
+    c.add_shear_arg(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw the area-scan map and the path of the search")
     p.set_defaults(handler=run)
@@ -79,6 +80,7 @@ def run(args) -> int:
     if not (math.isfinite(args.noise) and args.noise >= 0):
         raise ConfigError(f"--noise must be >= 0, got {args.noise!r}")
     bench_options = c.bench_options(args)
+    shear = bool(c.shear_options(args))  # the simulated machine's legs and the controller's model
     platform = c.load_platform_arg(args)
     as_built = load_platform(args.as_built) if args.as_built else None
     coupling = GaussianCoupling(args.mfd[0], args.mfd[1], args.wavelength)
@@ -88,6 +90,7 @@ def run(args) -> int:
         model=args.model,
         coupling=coupling,
         power_noise=args.noise,
+        shear=shear,
         **bench_options,
     )
     out = report_json(run_.report, run_.bench)

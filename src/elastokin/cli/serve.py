@@ -105,6 +105,7 @@ def build_server(args):
     from ..device import Controller, SimulatedPlatform
     from ..device.gcs_commands import GCSDevice
     from ..device.server import GCSServer
+    from ..models import NonlinearModel
     from ..motion import Frames
 
     platform = load_platform(args.platform)
@@ -117,14 +118,16 @@ def build_server(args):
             raise ConfigError(f"{flag} must be a positive number of {unit}, got {value!r}")
     if args.align:
         return _align_server(args, platform, as_built)
+    model = c.model_or_sheared(args, platform)
+    shear = c.shear_options(args)  # --shear: the simulated machine's legs too, as on the --align bench
     sim = SimulatedPlatform(
         as_built,
         actuator_velocity=args.actuator_velocity,
         actuator_acceleration=args.actuator_acceleration,
         encoder_resolution=args.encoder_resolution,
         realtime=True,
+        model=NonlinearModel(as_built, **shear) if shear else None,
     )
-    model = c.model_or_sheared(args, platform)
     ctl = Controller(platform, sim, model=model, frames=Frames().zeroed(), servo_rate=args.servo_rate)
     ctl.model.solve_inverse(np.zeros(6))  # compile / load the model's kernels before clients arrive
     device = GCSDevice(ctl, sensor=sim.pose_sensor())
@@ -143,7 +146,9 @@ def _align_server(args, platform, as_built):
     from ..align.simulation import simulated_bench
     from ..device.server import GCSServer
 
-    bench = simulated_bench(platform, as_built=as_built, model=args.model, **c.bench_options(args))
+    bench = simulated_bench(
+        platform, as_built=as_built, model=args.model, shear=bool(c.shear_options(args)), **c.bench_options(args)
+    )
     bench.device.model.solve_inverse(np.zeros(6))  # kernels loaded before clients arrive
     device = AlignmentGCSDevice(bench, sensor=bench.axes.pose_sensor())
     try:
