@@ -10,8 +10,9 @@ setup: $(STAMP) ccx kernels
 
 # Compile (or load) the numba kernels once, so that a user's first nonlinear call takes ~1 s;
 # the cache is cleared automatically when src/elastokin/models/ changes (models/_cache.py).
+# Both variants: shear-free and shear-deformable legs (--shear, a set of kernels of its own).
 kernels: $(STAMP)
-	$(PY) -c 'from elastokin.models._warm import warm; warm()'
+	$(PY) -c 'from elastokin.models._warm import warm; warm(); warm(shear=True)'
 
 # CalculiX for the FEA checks (Debian/Ubuntu package calculix-ccx); installed when missing and apt-get can.
 ccx:

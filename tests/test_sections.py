@@ -36,3 +36,16 @@ def test_two_halves_in_series_make_the_whole_beam():
     lower = adjoint(np.eye(3), [0.0, 0.0, -L / 2])  # lower half's tip is L/2 below the tip
     series = lower @ half @ lower.T + half
     np.testing.assert_allclose(series, cantilever_compliance(L, sec, E, G), rtol=1e-13, atol=0)
+
+
+def test_shear_share_of_the_flexure_compliance_stated_in_the_docstring():
+    """cantilever_compliance's docstring: shear would add 0.33 % (cantilever) and 1.3 % (clamped-guided)
+    for 13 mm × ⌀1 mm: L/(κGA) over eq. (2)'s L³/3EI, against 3·2(1+ν)/(16κ)·(d/L)² written out."""
+    from elastokin.sections import shear_coefficient
+
+    nu = E / (2 * G) - 1.0  # 0.3
+    kappa = shear_coefficient(nu)
+    shear = L / (kappa * G * np.pi * D**2 / 4)  # mm/N
+    cantilever = shear / cantilever_compliance(L, CircularSection(D), E, G)[0, 0]
+    assert cantilever == pytest.approx(3 * 2 * (1 + nu) / (16 * kappa) * (D / L) ** 2, rel=1e-13)
+    assert round(100 * cantilever, 2) == 0.33 and round(100 * 4 * cantilever, 1) == 1.3  # the docstring's digits

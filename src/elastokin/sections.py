@@ -73,8 +73,12 @@ def cantilever_compliance(length, section, youngs_modulus, shear_modulus):
     ``d_tip = C @ F_tip`` with ``d = [dx, dy, dz, θx, θy, θz]`` (mm, rad) and
     ``F = [fx, fy, fz, mx, my, mz]`` (N, N·mm), both at the free end, in a frame
     with z along the beam from the clamp to the tip.  Shear deformation is not
-    included (the paper's model; for the 13 mm × 1 mm flexures it adds
-    ≈ 0.01 % to the bending compliance).
+    included (the paper's model).  It would add ``L/(κGA)`` to the lateral
+    compliance ``L³/(3EI)``: ``3EI/(κGA L²) = 3·2(1+ν)/(16κ)·(d/L)²``, 0.33 % for
+    the 13 mm × ⌀1 mm flexures (ν = 0.3, κ = 0.886, :func:`shear_coefficient`);
+    1.3 % (4×) for a flexure clamped at both ends and displaced sideways (end
+    rotations held, compliance ``L³/(12EI)``), as the flexures mostly deform in the
+    platform.  ``NonlinearModel(shear=True)`` includes it (docs/nonlinear.md, "Shear").
 
     Parameters
     ----------
