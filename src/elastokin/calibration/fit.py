@@ -181,8 +181,8 @@ def calibrate(
     meas = measurements.poses
     calibrated = par.platform_of(theta).replace(
         name=f"{platform.name}-calibrated",
-        description=f"{platform.name} calibrated ({parameters}, model {model}{_options_text(make_model)}) from {len(measurements)} "
-        f"measurements in {measurements.source}",
+        description=f"{platform.name} calibrated ({parameters}, model {model}{_options_text(make_model)}) "
+        f"from {len(measurements)} measurements in {measurements.source}",
     )
     return CalibrationResult(
         platform=calibrated,
