@@ -71,14 +71,21 @@ def add_shear_arg(parser):
     )
 
 
-def model_or_sheared(args, platform):
-    """``args.model`` (a name), or ``NonlinearModel(platform, shear=True)`` with ``--shear``
-    (for the subcommands that take a model name: view, serve)."""
+def shear_options(args) -> dict:
+    """``{"shear": True}`` with ``--shear`` (refused unless ``--model nonlinear``), else ``{}``: the
+    ``model_options`` of the subcommands whose functions build the models (calibrate, sweep)."""
     if not getattr(args, "shear", None):
-        return args.model
+        return {}
     if args.model != "nonlinear":
         raise ConfigError(f"--shear does not apply to --model {args.model}")
-    return MODELS["nonlinear"](platform, shear=True)
+    return {"shear": True}
+
+
+def model_or_sheared(args, platform):
+    """``args.model`` (a name), or ``NonlinearModel(platform, shear=True)`` with ``--shear``
+    (for the subcommands that take a model name: view, serve, align)."""
+    options = shear_options(args)
+    return MODELS["nonlinear"](platform, **options) if options else args.model
 
 
 def ceiling(text) -> int:
@@ -101,6 +108,50 @@ def add_max_rows_arg(parser):
         help=f"refuse an input file of more than N data rows before reading it all (default {MAX_INPUT_ROWS:,}; "
         "0: no ceiling)",
     )
+
+
+#: Metavars of a pose (mm, deg) and of a set of slider inputs (mm) on the command line.
+POSE_METAVAR = ("X", "Y", "Z", "RX", "RY", "RZ")
+ACTUATORS_METAVAR = ("S1", "S2", "S3", "S4", "S5", "S6")
+
+
+def add_pose_arg(parser, help, flag="--pose", **kwargs):
+    """A six-number pose option (mm, mm, mm, deg, deg, deg); ``kwargs`` go to ``add_argument``."""
+    parser.add_argument(flag, nargs=6, type=float, metavar=POSE_METAVAR, help=help, **kwargs)
+
+
+def add_actuators_arg(parser, help, flag="--actuators", **kwargs):
+    """A six-number slider-input option (mm); ``kwargs`` go to ``add_argument``."""
+    parser.add_argument(flag, nargs=6, type=float, metavar=ACTUATORS_METAVAR, help=help, **kwargs)
+
+
+def add_bench_args(parser):
+    """``--seed``, ``--offset``, ``--channels``, ``--pitch``: the simulated alignment bench
+    (``align --sim``, ``serve --align``); :func:`bench_options` checks and converts them."""
+    parser.add_argument("--seed", type=int, default=0, help="seed of the target placement and the noise (default 0)")
+    add_pose_arg(parser, "target placement from the aligned pose: mm (z adds to the 25 µm gap), deg", "--offset")
+    parser.add_argument(
+        "--channels",
+        type=int,
+        default=1,
+        metavar="N",
+        help="channels of the fibre and waveguide arrays (default 1; 2 or more: array alignment)",
+    )
+    parser.add_argument(
+        "--pitch", type=float, default=127.0, metavar="UM", help="channel pitch of both arrays, µm (default 127)"
+    )
+
+
+def bench_options(args) -> dict:
+    """The bench arguments of :func:`add_bench_args` as keyword arguments of
+    ``simulated_bench``/``simulate_alignment`` (pitch in mm); :class:`ConfigError` if out of range."""
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.channels < 1:
+        raise ConfigError(f"--channels must be 1 or more, got {args.channels}")
+    if not (math.isfinite(args.pitch) and args.pitch > 0):
+        raise ConfigError(f"--pitch must be a positive distance in µm, got {args.pitch!r}")
+    return dict(offset=args.offset, seed=args.seed, channels=args.channels, pitch=1e-3 * args.pitch)
 
 
 def load_platform_arg(args):

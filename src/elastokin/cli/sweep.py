@@ -7,7 +7,7 @@ import numpy as np
 from .._atomic import savefig
 from ..conventions import POSE_AXES
 from ..errors import ConfigError
-from ..resources import MAX_DESIGN_CELLS, MAX_SWEEP_EVALUATIONS, require_within
+from ..resources import MAX_DESIGN_CELLS, MAX_SWEEP_EVALUATIONS, MAX_WORKERS, require_within
 from . import _common as c
 
 EPILOG = """\
@@ -69,6 +69,7 @@ def register(sub):
         choices=("nonlinear", "linear", "rigid"),
         help="model of the nominal inverse and each variant's forward (default nonlinear)",
     )
+    c.add_shear_arg(t)
     t.add_argument(
         "--calibrated",
         action="store_true",
@@ -124,6 +125,7 @@ def register(sub):
         choices=("nonlinear", "linear"),
         help="model of the travel search and stress check (default nonlinear)",
     )
+    c.add_shear_arg(d)
     _execution_args(d)
     _ceiling_args(d, MAX_DESIGN_CELLS, "designs (the product of the --grid counts)")
     d.add_argument("--output", required=True, metavar="FILE.parquet", help="one row per design")
@@ -141,6 +143,13 @@ def _execution_args(p):
     )
     p.add_argument("--scheduler", metavar="URL", help="address of a running Dask scheduler (overrides --cluster)")
     p.add_argument("--workers", type=int, metavar="K", help="local cluster workers (default: one per core)")
+    p.add_argument(
+        "--max-workers",
+        type=c.ceiling,
+        default=MAX_WORKERS,
+        metavar="N",
+        help=f"refuse more than N --workers, ≈ 200 MB each (default {MAX_WORKERS}; 0: no ceiling)",
+    )
     p.add_argument("--progress", action="store_true", help="progress bar on stderr")
 
 
@@ -174,12 +183,14 @@ def run_tolerance(args) -> int:
         poses,
         samples=args.samples,
         model=args.model,
+        model_options=c.shear_options(args),
         seed=args.seed,
         calibrated=args.calibrated,
         calibration=settings,
         cluster=None if args.cluster == "none" else "local",
         scheduler=args.scheduler,
         workers=args.workers,
+        max_workers=args.max_workers,
         chunk_size=args.chunk_size,
         output=args.output,
         progress=args.progress,
@@ -196,7 +207,8 @@ def run_tolerance(args) -> int:
         return 0
     e = result.error_um
     print(
-        f"tolerance sweep · {result.samples} variants x {len(result.poses)} poses · model {args.model} · "
+        f"tolerance sweep · {result.samples} variants x {len(result.poses)} poses · model {args.model}"
+        f"{' (shear)' if args.shear else ''} · "
         f"{result.engine} ({result.workers} workers) · {result.elapsed_s:.1f} s"
     )
     r = result.error_urad
@@ -288,9 +300,11 @@ def run_design(args) -> int:
         _grid(args.grid, args.max_cells),
         poses,
         model=args.model,
+        model_options=c.shear_options(args),
         cluster=None if args.cluster == "none" else "local",
         scheduler=args.scheduler,
         workers=args.workers,
+        max_workers=args.max_workers,
         output=args.output,
         progress=args.progress,
         max_cells=args.max_cells,

@@ -24,14 +24,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._model_options import check_model_options, model_factory
 from .._version import __version__
 from ..errors import ConfigError
 from ..platform import Platform
+from ..resources import MAX_SWEEP_EVALUATIONS, MAX_WORKERS, POSE_COST, require_within
 from ..transforms import rotation_vector_between
-from ..resources import MAX_SWEEP_EVALUATIONS, POSE_COST, require_within
 from .calibrated import CalibrationSettings, calibrate_variant, noise_rng
 from .calibrated import plan as calibration_plan
-from .execution import OrderedSink, run_chunks
+from .execution import OrderedSink, check_workers, run_chunks
 from .parquet import ParquetStream
 from .variants import Tolerances, deviation_columns, draw, parameter_names, variant_seeds
 
@@ -161,6 +162,7 @@ def tolerance(
     output=None,
     progress=False,
     max_cells=MAX_SWEEP_EVALUATIONS,
+    max_workers=MAX_WORKERS,
 ) -> ToleranceResult:
     """Seeded as-built variants driven with the nominal model's inputs: pose error and its causes.
 
@@ -187,7 +189,10 @@ def tolerance(
         Measurement poses, noise, fit parameters and iterations (defaults: 12 poses, 0.1 µm /
         1e-4°, geometry, 4 iterations).  Only with ``calibrated=True``.
     model_options : dict, optional
-        Keyword arguments of the model class (e.g. ``{"max_iterations": 10}``).
+        Keyword arguments of the model class (e.g. ``{"shear": True}``: shear-deformable legs, or
+        ``{"max_iterations": 10}``), for the nominal inverse, each variant's forward and, with
+        ``calibrated=True``, the fit (``ek.calibrate``'s ``model_options``) and the calibrated
+        model's commands.  An option the model does not take is a ConfigError naming those it does.
     cluster, scheduler, workers :
         Where the chunks run (:func:`~elastokin.sweep.execution.run_chunks`).
     chunk_size : int
@@ -200,6 +205,9 @@ def tolerance(
     max_cells : int or None
         Ceiling on ``samples × n`` forward solves, checked first (default
         :data:`elastokin.resources.MAX_SWEEP_EVALUATIONS`; 0 or None: none).
+    max_workers : int or None
+        Ceiling on an explicit ``workers`` of the local cluster, checked first (default
+        :data:`elastokin.resources.MAX_WORKERS`; 0 or None: none).
 
     Returns
     -------
@@ -212,6 +220,7 @@ def tolerance(
     if model not in MODELS:
         raise ConfigError(f"model must be one of {', '.join(map(repr, sorted(MODELS)))}, got {model!r}")
     samples, chunk_size = _positive_int(samples, "samples"), _positive_int(chunk_size, "chunk_size")
+    check_workers(workers, max_workers)
     poses = np.asarray(poses, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 6 or poses.shape[0] == 0 or not np.isfinite(poses).all():
         raise ConfigError(f"poses must be a finite array of shape (n, 6) (mm, degrees), got shape {poses.shape}")
@@ -226,18 +235,13 @@ def tolerance(
         detail=f"{samples} samples × {len(poses)} poses",
         fix="lower --samples or give fewer poses",
     )
-    options = dict(model_options or {})
+    options = check_model_options(model, model_options)
     if calibration is not None and not isinstance(calibration, CalibrationSettings):
         raise ConfigError(
             f"calibration must be an elastokin.sweep.CalibrationSettings, got {type(calibration).__name__}"
         )
     settings = (calibration or CalibrationSettings()) if calibrated else None
-    if calibrated and options:
-        raise ConfigError(
-            "calibrated=True fits each variant with the model's default options (ek.calibrate takes none); "
-            f"drop model_options {options} or run with calibrated=False"
-        )
-    actuators = MODELS[model](platform, **options).inverse(poses)
+    actuators = model_factory(model, options, platform)(platform).inverse(poses)
     cal_plan = calibration_plan(platform, settings, model) if calibrated else None
 
     seeds = variant_seeds(seed, samples)
