@@ -4,7 +4,7 @@ numba keys a cached kernel on its own source file only: after an edit to a kerne
 in another module (``_rod.py``, ``_kernels.py``, …) it would load the stale machine code.  So
 the kernels' cache is keyed on the source of every kernel module together:
 :func:`clear_stale` (run when :mod:`elastokin.models.nonlinear` is imported, before any kernel
-is loaded) hashes every ``models/**/*.py`` that defines a kernel (mentions ``njit``) and
+is loaded) hashes every ``models/**/*.py`` that defines a kernel (mentions ``njit``, ``cfunc`` or ``intrinsic``) and
 ``_status.py`` and ``nonlinear/state.py`` (their constants are compiled into the kernels),
 and, when the hash differs from the one stored beside the cache files, deletes those files
 (the next call compiles afresh).
@@ -26,12 +26,17 @@ KEY_FILE = "elastokin-kernels.key"
 #: Modules without a kernel whose constants the kernels read (compiled in as constants): the
 #: status codes, and the workspace layout and its flag slots (``nonlinear/state.py``).
 KERNEL_CONSTANTS = ("_status.py", "state.py")
+#: A module defines compiled code when it mentions one of these (``@intrinsic``: code compiled
+#: into its callers, ``_entry.integrate_chains``; ``cfunc``: the integrator's entry point).
+KERNEL_WORDS = (b"njit", b"intrinsic", b"cfunc")
 
 
 def kernel_sources() -> list[Path]:
     """The ``models`` files the compiled kernels depend on (see the module docstring)."""
     return [
-        path for path in sorted(HERE.rglob("*.py")) if path.name in KERNEL_CONSTANTS or b"njit" in path.read_bytes()
+        path
+        for path in sorted(HERE.rglob("*.py"))
+        if path.name in KERNEL_CONSTANTS or any(word in path.read_bytes() for word in KERNEL_WORDS)
     ]
 
 

@@ -61,7 +61,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import carray, cfunc, njit, types
 
 from ._kernels import kernel_only
 
@@ -428,91 +428,96 @@ def _make_integrator(lanes):
         """Scratch of :func:`integrate_chains`: the flat buffer, λ and r0 as (component, lane)."""
         return np.zeros(_ROWS * lanes), np.zeros((6, lanes)), np.zeros((3, lanes))
 
-    @kernel_only(fastmath=FASTMATH)
-    def integrate_chains(r0, R0, lam, seg, steps, ncol, Y, work, stress, rkb, shear, want_stress):
-        """Integrate every chain from its lower clamp to its upper end (all chains in lock-step).
+    def entry(integrator, shear):
+        """The chain integrator of one method (``"rk6"``, ``"rk4"``) and rod theory (``shear``) as a
+        C callback (``numba.cfunc``, cached) on the arrays' data pointers, reached through
+        :func:`integrate_chains`.  Only that method's step (of that rod theory) is compiled: it is
+        chosen here, in Python."""
+        step = {
+            ("rk6", False): step_rk6,
+            ("rk4", False): step_rk4,
+            ("rk6", True): step_rk6_shear,
+            ("rk4", True): step_rk4_shear,
+        }[integrator, bool(shear)]
+        sheared = (True,) if shear else ()
 
-        Parameters
-        ----------
-        r0 : ndarray, shape (lanes, 3)
-            Lower clamp positions (slider at ``s``), base frame, mm.
-        R0 : ndarray, shape (lanes, 3, 3)
-            Lower clamp section frames (``d3`` along the home leg axis).
-        lam : ndarray, shape (lanes, 6)
-            Per chain ``(n, m0)``: force (N) and moment at the lower clamp (N·mm), base frame.
-        seg : ndarray, shape (lanes, 3, N_SEG_PROPS)
-            Per chain and segment: length (mm), EA (N), EI (N·mm²), GJ (N·mm²), radius (mm).
-        steps : ndarray of int, shape (3,)
-            Runge–Kutta steps per segment (equal steps; a step always ends at a segment end).
-        ncol : int
-            ``STATE_ONLY`` (0) or ``WITH_TANGENT`` (6: state and the variations w.r.t. ``(n, m0)``);
-            pass those run-time values, not a literal (a literal compiles a specialisation).
-        Y : ndarray, shape (N_STATE, lanes)
-            Output: states at the upper ends (see module docstring).
-        work : tuple
-            Scratch from ``make_work``.
-        stress : ndarray, shape (lanes, 2)
-            Output (when ``want_stress``): max von Mises stress (MPa) over the step nodes of the
-            lower and upper flexures.
-        rkb : tuple of float
-            Weights of the Butcher tableau (``TABLEAUX``) as a tuple; only its length is read
-            (7: ``"rk6"``, 4: ``"rk4"``), the steps have the coefficients as literals.  A
-            tuple's length is part of its numba type, so the choice is made at compile time and
-            only the method in use is compiled.
-        shear : tuple
-            ``()``: extensible Kirchhoff rods (no shear); ``(True,)``: Simo–Reissner rods with
-            the shear stiffness ``seg[..., SEG_GA]`` (κGA, N).  Selected by the tuple's length at
-            compile time like ``rkb``: the shear steps are compiled only when used, and the
-            shear-free code is unchanged.
-        want_stress : bool
-            Track the flexure stresses (``NO_STRESS`` inside Newton iterations, ``STRESS``).
-        """
-        W, L2, P2 = work
-        nst = 12 + 6 * ncol  # rows integrated
-        for c in range(UL):
-            for a in range(U(6)):
-                W[LAM + a * UL + c] = lam[c, a]
-                L2[a, c] = lam[c, a]
-            for a in range(U(3)):
-                W[P0 + a * UL + c] = r0[c, a]
-                P2[a, c] = r0[c, a]
-                W[Y0 + a * UL + c] = r0[c, a]
-                for b in range(U(3)):
-                    W[Y0 + (U(3) + U(3) * a + b) * UL + c] = R0[c, a, b]
-        for i in range(U(12) * UL, U(N_STATE) * UL):
-            W[Y0 + i] = 0.0
-        for j in range(3):
-            nsteps = steps[j]
+        def integrate_lanes(r0p, R0p, lamp, segp, stepsp, Yp, Wp, L2p, P2p, stressp, ncol, want_stress):
+            """Integrate every chain from its lower clamp to its upper end (all chains in lock-step).
+
+            Arguments (the data pointers of C-contiguous arrays, as :func:`integrate_chains` passes them):
+
+            r0 : (lanes, 3)
+                Lower clamp positions (slider at ``s``), base frame, mm.
+            R0 : (lanes, 3, 3)
+                Lower clamp section frames (``d3`` along the home leg axis).
+            lam : (lanes, 6)
+                Per chain ``(n, m0)``: force (N) and moment at the lower clamp (N·mm), base frame.
+            seg : (lanes, 3, N_SEG_PROPS)
+                Per chain and segment: length (mm), EA (N), EI (N·mm²), GJ (N·mm²), radius (mm),
+                κGA (N, the shear variant only).
+            steps : (3,) int64
+                Runge–Kutta steps per segment (equal steps; a step always ends at a segment end).
+            Y : (N_STATE, lanes)
+                Output: states at the upper ends (see module docstring).
+            W, L2, P2
+                Scratch from ``make_work``.
+            stress : (lanes, 2)
+                Output (when ``want_stress``): max von Mises stress (MPa) over the step nodes of
+                the lower and upper flexures.
+            ncol : int64
+                ``STATE_ONLY`` (0) or ``WITH_TANGENT`` (6: state and the variations w.r.t. ``(n, m0)``).
+            want_stress : int64
+                Track the flexure stresses (1) or not (0).
+            """
+            r0 = carray(r0p, (lanes, 3), np.float64)
+            R0 = carray(R0p, (lanes, 3, 3), np.float64)
+            lam = carray(lamp, (lanes, 6), np.float64)
+            seg = carray(segp, (lanes, 3, N_SEG_PROPS), np.float64)
+            steps = carray(stepsp, (3,), np.int64)
+            Y = carray(Yp, (N_STATE, lanes), np.float64)
+            W = carray(Wp, (_ROWS * lanes,), np.float64)
+            L2 = carray(L2p, (6, lanes), np.float64)
+            P2 = carray(P2p, (3, lanes), np.float64)
+            stress = carray(stressp, (lanes, 2), np.float64)
+            nst = 12 + 6 * ncol  # rows integrated
             for c in range(UL):
-                h = seg[c, j, SEG_LENGTH] / nsteps
-                for a in range(U(N_STATE)):
-                    W[HH + a * UL + c] = h
-                W[IEA + c] = 1.0 / seg[c, j, SEG_EA]
-                W[CB + c] = 1.0 / seg[c, j, SEG_EI]
-                W[CT + c] = 1.0 / seg[c, j, SEG_GJ]
-                if len(shear) == 1:
-                    W[IGA + c] = 1.0 / seg[c, j, SEG_GA]
-            sidx = 0 if j == 0 else (1 if j == 2 else -1)
-            track = want_stress and sidx >= 0
-            if track:
-                _track_stress(W, Y, L2, P2, seg, j, stress, sidx, np.True_, shear)  # run-time bools
-            for _ in range(nsteps):
-                if len(shear) == 1:  # compile-time constants (the types of shear and rkb)
-                    if len(rkb) == 7:
-                        step_rk6_shear(W, nst)
-                    else:
-                        step_rk4_shear(W, nst)
-                elif len(rkb) == 7:  # one branch compiled
-                    step_rk6(W, nst)
-                else:
-                    step_rk4(W, nst)
+                for a in range(U(6)):
+                    W[LAM + a * UL + c] = lam[c, a]
+                    L2[a, c] = lam[c, a]
+                for a in range(U(3)):
+                    W[P0 + a * UL + c] = r0[c, a]
+                    P2[a, c] = r0[c, a]
+                    W[Y0 + a * UL + c] = r0[c, a]
+                    for b in range(U(3)):
+                        W[Y0 + (U(3) + U(3) * a + b) * UL + c] = R0[c, a, b]
+            for i in range(U(12) * UL, U(N_STATE) * UL):
+                W[Y0 + i] = 0.0
+            for j in range(3):
+                nsteps = steps[j]
+                for c in range(UL):
+                    h = seg[c, j, SEG_LENGTH] / nsteps
+                    for a in range(U(N_STATE)):
+                        W[HH + a * UL + c] = h
+                    W[IEA + c] = 1.0 / seg[c, j, SEG_EA]
+                    W[CB + c] = 1.0 / seg[c, j, SEG_EI]
+                    W[CT + c] = 1.0 / seg[c, j, SEG_GJ]
+                    if shear:
+                        W[IGA + c] = 1.0 / seg[c, j, SEG_GA]
+                sidx = 0 if j == 0 else (1 if j == 2 else -1)
+                track = want_stress != 0 and sidx >= 0
                 if track:
-                    _track_stress(W, Y, L2, P2, seg, j, stress, sidx, np.False_, shear)
-        for a in range(U(N_STATE)):
-            for c in range(UL):
-                Y[a, c] = W[Y0 + a * UL + c]
+                    _track_stress(W, Y, L2, P2, seg, j, stress, sidx, np.True_, sheared)  # run-time bools
+                for _ in range(nsteps):
+                    step(W, nst)
+                    if track:
+                        _track_stress(W, Y, L2, P2, seg, j, stress, sidx, np.False_, sheared)
+            for a in range(U(N_STATE)):
+                for c in range(UL):
+                    Y[a, c] = W[Y0 + a * UL + c]
 
-    return integrate_chains, make_work
+        return cfunc(_ENTRY_SIGNATURE, cache=True, fastmath=FASTMATH)(integrate_lanes)
+
+    return entry, make_work
 
 
 @kernel_only()
@@ -532,8 +537,12 @@ def _track_stress(W, Y, L, P0, seg, j, stress, sidx, first, shear):
             stress[c, sidx] = vm
 
 
+#: C signature of the integrator's entry point: the data pointers of r0, R0, λ, seg, steps, Y,
+#: the scratch (W, L2, P2) and stress, then ``ncol`` and ``want_stress`` (0/1).
+_ENTRY_SIGNATURE = types.void(*([types.voidptr] * 10), types.int64, types.int64)
+
 #: The six chains of one platform (the solvers' own path).
-integrate_chains, make_work = _make_integrator(N_CHAINS)
+integrator_entry, make_work = _make_integrator(N_CHAINS)
 
 
 @kernel_only(forceinline=True)

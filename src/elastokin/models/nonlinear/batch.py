@@ -16,7 +16,8 @@ from numba import njit
 
 from .. import _rod
 from .._kernels import angles_from_rotation, copy_into, kernel_only, rotation_from_angles
-from .._rod import STATE_ONLY, STRESS, closure, integrate_chains
+from .._entry import integrate_chains
+from .._rod import STATE_ONLY, STRESS, closure
 from .._status import NOT_CONVERGED, OK, UNREACHABLE
 from .equilibrium import clamp_targets, equilibrium, home_state, nanmax
 from .newton import MODE_EQ, MODE_FK, MODE_FREE, newton
@@ -97,8 +98,8 @@ def solve_point(mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol,
 def postprocess(s, t, Rp, lam, ls, geo, load, ws, stress_out, rail_out, wrench_out):
     """Closure residual (mm, rad), flexure stresses, rail forces and the net platform wrench."""
     clamp_targets(s, t, Rp, geo, ws)
-    R0, seg, rkb = geo.clamp_frames, geo.segments, geo.rk_weights
-    integrate_chains(ws.r0, R0, lam, seg, geo.steps, STATE_ONLY, ws.Y, ws.rk, ws.stress, rkb, geo.shear, STRESS)
+    R0, seg = geo.clamp_frames, geo.segments
+    integrate_chains(ws.r0, R0, lam, seg, geo.steps, STATE_ONLY, ws.Y, ws.rk, ws.stress, geo.integrator, STRESS)
     gmax = 0.0
     for i in range(6):
         gmax = nanmax(gmax, closure(ws.Y, i, ws.P[i], ws.Rt[i], STATE_ONLY, ws.g, ws.J, ws.MAt, ws.A))

@@ -12,7 +12,8 @@ from numba import njit
 from ...errors import ConvergenceError
 from .. import _rod
 from .._kernels import copy_into, lu_factor, lu_solve
-from .._rod import N_CHAINS, NO_STRESS, WITH_TANGENT, closure, integrate_chains
+from .._entry import integrate_chains
+from .._rod import N_CHAINS, NO_STRESS, WITH_TANGENT, closure
 from .._status import NOT_CONVERGED, OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR, STATUS_NAMES
 from .state import make_workspace
 
@@ -74,9 +75,7 @@ def chain_newton(i, s_i, P, Rt, lam_i, geo, tol, maxit, ws):
     for it in range(1, maxit + 1):
         for c in range(N_CHAINS):
             copy_into(lams[c], lam_i)
-        integrate_chains(
-            r0, R0i, lams, segi, geo.steps, WITH_TANGENT, Y, ws.rk, ws.stress, geo.rk_weights, geo.shear, NO_STRESS
-        )
+        integrate_chains(r0, R0i, lams, segi, geo.steps, WITH_TANGENT, Y, ws.rk, ws.stress, geo.integrator, NO_STRESS)
         gmax = closure(Y, 0, P, Rt, WITH_TANGENT, g, J, MAt, ws.A)
         copy_into(Jout, J)
         if lu_factor(J, piv, 6) < SINGULAR_PIVOT_NONLINEAR:

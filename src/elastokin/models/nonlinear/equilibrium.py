@@ -13,7 +13,8 @@ from __future__ import annotations
 from numba import njit
 
 from .._kernels import copy_into, kernel_only, lu_factor, lu_solve
-from .._rod import N_CHAINS, NO_STRESS, STATE_ONLY, WITH_TANGENT, closure, integrate_chains
+from .._entry import integrate_chains
+from .._rod import N_CHAINS, NO_STRESS, STATE_ONLY, WITH_TANGENT, closure
 from .._status import OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR
 from .policy import COARSE, FULL, PREDICT, refreshes, same_steps
 from .state import FACTORISED, LOAD_COM, LOAD_WEIGHT, LOAD_WRENCH, TIPS_VALID
@@ -100,7 +101,7 @@ def evaluate(s, t, Rp, lam, geo, ws, how):
     """
     clamp_targets(s, t, Rp, geo, ws)
     Y, r0 = ws.Y, ws.r0
-    R0, seg, rkb = geo.clamp_frames, geo.segments, geo.rk_weights
+    R0, seg = geo.clamp_frames, geo.segments
     if how == PREDICT:
         for c in range(N_CHAINS):
             for a in range(3):
@@ -109,17 +110,17 @@ def evaluate(s, t, Rp, lam, geo, ws, how):
                 Y[a, c] = ws.tips[a, c]
     elif how == COARSE:
         integrate_chains(
-            r0, R0, lam, seg, geo.tangent_steps, WITH_TANGENT, ws.Yt, ws.rk, ws.stress, rkb, geo.shear, NO_STRESS
+            r0, R0, lam, seg, geo.tangent_steps, WITH_TANGENT, ws.Yt, ws.rk, ws.stress, geo.integrator, NO_STRESS
         )
         copy_into(Y, ws.Yt)
     elif how == FULL and same_steps(geo.steps, geo.tangent_steps):
-        integrate_chains(r0, R0, lam, seg, geo.steps, WITH_TANGENT, Y, ws.rk, ws.stress, rkb, geo.shear, NO_STRESS)
+        integrate_chains(r0, R0, lam, seg, geo.steps, WITH_TANGENT, Y, ws.rk, ws.stress, geo.integrator, NO_STRESS)
         copy_into(ws.Yt, Y)
     else:
-        integrate_chains(r0, R0, lam, seg, geo.steps, STATE_ONLY, Y, ws.rk, ws.stress, rkb, geo.shear, NO_STRESS)
+        integrate_chains(r0, R0, lam, seg, geo.steps, STATE_ONLY, Y, ws.rk, ws.stress, geo.integrator, NO_STRESS)
         if how == FULL:
             integrate_chains(
-                r0, R0, lam, seg, geo.tangent_steps, WITH_TANGENT, ws.Yt, ws.rk, ws.stress, rkb, geo.shear, NO_STRESS
+                r0, R0, lam, seg, geo.tangent_steps, WITH_TANGENT, ws.Yt, ws.rk, ws.stress, geo.integrator, NO_STRESS
             )
 
 

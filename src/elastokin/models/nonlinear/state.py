@@ -21,6 +21,7 @@ from ...platform import Platform
 from ...sections import shear_coefficient
 from ...transforms import frame_along
 from .. import _rod
+from .._entry import integrator_address
 from .._rod import N_CHAINS, N_SEG_PROPS, N_STATE
 
 #: The constant arrays the kernels read (one argument).
@@ -40,6 +41,8 @@ Geometry = namedtuple(
         # constant) selects the method, so only the one in use is compiled
         "shear",  # () no shear (Kirchhoff rods), (True,) Simo–Reissner rods: selects the kernel
         # variant at compile time in the same way
+        "integrator",  # address of the chain integrator of this method and rod theory
+        # (_rod.integrator_address; the kernels call it through _rod.integrate_chains)
     ],
 )
 
@@ -170,6 +173,7 @@ def geometry(platform: Platform, steps, tangent_steps, integrator, shear: bool =
         tangent_steps=np.asarray(tangent_steps, dtype=np.int64),
         rk_weights=tuple(float(b) for b in _rod.TABLEAUX[integrator][1]),
         shear=(True,) if shear else (),
+        integrator=integrator_address(integrator, shear),
     )
 
 
