@@ -94,6 +94,8 @@ def test_first_equilibrium_ik_from_an_empty_cache_compiles_only_its_kernels(tmp_
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     compiled = out["compiles"]
     assert not [k for k in compiled if "free_sliders" in k or "assemble_forward" in k or "rotate_left" in k]
+    # only the integrator in use: neither the RK4 steps nor the shear variant
+    assert not [k for k in compiled if "step_rk4" in k or "shear" in k]
     twice = {k: n for k, n in compiled.items() if n > 1 and "copy_into" not in k and "<locals>.impl" not in k}
     assert twice == {}
     here = ek_inverse_here()
@@ -106,3 +108,48 @@ def ek_inverse_here():
     import elastokin as ek
 
     return ek.NonlinearModel(ek.load_platform("hou-6pss")).inverse(np.array([6.0, 0, 0, 0, 0, 0]))
+
+
+def test_the_integrator_entry_point_is_built_per_variant_on_first_use_and_pickles_by_name():
+    """``Geometry.integrator`` is the address of the C entry point of one method and rod theory,
+    built when a model first needs it (a fresh process has none; an RK4 model adds only RK4's),
+    and a pickled model resolves its own address again (an address is valid only in its
+    process)."""
+    proc = _run(
+        """
+        import pickle
+        import numpy as np
+        from elastokin.models import _entry
+        import elastokin as ek
+        assert _entry._ENTRIES == {}, _entry._ENTRIES
+        p = ek.load_platform("hou-6pss")
+        m = ek.NonlinearModel(p, integrator="rk4")
+        assert sorted(_entry._ENTRIES) == [("rk4", False)], sorted(_entry._ENTRIES)
+        addr = m._geo.integrator
+        assert isinstance(addr, int) and addr == _entry._ENTRIES["rk4", False].address
+        back = pickle.loads(pickle.dumps(addr))
+        assert back == addr and (back.integrator, back.shear) == ("rk4", False)
+        print("ok")
+        """
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().endswith("ok")
+
+
+def test_integrate_chains_refuses_a_non_contiguous_array_when_compiled():
+    """The entry point reads the arrays through their data pointers: a strided view is a typing
+    error naming the argument, not a silent wrong integration."""
+    from numba import njit
+    from numba.core.errors import TypingError
+
+    from elastokin.models import _rod
+    from elastokin.models._entry import integrate_chains, integrator_address
+
+    @njit
+    def call(r0, R0, lam, seg, steps, Y, work, stress, address):
+        integrate_chains(r0, R0, lam, seg, steps, _rod.STATE_ONLY, Y, work, stress, address, _rod.NO_STRESS)
+
+    r0 = np.zeros((6, 6))[:, ::2]  # (6, 3), strided
+    args = (np.zeros((6, 3, 3)), np.zeros((6, 6)), np.ones((6, 3, _rod.N_SEG_PROPS)), np.ones(3, dtype=np.int64))
+    with pytest.raises(TypingError, match="r0 must be a C-contiguous array"):
+        call(r0, *args, np.zeros((_rod.N_STATE, 6)), _rod.make_work(), np.zeros((6, 2)), integrator_address("rk6"))

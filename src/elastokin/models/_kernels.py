@@ -47,7 +47,7 @@ def kernel_only(**options):
     return decorate
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def rotation_from_angles(angles, R):
     """``R = Rz Ry Rx`` from fixed-axis angles (rx, ry, rz) in degrees, into R (3, 3).
 

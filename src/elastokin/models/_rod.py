@@ -87,12 +87,12 @@ NO_STRESS, STRESS = np.False_, np.True_
 FASTMATH = {"contract", "reassoc", "arcp", "nsz"}
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _von_mises(Y, c, lam, r0, area, section_modulus):
-    """Max von Mises stress on the section surface of chain ``c`` at the state ``Y``, MPa.
+@njit(inline="always", fastmath=FASTMATH)
+def _section_forces(Y, c, lam, r0):
+    """Section forces of chain ``c`` at the state ``Y``: axial force ``N`` (N), torque ``T``,
+    bending moment ``|M_b|`` (N·mm) and transverse shear force ``V = |n − N d3|`` (N).
 
-    Axial ``N/A`` plus bending ``|M_b|/W`` at the outer fibre where they add, torsion
-    ``τ = T/(2W)`` (``W_p = J/r = 2W`` for a solid circle): ``σ_vM = √(σ² + 3τ²)``.
+    ``m = m0 + n × (r − r0)`` about ``r`` (module docstring), ``d3`` the section normal.
     """
     ex = Y[0, c] - r0[0, c]
     ey = Y[1, c] - r0[1, c]
@@ -107,13 +107,26 @@ def _von_mises(Y, c, lam, r0, area, section_modulus):
     bx = mx - T * d0
     by = my - T * d1
     bz = mz - T * d2
-    Mb = math.sqrt(bx * bx + by * by + bz * bz)
+    vx = n0 - N * d0
+    vy = n1 - N * d1
+    vz = n2 - N * d2
+    return N, T, math.sqrt(bx * bx + by * by + bz * bz), math.sqrt(vx * vx + vy * vy + vz * vz)
+
+
+@njit(cache=True, fastmath=FASTMATH, no_cfunc_wrapper=True)
+def _von_mises(Y, c, lam, r0, area, section_modulus):
+    """Max von Mises stress on the section surface of chain ``c`` at the state ``Y``, MPa.
+
+    Axial ``N/A`` plus bending ``|M_b|/W`` at the outer fibre where they add, torsion
+    ``τ = T/(2W)`` (``W_p = J/r = 2W`` for a solid circle): ``σ_vM = √(σ² + 3τ²)``.
+    """
+    N, T, Mb, _ = _section_forces(Y, c, lam, r0)
     sigma = abs(N) / area + Mb / section_modulus
     tau = abs(T) / (2.0 * section_modulus)
     return math.sqrt(sigma * sigma + 3.0 * tau * tau)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, no_cfunc_wrapper=True)
 def _von_mises_shear(Y, c, lam, r0, area, section_modulus):
     """Von Mises stress at the surface points of the bending neutral axis, with transverse shear, MPa.
 
@@ -123,20 +136,7 @@ def _von_mises_shear(Y, c, lam, r0, area, section_modulus):
     the surface point on the neutral axis when the shear force is normal to the bending moment
     (a cantilever), an upper bound otherwise: ``σ_vM = √((N/A)² + 3 (τ_T + τ_V)²)``.
     """
-    n0, n1, n2 = lam[0, c], lam[1, c], lam[2, c]
-    ex = Y[0, c] - r0[0, c]
-    ey = Y[1, c] - r0[1, c]
-    ez = Y[2, c] - r0[2, c]
-    mx = lam[3, c] + n1 * ez - n2 * ey
-    my = lam[4, c] + n2 * ex - n0 * ez
-    mz = lam[5, c] + n0 * ey - n1 * ex
-    d0, d1, d2 = Y[5, c], Y[8, c], Y[11, c]
-    N = n0 * d0 + n1 * d1 + n2 * d2
-    T = mx * d0 + my * d1 + mz * d2
-    vx = n0 - N * d0
-    vy = n1 - N * d1
-    vz = n2 - N * d2
-    V = math.sqrt(vx * vx + vy * vy + vz * vz)
+    N, T, _, V = _section_forces(Y, c, lam, r0)
     tau = abs(T) / (2.0 * section_modulus) + 4.0 * V / (3.0 * area)
     sigma = abs(N) / area
     return math.sqrt(sigma * sigma + 3.0 * tau * tau)

@@ -189,7 +189,7 @@ class RigidModel(KinematicModel):
 # -------------------------------------------------------------------------------------------
 # numba kernels
 # -------------------------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _inverse_kernel(poses, home, base, dirs, upper, lengths, branch, s, disc):
     """Closed-form inverse of a batch: s (n, 6) and each leg's discriminant (< 0: unreachable)."""
     R = np.empty((3, 3))
@@ -220,7 +220,7 @@ def _inverse_kernel(poses, home, base, dirs, upper, lengths, branch, s, disc):
                 s[k, i] = (ww - lengths[i] * lengths[i]) / denom if denom != 0.0 else np.nan
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def _closure(q, act, home, base, dirs, upper, lengths, f, J):
     """Leg closure f (6,) and its Jacobian J (6, 6) per (mm, rad) at pose q (mm, deg)."""
     R = np.empty((3, 3))
@@ -250,7 +250,7 @@ def _closure(q, act, home, base, dirs, upper, lengths, f, J):
             J[i, 3 + j] = c0 * E[0, j] + c1 * E[1, j] + c2 * E[2, j]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, no_cfunc_wrapper=True)
 def _forward_kernel(
     actuators, home, base, dirs, upper, lengths, start, tol, max_it, singular_pivot, poses, code, iterations, residual
 ):

@@ -139,7 +139,7 @@ def _make_solve_batch(mode):
     a first inverse-kinematics call compiles neither the free-slider nor the forward solver.
     """
 
-    @njit(cache=True, nogil=True)
+    @njit(cache=True, nogil=True, no_cfunc_wrapper=True)
     def solve_batch_kernel(
         targets,
         warm,

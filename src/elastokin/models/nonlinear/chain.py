@@ -46,7 +46,7 @@ class ChainSolution:
     iterations: int
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def chain_newton(i, s_i, P, Rt, lam_i, geo, tol, maxit, ws):
     """Newton on the six closure equations of chain ``i`` alone, λ updated in place (``ws``: a
     :class:`~.state.Workspace`).

@@ -59,12 +59,29 @@ def verdict(how, last, it, step, prev, gmax, tol, s, geo, ws):
     return result
 
 
+@njit(inline="always")
+def first_iteration(geo, flags, near):
+    """The start of a Newton loop (platform or free sliders): no previous correction, no
+    iteration yet, whether the tangent has a coarse grid of its own, and the first iteration's
+    kind (:func:`~.policy.first_kind`); the tips are consumed (``TIPS_VALID`` cleared).
+
+    Returns
+    -------
+    prev, last, coarse, how
+    """
+    last = np.int64(-1)  # no iteration yet; a run-time value (a literal −1 specialises verdict)
+    coarse = not same_steps(geo.steps, geo.tangent_steps)
+    how = first_kind(flags[FACTORISED] == 1, flags[TIPS_VALID] == 1, near, coarse)
+    flags[TIPS_VALID] = 0
+    return np.inf, last, coarse, how
+
+
 def _make_newton_platform(forward):
     """:func:`newton_platform` for one direction: ``forward`` is a compile-time constant (a closure
     variable: numba prunes the other direction's branches before typing), so the inverse
     kinematics compile no forward assembly and the forward kinematics no inverse one."""
 
-    @njit(cache=True)
+    @njit(cache=True, no_cfunc_wrapper=True)
     def newton_platform(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
         """Equilibrium of the free platform under the chains and ``ls`` × load.
 
@@ -85,11 +102,7 @@ def _make_newton_platform(forward):
         code, iterations, last correction (mm; rotations as mm at the joints)
         """
         U, V, H, rhs, flags = ws.U, ws.V, ws.H, ws.rhs, ws.flags
-        prev = np.inf
-        last = np.int64(-1)  # no iteration yet; a run-time value (a literal −1 specialises verdict)
-        coarse = not same_steps(geo.steps, geo.tangent_steps)
-        how = first_kind(flags[FACTORISED] == 1, flags[TIPS_VALID] == 1, near, coarse)
-        flags[TIPS_VALID] = 0
+        prev, last, coarse, how = first_iteration(geo, flags, near)
         for it in range(1, maxit + 1):
             equilibrium(lam, s, t, Rp, geo, load, ls, ws.wrench)
             for a in range(6):
@@ -149,7 +162,7 @@ newton_inverse = _make_newton_platform(False)
 newton_forward = _make_newton_platform(True)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cfunc_wrapper=True)
 def newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws):
     """Per chain: ``(λ_i, s_i)`` with the upper end at the held platform and zero rail force.
 
@@ -158,11 +171,7 @@ def newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws):
     """
     Edir = geo.rails
     Y, g, J, MAt, rhs, F7, F7PIV, flags = ws.Y, ws.g, ws.J, ws.MAt, ws.rhs, ws.F7, ws.F7PIV, ws.flags
-    prev = np.inf
-    last = np.int64(-1)  # no iteration yet; a run-time value (a literal −1 specialises verdict)
-    coarse = not same_steps(geo.steps, geo.tangent_steps)
-    how = first_kind(flags[FACTORISED] == 1, flags[TIPS_VALID] == 1, near, coarse)
-    flags[TIPS_VALID] = 0
+    prev, last, coarse, how = first_iteration(geo, flags, near)
     for it in range(1, maxit + 1):
         evaluate(s, t, Rp, lam, geo, ws, how)
         gmax = 0.0
