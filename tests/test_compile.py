@@ -110,30 +110,49 @@ def ek_inverse_here():
     return ek.NonlinearModel(ek.load_platform("hou-6pss")).inverse(np.array([6.0, 0, 0, 0, 0, 0]))
 
 
-def test_the_integrator_entry_point_is_built_per_variant_on_first_use_and_pickles_by_name():
+def test_the_integrator_entry_point_is_built_per_variant_on_first_use():
     """``Geometry.integrator`` is the address of the C entry point of one method and rod theory,
-    built when a model first needs it (a fresh process has none; an RK4 model adds only RK4's),
-    and a pickled model resolves its own address again (an address is valid only in its
-    process)."""
+    built when a model first needs it: a fresh process has none, an RK4 model adds only RK4's.
+    A plain ``int`` (an ``int`` subclass sends numba's argument typing down its slow path)."""
     proc = _run(
         """
-        import pickle
-        import numpy as np
         from elastokin.models import _entry
         import elastokin as ek
         assert _entry._ENTRIES == {}, _entry._ENTRIES
-        p = ek.load_platform("hou-6pss")
-        m = ek.NonlinearModel(p, integrator="rk4")
+        m = ek.NonlinearModel(ek.load_platform("hou-6pss"), integrator="rk4")
         assert sorted(_entry._ENTRIES) == [("rk4", False)], sorted(_entry._ENTRIES)
-        addr = m._geo.integrator
-        assert isinstance(addr, int) and addr == _entry._ENTRIES["rk4", False].address
-        back = pickle.loads(pickle.dumps(addr))
-        assert back == addr and (back.integrator, back.shear) == ("rk4", False)
+        assert type(m._geo.integrator) is int and m._geo.integrator == _entry._ENTRIES["rk4", False].address
         print("ok")
         """
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().endswith("ok")
+
+
+def test_a_model_pickled_into_another_process_resolves_its_own_integrator(tmp_path):
+    """An address is valid in its process only: the unpickled model (and a Tracker holding it) gets
+    the other process's address and solves as the original does (same code; 1e-12 mm: machine
+    code loaded from numba's cache may round differently from code compiled in this process)."""
+    import pickle
+
+    import elastokin as ek
+
+    model = ek.NonlinearModel(ek.load_platform("hou-6pss"), shear=True)
+    pose = np.array([2.0, -1.0, 0.5, 0.3, -0.2, 0.1])
+    (tmp_path / "model.pkl").write_bytes(pickle.dumps(model.tracker()))
+    proc = _run(
+        f"""
+        import pickle, json
+        import numpy as np
+        from elastokin.models._entry import integrator_address
+        tracker = pickle.loads(open({str(tmp_path / "model.pkl")!r}, "rb").read())
+        assert tracker.model._geo.integrator == integrator_address("rk6", True)
+        print(json.dumps(tracker.inverse(np.array({pose.tolist()!r})).tolist()))
+        """
+    )
+    assert proc.returncode == 0, proc.stderr
+    child = np.array(json.loads(proc.stdout.strip().splitlines()[-1]))
+    np.testing.assert_allclose(child, model.inverse(pose), rtol=0, atol=1e-12)
 
 
 def test_integrate_chains_refuses_a_non_contiguous_array_when_compiled():

@@ -21,20 +21,6 @@ from ._rod import integrator_entry
 _ENTRIES = {}
 
 
-class IntegratorAddress(int):
-    """The address of the integrator's entry point for one method and rod theory (a ``Geometry``
-    field; the kernels call it through :func:`integrate_chains`).  Pickles as its method and
-    rod theory: another process resolves its own address."""
-
-    def __new__(cls, integrator, shear):
-        obj = super().__new__(cls, _entry_callback(integrator, shear).address)
-        obj.integrator, obj.shear = integrator, shear
-        return obj
-
-    def __reduce__(self):
-        return IntegratorAddress, (self.integrator, self.shear)
-
-
 def _entry_callback(integrator, shear):
     key = (integrator, bool(shear))
     if key not in _ENTRIES:  # compiled (or loaded from the cache) on first use, kept alive here
@@ -42,10 +28,13 @@ def _entry_callback(integrator, shear):
     return _ENTRIES[key]
 
 
-def integrator_address(integrator: str, shear: bool = False) -> IntegratorAddress:
-    """The entry point of the chain integrator for ``integrator`` (``"rk6"``, ``"rk4"``) and
-    ``shear``; compiled on its first use in a process (or loaded from numba's cache)."""
-    return IntegratorAddress(integrator, bool(shear))
+def integrator_address(integrator: str, shear: bool = False) -> int:
+    """The address of the chain integrator's entry point for ``integrator`` (``"rk6"``, ``"rk4"``)
+    and ``shear`` (``Geometry.integrator``); compiled on its first use in a process (or loaded
+    from numba's cache).  A plain ``int``: numba types a geometry holding an ``int`` subclass
+    through its slow path (≈ 0.35 ms a call, measured).  Valid in this process only: a
+    pickled model resolves it again (``NonlinearModel.__setstate__``)."""
+    return _entry_callback(integrator, shear).address
 
 
 _ARRAY_ARGS = ("r0", "R0", "lam", "seg", "steps", "Y", "stress")

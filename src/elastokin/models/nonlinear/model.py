@@ -18,6 +18,7 @@ from . import chain
 from .batch import CHUNK, locality_order, solve_batch
 from .chain import ChainSolution
 from .newton import MODE_EQ, MODE_FK, MODE_FREE, home_jacobian
+from .._entry import integrator_address
 from .state import geometry, load_table, make_state
 
 IK_MODES = ("equilibrium", "free-sliders")
@@ -159,6 +160,11 @@ class NonlinearModel(KinematicModel):
         self._geo = geometry(platform, steps, self.tangent_steps, integrator, self.shear)
         self._load = load_table(self.payload_mass, self.payload_com, self.gravity, self.wrench)
         self._home_jac = {}
+
+    def __setstate__(self, state):
+        """Unpickled: the integrator's address (``Geometry.integrator``) is this process's own."""
+        self.__dict__.update(state)
+        self._geo = self._geo._replace(integrator=integrator_address(self.integrator, self.shear))
 
     def __repr__(self) -> str:
         tail = ", shear=True" if self.shear else ""
