@@ -172,3 +172,33 @@ def test_integrate_chains_refuses_a_non_contiguous_array_when_compiled():
     args = (np.zeros((6, 3, 3)), np.zeros((6, 6)), np.ones((6, 3, _rod.N_SEG_PROPS)), np.ones(3, dtype=np.int64))
     with pytest.raises(TypingError, match="r0 must be a C-contiguous array"):
         call(r0, *args, np.zeros((_rod.N_STATE, 6)), _rod.make_work(), np.zeros((6, 2)), integrator_address("rk6"))
+
+
+def test_a_second_process_loads_the_integrator_and_the_solver_from_the_cache():
+    """The entry point is cached like the kernels: after one process has compiled (or loaded)
+    them, the next one compiles nothing for a nonlinear IK (a closure variable that pickles
+    differently per process, such as a dispatcher, would make numba miss every time)."""
+    code = """
+        import json
+        from numba.core import event
+        names = []
+
+        class Recorder(event.Listener):
+            def on_start(self, e):
+                pass
+
+            def on_end(self, e):
+                names.append(e.data["dispatcher"].py_func.__qualname__)
+
+        event.register("numba:compile", Recorder())
+        import elastokin as ek
+        from elastokin.models import _entry
+        ek.NonlinearModel(ek.load_platform("hou-6pss")).inverse([6.0, 0, 0, 0, 0, 0])
+        print(json.dumps({"compiled": names, "hits": _entry._ENTRIES["rk6", False].cache_hits}))
+        """
+    first = _run(code)
+    assert first.returncode == 0, first.stderr
+    second = _run(code)
+    assert second.returncode == 0, second.stderr
+    out = json.loads(second.stdout.strip().splitlines()[-1])
+    assert out == {"compiled": [], "hits": 1}

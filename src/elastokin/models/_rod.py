@@ -431,14 +431,14 @@ def _make_integrator(lanes):
     def entry(integrator, shear):
         """The chain integrator of one method (``"rk6"``, ``"rk4"``) and rod theory (``shear``) as a
         C callback (``numba.cfunc``, cached) on the arrays' data pointers, reached through
-        :func:`integrate_chains`.  Only that method's step (of that rod theory) is compiled: it is
-        chosen here, in Python."""
-        step = {
-            ("rk6", False): step_rk6,
-            ("rk4", False): step_rk4,
-            ("rk6", True): step_rk6_shear,
-            ("rk4", True): step_rk4_shear,
-        }[integrator, bool(shear)]
+        :func:`integrate_chains`.  Only that method's step (of that rod theory) is compiled:
+        ``method`` is a closure constant, numba prunes the other branches before typing.
+
+        The steps are reached as the module globals ``_STEPS_*`` (the six-lane ones), not as
+        closure variables: numba keys a cached function on its closure variables' pickles, and a
+        dispatcher pickles with a per-process id — a closure holding one would miss the cache in
+        every new process (tested: a second process compiles nothing)."""
+        method = ("rk6", "rk4").index(integrator) + (2 if shear else 0)
         sheared = (True,) if shear else ()
 
         def integrate_lanes(r0p, R0p, lamp, segp, stepsp, Yp, Wp, L2p, P2p, stressp, ncol, want_stress):
@@ -508,7 +508,14 @@ def _make_integrator(lanes):
                 if track:
                     _track_stress(W, Y, L2, P2, seg, j, stress, sidx, np.True_, sheared)  # run-time bools
                 for _ in range(nsteps):
-                    step(W, nst)
+                    if method == 0:  # closure constants: one branch compiled
+                        _STEP_RK6(W, nst)
+                    elif method == 1:
+                        _STEP_RK4(W, nst)
+                    elif method == 2:
+                        _STEP_RK6_SHEAR(W, nst)
+                    else:
+                        _STEP_RK4_SHEAR(W, nst)
                     if track:
                         _track_stress(W, Y, L2, P2, seg, j, stress, sidx, np.False_, sheared)
             for a in range(U(N_STATE)):
@@ -517,7 +524,7 @@ def _make_integrator(lanes):
 
         return cfunc(_ENTRY_SIGNATURE, cache=True, fastmath=FASTMATH)(integrate_lanes)
 
-    return entry, make_work
+    return entry, make_work, (step_rk6, step_rk4, step_rk6_shear, step_rk4_shear)
 
 
 @kernel_only()
@@ -542,7 +549,9 @@ def _track_stress(W, Y, L, P0, seg, j, stress, sidx, first, shear):
 _ENTRY_SIGNATURE = types.void(*([types.voidptr] * 10), types.int64, types.int64)
 
 #: The six chains of one platform (the solvers' own path).
-integrator_entry, make_work = _make_integrator(N_CHAINS)
+integrator_entry, make_work, _STEPS = _make_integrator(N_CHAINS)
+#: The six-lane Runge–Kutta steps (globals of the entry points, see ``entry``).
+_STEP_RK6, _STEP_RK4, _STEP_RK6_SHEAR, _STEP_RK4_SHEAR = _STEPS
 
 
 @kernel_only(forceinline=True)
