@@ -94,6 +94,8 @@ def test_first_equilibrium_ik_from_an_empty_cache_compiles_only_its_kernels(tmp_
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     compiled = out["compiles"]
     assert not [k for k in compiled if "free_sliders" in k or "assemble_forward" in k or "rotate_left" in k]
+    # only the integrator in use: neither the RK4 steps nor the shear variant
+    assert not [k for k in compiled if "step_rk4" in k or "shear" in k]
     twice = {k: n for k, n in compiled.items() if n > 1 and "copy_into" not in k and "<locals>.impl" not in k}
     assert twice == {}
     here = ek_inverse_here()
@@ -106,3 +108,97 @@ def ek_inverse_here():
     import elastokin as ek
 
     return ek.NonlinearModel(ek.load_platform("hou-6pss")).inverse(np.array([6.0, 0, 0, 0, 0, 0]))
+
+
+def test_the_integrator_entry_point_is_built_per_variant_on_first_use():
+    """``Geometry.integrator`` is the address of the C entry point of one method and rod theory,
+    built when a model first needs it: a fresh process has none, an RK4 model adds only RK4's.
+    A plain ``int`` (an ``int`` subclass sends numba's argument typing down its slow path)."""
+    proc = _run(
+        """
+        from elastokin.models import _entry
+        import elastokin as ek
+        assert _entry._ENTRIES == {}, _entry._ENTRIES
+        m = ek.NonlinearModel(ek.load_platform("hou-6pss"), integrator="rk4")
+        assert sorted(_entry._ENTRIES) == [("rk4", False)], sorted(_entry._ENTRIES)
+        assert type(m._geo.integrator) is int and m._geo.integrator == _entry._ENTRIES["rk4", False].address
+        print("ok")
+        """
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().endswith("ok")
+
+
+def test_a_model_pickled_into_another_process_resolves_its_own_integrator(tmp_path):
+    """An address is valid in its process only: the unpickled model (and a Tracker holding it) gets
+    the other process's address and solves as the original does (same code; 1e-12 mm: machine
+    code loaded from numba's cache may round differently from code compiled in this process)."""
+    import pickle
+
+    import elastokin as ek
+
+    model = ek.NonlinearModel(ek.load_platform("hou-6pss"), shear=True)
+    pose = np.array([2.0, -1.0, 0.5, 0.3, -0.2, 0.1])
+    (tmp_path / "model.pkl").write_bytes(pickle.dumps(model.tracker()))
+    proc = _run(
+        f"""
+        import pickle, json
+        import numpy as np
+        from elastokin.models._entry import integrator_address
+        tracker = pickle.loads(open({str(tmp_path / "model.pkl")!r}, "rb").read())
+        assert tracker.model._geo.integrator == integrator_address("rk6", True)
+        print(json.dumps(tracker.inverse(np.array({pose.tolist()!r})).tolist()))
+        """
+    )
+    assert proc.returncode == 0, proc.stderr
+    child = np.array(json.loads(proc.stdout.strip().splitlines()[-1]))
+    np.testing.assert_allclose(child, model.inverse(pose), rtol=0, atol=1e-12)
+
+
+def test_integrate_chains_refuses_a_non_contiguous_array_when_compiled():
+    """The entry point reads the arrays through their data pointers: a strided view is a typing
+    error naming the argument, not a silent wrong integration."""
+    from numba import njit
+    from numba.core.errors import TypingError
+
+    from elastokin.models import _rod
+    from elastokin.models._entry import integrate_chains, integrator_address
+
+    @njit
+    def call(r0, R0, lam, seg, steps, Y, work, stress, address):
+        integrate_chains(r0, R0, lam, seg, steps, _rod.STATE_ONLY, Y, work, stress, address, _rod.NO_STRESS)
+
+    r0 = np.zeros((6, 6))[:, ::2]  # (6, 3), strided
+    args = (np.zeros((6, 3, 3)), np.zeros((6, 6)), np.ones((6, 3, _rod.N_SEG_PROPS)), np.ones(3, dtype=np.int64))
+    with pytest.raises(TypingError, match="r0 must be a C-contiguous array"):
+        call(r0, *args, np.zeros((_rod.N_STATE, 6)), _rod.make_work(), np.zeros((6, 2)), integrator_address("rk6"))
+
+
+def test_a_second_process_loads_the_integrator_and_the_solver_from_the_cache():
+    """The entry point is cached like the kernels: after one process has compiled (or loaded)
+    them, the next one compiles nothing for a nonlinear IK (a closure variable that pickles
+    differently per process, such as a dispatcher, would make numba miss every time)."""
+    code = """
+        import json
+        from numba.core import event
+        names = []
+
+        class Recorder(event.Listener):
+            def on_start(self, e):
+                pass
+
+            def on_end(self, e):
+                names.append(e.data["dispatcher"].py_func.__qualname__)
+
+        event.register("numba:compile", Recorder())
+        import elastokin as ek
+        from elastokin.models import _entry
+        ek.NonlinearModel(ek.load_platform("hou-6pss")).inverse([6.0, 0, 0, 0, 0, 0])
+        print(json.dumps({"compiled": names, "hits": _entry._ENTRIES["rk6", False].cache_hits}))
+        """
+    first = _run(code)
+    assert first.returncode == 0, first.stderr
+    second = _run(code)
+    assert second.returncode == 0, second.stderr
+    out = json.loads(second.stdout.strip().splitlines()[-1])
+    assert out == {"compiled": [], "hits": 1}
