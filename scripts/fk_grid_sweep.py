@@ -17,9 +17,13 @@ round trip cannot decide; the forward answer is then checked by continuation ins
 solve stepped along ``t·s``, ``t = 1/16 … 1`` (each step warm-started from the previous one, a
 :meth:`~elastokin.NonlinearModel.tracker`), must end within ``CONTINUATION_TOL`` of it
 (``continuation-verified``; retried with 64 steps, the model's most sub-steps).  Where neither
-the inverse nor the continuation solves, nothing decides: the point is counted as ``unverified``
-(an equilibrium to the solver's tolerance that no second route reaches; on this platform they are
-deep beyond the flexures' yield stress).  A point where the inverse *does* solve and gives other
+gets through, the batch reached the point warm-started from the point solved before it (its
+locality order, :func:`warm_chain`); the inverse is then checked on that branch
+(:func:`ik_on_branch`): the inverse solved along the same chain of poses from home, each
+warm-started from the one before, gives back the inputs to 1e-9 mm (``ik-path-verified``), or,
+where it does not get through, the inverse seeded at the forward answer's state does
+(``ik-seeded-verified``: the answer solves the inverse's equations at those inputs, i.e.
+IK(FK(s)) = s on that branch).  Only a point where none of these solves is ``unverified``.  A point where the inverse *does* solve and gives other
 inputs, or a continuation that gets through and ends elsewhere, is the proof of another branch:
 ``wrong-branch``.  Limits are not checked
 (``check_limits=False``): the stroke is a different question from whether the solver is honest,
@@ -52,10 +56,12 @@ CONTINUATION_TOL = 1e-6
 CONTINUATION_STEPS = (16, 64)
 
 #: Outcome names: ``converged`` and ``wrong-branch`` for an ``ok`` status, the status otherwise.
-CONVERGED, WRONG_BRANCH, BY_CONTINUATION, UNVERIFIED = (
+CONVERGED, WRONG_BRANCH, BY_CONTINUATION, BY_IK_PATH, BY_IK_SEED, UNVERIFIED = (
     "converged",
     "wrong-branch",
     "continuation-verified",
+    "ik-path-verified",
+    "ik-seeded-verified",
     "unverified",
 )
 
@@ -104,6 +110,9 @@ class SweepResult:
     unexplained: int = 0
     seconds: float = 0.0
     wrong_branch_inputs: np.ndarray = field(default_factory=lambda: np.empty((0, 6)))
+    #: The points decided on the batch's branch (or not at all): dicts with inputs, pose,
+    #: outcome, max flexure stress (MPa), chain length and the FK Jacobian's condition number.
+    branch_points: list = field(default_factory=list)
 
     @property
     def honest(self) -> bool:
@@ -120,6 +129,7 @@ def sweep(model, actuators) -> SweepResult:
     unexplained = int(sum(1 for k in np.flatnonzero(~ok) if not str(fk.reason[k]).strip()))
     worst = 0.0
     wrong = np.zeros(len(actuators), dtype=bool)
+    branch_points = []
     if ok.any():
         ik = model.solve_inverse(fk.poses[ok], check_limits=False)
         err = np.abs(ik.actuators - actuators[ok]).max(axis=1)
@@ -129,10 +139,23 @@ def sweep(model, actuators) -> SweepResult:
         fine = err[~miss & ~ik_failed]
         worst = float(fine.max()) if fine.size else 0.0
         outcome[ok] = CONVERGED
+        branch = []
         for k in np.flatnonzero(ok)[ik_failed]:  # the round trip cannot decide: continuation may
             same = _continuation_agrees(model, actuators[k], fk.poses[k])
             outcome[k] = {True: BY_CONTINUATION, False: WRONG_BRANCH, None: UNVERIFIED}[same]
             wrong[k] = same is False
+            if same is None and hasattr(model, "_run"):  # neither from home: the batch's own branch
+                branch.append(k)
+        if branch:
+            chains = warm_chain(actuators, ok, branch)
+            for k in branch:
+                check = ik_on_branch(model, actuators, chains[k], fk.poses[k])
+                outcome[k] = check["outcome"]
+                wrong[k] = check["outcome"] == WRONG_BRANCH
+                stress = fk.extras["flexure_stress"][k]
+                branch_points.append(
+                    dict(inputs=actuators[k], pose=fk.poses[k], max_stress=float(np.abs(stress).max()), **check)
+                )
     outcome[wrong] = WRONG_BRANCH
     names, numbers = np.unique(outcome.astype(str), return_counts=True)
     return SweepResult(
@@ -142,6 +165,7 @@ def sweep(model, actuators) -> SweepResult:
         unexplained=unexplained,
         seconds=seconds,
         wrong_branch_inputs=actuators[wrong],
+        branch_points=branch_points,
     )
 
 
@@ -158,7 +182,101 @@ def merge(parts) -> SweepResult:
         unexplained=sum(r.unexplained for r in parts),
         seconds=sum(r.seconds for r in parts),
         wrong_branch_inputs=np.concatenate([r.wrong_branch_inputs for r in parts]),
+        branch_points=[b for r in parts for b in r.branch_points],
     )
+
+
+def warm_chain(actuators, ok, points) -> dict:
+    """For each index in ``points``: the indices the nonlinear batch solved before it, back to the
+    one it solved from home — the path its warm starts took, ending at the point.
+
+    Replicates :meth:`NonlinearModel._run`: the batch is solved in :func:`locality_order`, in
+    pieces of ``CHUNK`` points each starting from home; a point warm-starts from the one before
+    it when that one converged (it may still restart from home: the replay decides).
+    """
+    from elastokin.models.nonlinear.batch import CHUNK, locality_order
+
+    order = locality_order(actuators)
+    order = np.arange(len(actuators)) if order is None else np.asarray(order)
+    position = np.empty(len(order), dtype=int)
+    position[order] = np.arange(len(order))
+    chains = {}
+    for k in points:
+        j = int(position[k])
+        start = j - j % CHUNK
+        i = j
+        while i > start and ok[order[i - 1]]:
+            i -= 1
+        chains[k] = order[i : j + 1]
+    return chains
+
+
+def _copy_state(state):
+    def dup(a):
+        return (
+            a.copy()
+            if isinstance(a, np.ndarray)
+            else type(a)(*map(dup, a))
+            if hasattr(a, "_fields")
+            else tuple(map(dup, a))
+            if isinstance(a, tuple)
+            else a
+        )
+
+    return dup(state)
+
+
+def ik_on_branch(model, actuators, chain, pose) -> dict:
+    """The inverse at ``pose`` (the forward answer at ``actuators[chain[-1]]``) on the batch's branch.
+
+    1. The forward solve replayed along ``chain`` (one state carried, as in the batch) must end
+       at ``pose`` (within ``CONTINUATION_TOL``);
+    2. ``ik-path-verified``: the inverse solved along the chain's forward poses, from home and
+       each warm-started from the one before, gives back the inputs to ``ROUNDTRIP_TOL``;
+    3. else ``ik-seeded-verified``: the inverse at ``pose`` seeded with the replayed forward state
+       (its slider inputs, platform pose and leg wrenches) converges to the inputs to ``ROUNDTRIP_TOL``;
+    4. else ``unverified``.
+
+    Also the condition number of the forward Jacobian ∂(x, y, z, rx, ry, rz [rad])/∂s at the
+    answer (central differences of 1e-4 mm, each warm-started from the answer's state).
+    """
+    from elastokin.models.nonlinear.newton import MODE_EQ, MODE_FK
+    from elastokin.models.nonlinear.state import FACTORISED, SolverState, make_state
+
+    s = actuators[chain[-1]]
+    state = make_state()
+    poses, codes, *_ = model._run(MODE_FK, np.ascontiguousarray(actuators[chain]), post=True, state=state)
+    out = dict(chain=len(chain), outcome=UNVERIFIED, ik_error=np.nan, cond=np.nan)
+    if codes.any() or not np.abs(poses[-1] - pose).max() <= CONTINUATION_TOL:
+        out["replay"] = "failed"
+        return out
+    jac = np.empty((6, 6))
+    for i in range(6):
+        cols = []
+        for h in (1e-4, -1e-4):
+            trial = _copy_state(state)
+            x = s.copy()
+            x[i] += h
+            got, c, *_ = model._run(MODE_FK, x[None], post=False, state=trial)
+            cols.append(got[0] if not c.any() else np.full(6, np.nan))
+        jac[:, i] = (cols[0] - cols[1]) / 2e-4
+    jac[3:] = np.radians(jac[3:])
+    out["cond"] = float(np.linalg.cond(jac)) if np.isfinite(jac).all() else np.inf
+    ik, codes, *_ = model._run(MODE_EQ, np.ascontiguousarray(poses), post=True, state=make_state())
+    if not codes.any():
+        out["ik_error"] = float(np.abs(ik[-1] - s).max())
+        if out["ik_error"] <= ROUNDTRIP_TOL:
+            out["outcome"] = BY_IK_PATH
+            return out
+    seeded = _copy_state(state)
+    seeded.ws.flags[FACTORISED] = 0
+    seeded = SolverState(seeded.ws, seeded.s, seeded.t, seeded.Rp, seeded.lam, pose.copy(), np.ones(1, dtype=np.int64))
+    ik, codes, *_ = model._run(MODE_EQ, pose[None].copy(), post=True, state=seeded)
+    if not codes.any():
+        err = float(np.abs(ik[0] - s).max())
+        out["ik_error"] = err
+        out["outcome"] = BY_IK_SEED if err <= ROUNDTRIP_TOL else WRONG_BRANCH
+    return out
 
 
 def _continuation_agrees(model, s, pose) -> bool:
@@ -177,7 +295,17 @@ def _continuation_agrees(model, s, pose) -> bool:
 
 
 def format_table(results) -> str:
-    outcomes = [CONVERGED, BY_CONTINUATION, UNVERIFIED, WRONG_BRANCH, "unreachable", "not-converged", "singular"]
+    outcomes = [
+        CONVERGED,
+        BY_CONTINUATION,
+        BY_IK_PATH,
+        BY_IK_SEED,
+        UNVERIFIED,
+        WRONG_BRANCH,
+        "unreachable",
+        "not-converged",
+        "singular",
+    ]
     header = ["model", "points"] + outcomes + ["worst |IK(FK(s))-s| (mm)", "FK time (s)"]
     rows = [header]
     for r in results:
@@ -193,6 +321,31 @@ def format_table(results) -> str:
     return "\n".join(lines)
 
 
+def format_branch_points(platform, results) -> str:
+    """Per outcome of the points decided on the batch's branch: how many, their flexure stress
+    against the yield strength, the FK Jacobian's conditioning, the warm-start chain lengths."""
+    from elastokin.motion.limits import flexure_allowables
+
+    yield_mpa = float(np.nanmin(flexure_allowables(platform, "yield", 1.0)))
+    lines = [f"points decided on the batch's branch (yield strength {yield_mpa:.0f} MPa):"]
+    for r in results:
+        by = {}
+        for b in r.branch_points:
+            by.setdefault(b["outcome"], []).append(b)
+        for name, pts in sorted(by.items()):
+            stress = np.array([b["max_stress"] for b in pts])
+            cond = np.array([b["cond"] for b in pts])
+            chain = np.array([b["chain"] for b in pts])
+            err = np.array([b["ik_error"] for b in pts])
+            lines.append(
+                f"  {r.model} {name}: {len(pts)} points; max flexure stress {stress.min():.0f}-{stress.max():.0f} MPa "
+                f"({stress.min() / yield_mpa:.1f}-{stress.max() / yield_mpa:.1f} x yield); cond(dq/ds) "
+                f"{np.nanmin(cond):.3g}-{np.nanmax(cond):.3g}; chain {chain.min()}-{chain.max()} solves; "
+                f"worst |IK - s| {np.nanmax(err) if np.isfinite(err).any() else float('nan'):.2e} mm"
+            )
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--platform", default="hou-6pss", help="built-in name or platform .toml (default hou-6pss)")
@@ -202,6 +355,9 @@ def main(argv=None) -> int:
     ap.add_argument("--chunk", type=int, default=20_000, help="points per forward call (default 20000)")
     ap.add_argument("--progress", action="store_true", help="the counts so far after each chunk")
     ap.add_argument("--shuffle", action="store_true", help="solve the grid in a random order (seed 18)")
+    ap.add_argument(
+        "--details", action="store_true", help="the points decided on the batch's branch: stress, conditioning"
+    )
     args = ap.parse_args(argv)
     if args.points < 2 or args.points**6 > 5_000_000:
         print("fk_grid_sweep: error: --points must be between 2 and 13 (points**6 grid rows)", file=sys.stderr)
@@ -227,6 +383,8 @@ def main(argv=None) -> int:
                 print(f"  {name}: {min(lo + args.chunk, len(grid))} of {len(grid)} points: {done.counts}", flush=True)
         results.append(merge(parts))
     print(format_table(results))
+    if args.details:
+        print(format_branch_points(platform, results))
     return 0 if all(r.honest for r in results) else 1
 
 

@@ -47,7 +47,13 @@ def test_fk_grid_is_honest(platform, name, points):
 
 
 def counts_failed(result):
-    solved = (sweep_script.CONVERGED, sweep_script.BY_CONTINUATION, sweep_script.UNVERIFIED)
+    solved = (
+        sweep_script.CONVERGED,
+        sweep_script.BY_CONTINUATION,
+        sweep_script.BY_IK_PATH,
+        sweep_script.BY_IK_SEED,
+        sweep_script.UNVERIFIED,
+    )
     return sum(v for k, v in result.counts.items() if k not in solved)
 
 
@@ -76,3 +82,22 @@ def test_fk_dense_grid_is_honest(platform, name):
     model = ek.MODELS[name](platform)
     parts = [sweep_script.sweep(model, grid[lo : lo + 20_000]) for lo in range(0, len(grid), 20_000)]
     _check(sweep_script.merge(parts), len(grid))
+
+
+def test_inverse_on_the_batch_branch_tells_answers_apart(platform):
+    """``ik_on_branch``: the forward answers of a warm-started chain are given back by the inverse
+    along the same chain to 1e-9 mm (``ik-path-verified``); a pose 1 µm off the answer is not
+    accepted (the replayed forward solve ends elsewhere: ``unverified``)."""
+    model = ek.NonlinearModel(platform)
+    acts = np.array([[1.0, 0, 0, 0, 0, 0], [2.0, 0.5, 0, 0, 0, 0], [3.0, 1.0, 0, 0, 0, 0.5], [40.0] * 6])
+    fk = model.solve_forward(acts, check_limits=False)
+    ok = np.asarray(fk.status == ek.Status.OK)
+    assert ok.tolist() == [True, True, True, False]
+    chains = sweep_script.warm_chain(acts, ok, [0, 1, 2])
+    for k, chain in chains.items():
+        assert chain[-1] == k and ok[chain].all()
+        check = sweep_script.ik_on_branch(model, acts, chain, fk.poses[k])
+        assert check["outcome"] == sweep_script.BY_IK_PATH and check["ik_error"] <= sweep_script.ROUNDTRIP_TOL
+        assert 1 < check["cond"] < 1e3  # a well-conditioned forward map near home
+    off = sweep_script.ik_on_branch(model, acts, chains[2], fk.poses[2] + np.r_[0.0, 0.0, 1e-3, 0, 0, 0])
+    assert off["outcome"] == sweep_script.UNVERIFIED
