@@ -151,6 +151,17 @@ def trajectory_argv(draw):
 # found by the thorough profile: OverflowError in the arc's derivatives; NaN warning in a spiral's extent
 @example(argv=["trajectory", "circle", "--radius", "1.0", "--sweep", "1E200", "--rate", "100", "--model", "linear"])
 @example(argv=["trajectory", "spiral", "--pitch", "2.0", "--turns", "1.7976931348623157e+308", "--model", "linear"])
+# found by a sweep of extreme magnitudes over every flag (this session): overflow warnings and
+# OverflowError tracebacks in the timing; now a range check (1e-9 .. 1e12, rate 1e-3 .. 1e12 Hz)
+@example(argv=["trajectory", "line", "--to", "1", "0", "0", "0", "0", "0", "--velocity", "5e-324", "--model", "linear"])
+@example(argv=["trajectory", "line", "--to", "1", "0", "0", "0", "0", "0", "--velocity", "1e300", "--model", "linear"])
+@example(argv=["trajectory", "circle", "--radius", "1", "--rate", "1.7976931348623157e308", "--model", "linear"])
+@example(argv=["trajectory", "circle", "--radius", "1", "--rate", "1e-300", "--model", "linear"])
+@example(argv=["trajectory", "raster", "--width", "2", "--height", "2", "--spacing", "5e-324", "--model", "linear"])
+@example(argv=["trajectory", "spiral", "--pitch", "1", "--turns", "1e-300", "--model", "linear"])
+@example(argv=["trajectory", "circle", "--radius", "1", "--sweep", "-1e-300", "--model", "linear"])
+@example(argv=["trajectory", "line", "--to", "1e-300", "0", "0", "0", "0", "0", "--model", "linear"])
+@example(argv=["trajectory", "line", "--to", "1", "0", "0", "0", "0", "0", "--axis-velocity", *["5e-324"] * 6])
 def test_trajectory(argv):
     with workdir() as d:
         run = run_cli(argv, d)

@@ -34,6 +34,7 @@ from ..errors import ConfigError, LimitError
 from ..models.base import UNSOLVED, status_mask
 from ..platform import Platform
 from ._model import resolve_model
+from ._validate import LARGEST_RATE, SMALLEST
 from .frames import Frames
 
 __all__ = ["CONSTRAINTS", "UNITS", "MotionLimits", "Violation", "CheckResult", "check", "flexure_allowables"]
@@ -81,6 +82,11 @@ class MotionLimits:
             )
             if a.shape != (6,) or not np.all(a > 0) or np.isnan(a).any():
                 raise ConfigError(f"MotionLimits.{name} must be a positive number or 6 positive numbers, got {value!r}")
+            if not np.all(((a >= SMALLEST) & (a <= LARGEST_RATE)) | (a == np.inf)):
+                raise ConfigError(
+                    f"MotionLimits.{name} must be between {SMALLEST:g} and {LARGEST_RATE:g} per axis (or inf: "
+                    f"unlimited), got {value!r}"
+                )
             object.__setattr__(self, name, tuple(float(v) for v in a))
 
 

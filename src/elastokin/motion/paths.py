@@ -134,9 +134,9 @@ class Arc(_Segment):
         object.__setattr__(self, "u", _vec(self.u, 6, "arc plane u"))
         object.__setattr__(self, "v", _vec(self.v, 6, "arc plane v"))
         object.__setattr__(self, "radius", _positive(self.radius, "radius"))
-        if not (math.isfinite(self.sweep) and 0 < abs(self.sweep) <= MAX_SWEEP):
+        if not (math.isfinite(self.sweep) and 1e-9 <= abs(self.sweep) <= MAX_SWEEP):
             raise ConfigError(
-                f"arc sweep must be a non-zero angle of at most {MAX_SWEEP:g} degrees (10⁹ turns), got {self.sweep!r}"
+                f"arc sweep must be an angle of 1e-9 to {MAX_SWEEP:g} degrees (10⁹ turns) either way, got {self.sweep!r}"
             )
 
     def _grid(self):

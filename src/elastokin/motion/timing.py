@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..resources import MAX_SAMPLES, POSE_COST, require_samples, require_within
+from ._validate import LARGEST_RATE
 from ._validate import positive as _positive
 from .limits import MotionLimits
 from .paths import Path
@@ -88,13 +89,19 @@ class _Profile:
 
     @classmethod
     def build(cls, v, a, rate, stretch=1.0):
-        if v * v / a >= 1.0:  # triangular: never reaches v
+        if v >= math.sqrt(a):  # v²/a >= 1 (without overflow): triangular, never reaches v
             ta = math.sqrt(1.0 / a)
             v, T = a * ta, 2.0 * ta
         else:
             ta = v / a
             T = 1.0 / v + v / a
-        steps = max(1, math.ceil(T * stretch * rate - 1e-9))
+        periods = T * stretch * rate
+        if not periods < 2.0**62:  # limits and rate that no sample count can meet
+            raise ConfigError(
+                f"a path segment would take {periods:.3g} servo periods at {rate:g} Hz; raise the speed and "
+                "acceleration limits or shorten the path"
+            )
+        steps = max(1, math.ceil(periods - 1e-9))
         return cls(v, a, ta, T, steps, rate)
 
     @property
@@ -181,7 +188,7 @@ def time_parametrize(
         The trajectory would need more than ``max_samples`` samples.
     """
     limits = limits or MotionLimits()
-    rate = _positive(rate, "servo rate (Hz)")
+    rate = _positive(rate, "servo rate (Hz)", smallest=1e-3, largest=LARGEST_RATE)
     if actuator_rates is not None:
         actuator_rates = np.asarray(actuator_rates, dtype=float)
         if actuator_rates.shape != (len(path.segments), 6):
