@@ -93,6 +93,13 @@ def test_ik_fk_single(which, values, model, compliance, limits, json, output):
     allowable=st.sampled_from(["yield", "fatigue"]),
     json=st.booleans(),
 )
+# found by the extreme-magnitude sweep: a safety factor of 5e-324 printed inf margins; a 1e300 mm
+# work/tool/pivot offset overflowed the frame products
+@example(
+    poses=[["0"] * 6], model="linear", safety="5e-324", work=None, tool=None, pivot=None, allowable="yield", json=0
+)
+@example(poses=[["0"] * 6], model="linear", safety=None, work=["1e300"] + ["0"] * 5, tool=None, pivot=None,
+         allowable="yield", json=0)  # fmt: skip
 def test_check(poses, model, safety, work, tool, pivot, allowable, json):
     argv = ["check", "--model", model, "--allowable", allowable]
     for p in poses:
@@ -217,6 +224,10 @@ def test_workspace_slice(grids, at, model, json, output, max_cells):
 @example(start=None, direction=None, axes=["x"], max_distance="inf", tolerance=None, model="linear")
 # found by the thorough profile: a tolerance of 1e-310 made the bisection's step count infinite
 @example(start=None, direction=None, axes=["x"], max_distance=None, tolerance="1E-310", model="linear")
+# found by the extreme-magnitude sweep (this session): OverflowError / overflow warnings
+@example(start=None, direction=None, axes=["x"], max_distance="1.7976931348623157e308", tolerance=None, model="linear")
+@example(start=None, direction=["1.7976931348623157e308", "0", "0", "0", "0", "1"], axes=[], max_distance=None,
+         tolerance=None, model="linear")  # fmt: skip
 def test_workspace_travel(start, direction, axes, max_distance, tolerance, model):
     argv = ["workspace", "travel", "--model", model] + _flag("--from", start) + _flag("--direction", direction)
     for a in axes:

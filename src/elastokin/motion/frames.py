@@ -43,6 +43,11 @@ def _readonly(a) -> np.ndarray:
     return a
 
 
+#: Largest offset (mm) of a work or tool frame or of the pivot: beyond it the products of the
+#: frame conversions overflow, and no fixture is a kilometre from its platform.
+MAX_FRAME_OFFSET = 1e6
+
+
 @dataclass(frozen=True, eq=False)
 class Transform:
     """A rigid transform, or a stack of them: ``x_A = R @ x_B + t`` for ``T_A_B``.
@@ -180,9 +185,16 @@ class Frames:
                 raise ConfigError(
                     f"Frames.{name} must be a single Transform (e.g. Transform.from_pose([...])), got {value!r}"
                 )
+            if not np.abs(value.translation).max() <= MAX_FRAME_OFFSET:
+                raise ConfigError(
+                    f"Frames.{name} is {np.abs(value.translation).max():.3g} mm from its reference; offsets of a frame "
+                    f"are at most {MAX_FRAME_OFFSET:g} mm (1 km)"
+                )
         c = np.asarray(self.pivot, dtype=float)
         if c.shape != (3,) or not np.all(np.isfinite(c)):
             raise ConfigError(f"Frames.pivot must be 3 finite numbers (mm, tool frame), got {self.pivot!r}")
+        if not np.abs(c).max() <= MAX_FRAME_OFFSET:
+            raise ConfigError(f"Frames.pivot must be within {MAX_FRAME_OFFSET:g} mm (1 km) of P, got {self.pivot!r}")
         object.__setattr__(self, "pivot", tuple(float(v) for v in c))
 
     # -- derived frames --------------------------------------------------------------------

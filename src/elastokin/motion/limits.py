@@ -346,8 +346,8 @@ def flexure_allowables(platform: Platform, allowable: str = "yield", safety_fact
     """
     if allowable not in _ALLOWABLES:
         raise ConfigError(f"allowable must be one of {', '.join(_ALLOWABLES)}, got {allowable!r}")
-    if not (isinstance(safety_factor, (int, float)) and safety_factor > 0 and np.isfinite(safety_factor)):
-        raise ConfigError(f"safety_factor must be a positive number, got {safety_factor!r}")
+    if not (isinstance(safety_factor, (int, float)) and 1e-3 <= safety_factor <= 1e3):
+        raise ConfigError(f"safety_factor must be a number from 0.001 to 1000, got {safety_factor!r}")
     key = _ALLOWABLES[allowable]
     allow = np.full((6, 2), np.nan)
     missing = {}

@@ -212,6 +212,11 @@ class Travel:
         return f"Travel(distance={np.round(self.distance, 9).tolist()}, limiting={list(self.limiting)})"
 
 
+#: Largest ``max_distance`` and direction component of :func:`max_travel` (mm, degrees): far beyond
+#: any platform, small enough that their products stay finite.
+MAX_REACH = 1e6
+
+
 def max_travel(
     platform: Platform,
     start,
@@ -260,10 +265,14 @@ def max_travel(
         raise ConfigError(f"directions must have shape (6,) or (k, 6), got shape {np.shape(directions)}")
     if np.any(np.abs(d).max(axis=1) == 0):
         raise ConfigError("a direction is all zeros; give a non-zero direction (mm and degrees)")
-    if not (0 < max_distance < math.inf and MIN_TOLERANCE <= tolerance < math.inf and samples >= 1):
+    if not (0 < max_distance <= MAX_REACH and MIN_TOLERANCE <= tolerance < math.inf and samples >= 1):
         raise ConfigError(
-            f"max_distance must be positive and finite, tolerance finite and at least {MIN_TOLERANCE:g} "
+            f"max_distance must be positive and at most {MAX_REACH:g}, tolerance finite and at least {MIN_TOLERANCE:g} "
             "(mm or degrees: below it a pose cannot resolve the step), and samples >= 1"
+        )
+    if not np.abs(d).max() <= MAX_REACH:
+        raise ConfigError(
+            f"a direction has a component over {MAX_REACH:g}; give a unit-sized direction (mm and degrees)"
         )
     frames = frames or Frames()
     mdl = resolve_model(platform, model)
