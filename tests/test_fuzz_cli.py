@@ -201,6 +201,8 @@ grid_n = st.one_of(st.integers(1, 12).map(str), int_token)
     output=1,
     max_cells=None,
 )
+# found by the thorough profile (session 3): a token holding a newline split the error sentence
+@example(grids=[("x", "0.0", "\n", "1")], at=None, model="linear", json=0, output=0, max_cells=None)
 def test_workspace_slice(grids, at, model, json, output, max_cells):
     argv = ["workspace", "slice", "--model", model]
     for g in grids:
@@ -228,6 +230,14 @@ def test_workspace_slice(grids, at, model, json, output, max_cells):
 @example(start=None, direction=None, axes=["x"], max_distance="1.7976931348623157e308", tolerance=None, model="linear")
 @example(start=None, direction=["1.7976931348623157e308", "0", "0", "0", "0", "1"], axes=[], max_distance=None,
          tolerance=None, model="linear")  # fmt: skip
+@example(
+    start=None,
+    direction=["0"] * 5 + ["3.595386269724632e+306"],
+    axes=[],
+    max_distance=None,
+    tolerance=None,
+    model="linear",
+)  # fmt: skip  (thorough profile, session 3: overflow warning)
 def test_workspace_travel(start, direction, axes, max_distance, tolerance, model):
     argv = ["workspace", "travel", "--model", model] + _flag("--from", start) + _flag("--direction", direction)
     for a in axes:

@@ -113,6 +113,14 @@ def csv_case(draw):
 @example(case=("ik", CSV_COMMANDS["ik"][0], "x,y,z,rx,ry,rz\n1,0,0,0,0,0\n".encode("utf-16")))  # bug: UTF-16
 @example(case=("fk", CSV_COMMANDS["fk"][0], b"s1,s2,s3,s4,s5,s6\n\xff\xfe0,0,0,0,0,0\n"))  # bug: not UTF-8
 @example(case=("ik", CSV_COMMANDS["ik"][0], "\ufeffx,y,z,rx,ry,rz\n1,0,0,0,0,0\n".encode()))  # a BOM (Excel)
+# thorough profile (session 3): an inf in a workspace file reached the viewer's arithmetic (a NumPy warning)
+@example(
+    case=(
+        "view-workspace",
+        CSV_COMMANDS["view-workspace"][0],
+        b"x,y,z,rx,ry,rz,reachable,limiting\n0.0,0.0,0.0,0.0,0.0,inf,1_0\n",
+    )
+)
 def test_csv_inputs(case):
     name, argv, data = case
     with workdir() as d:

@@ -115,7 +115,7 @@ def _grid(args):
             ranges.append((float(lo), float(hi)))
             shape.append(int(n))
         except ValueError:
-            raise ConfigError(f"--grid {name} {lo} {hi} {n}: MIN, MAX must be numbers and N an integer") from None
+            raise ConfigError(f"--grid {name} {lo!r} {hi!r} {n!r}: MIN, MAX must be numbers and N an integer") from None
         axes.append(name)
     return tuple(axes), tuple(ranges), tuple(shape)
 

@@ -79,6 +79,8 @@ def read_workspace_csv(path, max_rows=MAX_INPUT_ROWS):
                 reach.append(int(row["reachable"]) != 0)
             except (TypeError, ValueError):
                 raise ConfigError(f"{p} line {lineno}: not a number in x..rz or reachable") from None
+            if not np.isfinite(poses[-1]).all():
+                raise ConfigError(f"{p} line {lineno}: x..rz must be finite numbers (mm, deg), got nan or inf")
             lim.append((row["limiting"] or "").strip())
     if not poses:
         raise ConfigError(f"{p} has a header but no rows")
