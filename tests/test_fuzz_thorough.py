@@ -1,5 +1,5 @@
 """The fuzz tests under the thorough Hypothesis profile (12× the quick profile's examples,
-≈ 1.3·10⁴ in all, random): a pytest run of them with ELASTOKIN_HYPOTHESIS_PROFILE=thorough."""
+14 400 generated in all, random): a pytest run of them with ELASTOKIN_HYPOTHESIS_PROFILE=thorough."""
 
 import os
 import subprocess
