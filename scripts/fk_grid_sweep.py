@@ -212,16 +212,17 @@ def warm_chain(actuators, ok, points) -> dict:
 
 
 def _copy_state(state):
+    """A deep copy of a solver state (named tuples and tuples of arrays), so that a trial solve
+    started from it leaves the original untouched."""
+
     def dup(a):
-        return (
-            a.copy()
-            if isinstance(a, np.ndarray)
-            else type(a)(*map(dup, a))
-            if hasattr(a, "_fields")
-            else tuple(map(dup, a))
-            if isinstance(a, tuple)
-            else a
-        )
+        if isinstance(a, np.ndarray):
+            return a.copy()
+        if hasattr(a, "_fields"):  # a named tuple (SolverState, Workspace)
+            return type(a)(*map(dup, a))
+        if isinstance(a, tuple):
+            return tuple(map(dup, a))
+        return a
 
     return dup(state)
 
