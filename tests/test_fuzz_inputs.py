@@ -203,6 +203,10 @@ def _scaled(body, f):
 @example(data=VALID.replace("diameter = 1.0,", "diameter = 1e-300,").encode(), model="linear")
 # found by the thorough profile: an overflow warning from a home position of 1e300 mm
 @example(data=re.sub(r"position = \[[^]]*\]", "position = [1e300, 0, 0]", VALID, count=1).encode(), model="linear")
+# thorough profile (session 3): a slider direction of [1e300, 0, 0] overflowed its norm (NumPy warning)
+@example(
+    data=VALID.replace("direction      = [1.0, 0.0, 0.0]", "direction      = [1e300, 0, 0]", 1).encode(), model="linear"
+)
 def test_platform_files(data, model):
     """Load (API): a Platform or a ConfigError.  Then ik at home and near it (CLI): the contract."""
     with workdir() as d:

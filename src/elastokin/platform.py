@@ -356,7 +356,9 @@ def _leg(number, entry, shared, materials, where) -> Leg:
         segments[seg] = _segment(merged[seg], f"{ctx} {seg}", materials, where)
     base = _vector(_require(merged, "base_joint", ctx, where), 3, f"{ctx} base_joint", where)
     direction = np.array(_vector(_require(merged, "direction", ctx, where), 3, f"{ctx} direction", where))
-    norm = float(np.linalg.norm(direction))
+    scale = float(np.abs(direction).max())  # the norm without overflow: a direction of 1e300 is valid
+    with np.errstate(over="ignore"):
+        norm = scale * float(np.linalg.norm(direction / scale)) if scale > 0 else 0.0
     if not norm > 1e-12:
         raise ConfigError(f"{where}: {ctx} direction has zero length; give the slider's unit travel vector")
     upper = _vector(_require(merged, "platform_joint", ctx, where), 3, f"{ctx} platform_joint", where)
@@ -366,7 +368,8 @@ def _leg(number, entry, shared, materials, where) -> Leg:
             f"{where}: {ctx} stroke = {list(stroke)} mm must be [min, max] with min <= 0 <= max, min < max"
         )
     if abs(norm - 1.0) > 4 * np.finfo(float).eps:  # a unit vector read back stays bit-identical
-        direction = direction / norm
+        direction = direction / scale
+        direction = direction / np.linalg.norm(direction)
     return Leg(
         base_joint=base,
         direction=tuple(float(c) for c in direction),
