@@ -93,6 +93,13 @@ def test_ik_fk_single(which, values, model, compliance, limits, json, output):
     allowable=st.sampled_from(["yield", "fatigue"]),
     json=st.booleans(),
 )
+# found by the extreme-magnitude sweep: a safety factor of 5e-324 printed inf margins; a 1e300 mm
+# work/tool/pivot offset overflowed the frame products
+@example(
+    poses=[["0"] * 6], model="linear", safety="5e-324", work=None, tool=None, pivot=None, allowable="yield", json=0
+)
+@example(poses=[["0"] * 6], model="linear", safety=None, work=["1e300"] + ["0"] * 5, tool=None, pivot=None,
+         allowable="yield", json=0)  # fmt: skip
 def test_check(poses, model, safety, work, tool, pivot, allowable, json):
     argv = ["check", "--model", model, "--allowable", allowable]
     for p in poses:
@@ -151,6 +158,17 @@ def trajectory_argv(draw):
 # found by the thorough profile: OverflowError in the arc's derivatives; NaN warning in a spiral's extent
 @example(argv=["trajectory", "circle", "--radius", "1.0", "--sweep", "1E200", "--rate", "100", "--model", "linear"])
 @example(argv=["trajectory", "spiral", "--pitch", "2.0", "--turns", "1.7976931348623157e+308", "--model", "linear"])
+# found by a sweep of extreme magnitudes over every flag (this session): overflow warnings and
+# OverflowError tracebacks in the timing; now a range check (1e-9 .. 1e12, rate 1e-3 .. 1e12 Hz)
+@example(argv=["trajectory", "line", "--to", "1", "0", "0", "0", "0", "0", "--velocity", "5e-324", "--model", "linear"])
+@example(argv=["trajectory", "line", "--to", "1", "0", "0", "0", "0", "0", "--velocity", "1e300", "--model", "linear"])
+@example(argv=["trajectory", "circle", "--radius", "1", "--rate", "1.7976931348623157e308", "--model", "linear"])
+@example(argv=["trajectory", "circle", "--radius", "1", "--rate", "1e-300", "--model", "linear"])
+@example(argv=["trajectory", "raster", "--width", "2", "--height", "2", "--spacing", "5e-324", "--model", "linear"])
+@example(argv=["trajectory", "spiral", "--pitch", "1", "--turns", "1e-300", "--model", "linear"])
+@example(argv=["trajectory", "circle", "--radius", "1", "--sweep", "-1e-300", "--model", "linear"])
+@example(argv=["trajectory", "line", "--to", "1e-300", "0", "0", "0", "0", "0", "--model", "linear"])
+@example(argv=["trajectory", "line", "--to", "1", "0", "0", "0", "0", "0", "--axis-velocity", *["5e-324"] * 6])
 def test_trajectory(argv):
     with workdir() as d:
         run = run_cli(argv, d)
@@ -183,6 +201,8 @@ grid_n = st.one_of(st.integers(1, 12).map(str), int_token)
     output=1,
     max_cells=None,
 )
+# found by the thorough profile (session 3): a token holding a newline split the error sentence
+@example(grids=[("x", "0.0", "\n", "1")], at=None, model="linear", json=0, output=0, max_cells=None)
 def test_workspace_slice(grids, at, model, json, output, max_cells):
     argv = ["workspace", "slice", "--model", model]
     for g in grids:
@@ -206,6 +226,18 @@ def test_workspace_slice(grids, at, model, json, output, max_cells):
 @example(start=None, direction=None, axes=["x"], max_distance="inf", tolerance=None, model="linear")
 # found by the thorough profile: a tolerance of 1e-310 made the bisection's step count infinite
 @example(start=None, direction=None, axes=["x"], max_distance=None, tolerance="1E-310", model="linear")
+# found by the extreme-magnitude sweep (this session): OverflowError / overflow warnings
+@example(start=None, direction=None, axes=["x"], max_distance="1.7976931348623157e308", tolerance=None, model="linear")
+@example(start=None, direction=["1.7976931348623157e308", "0", "0", "0", "0", "1"], axes=[], max_distance=None,
+         tolerance=None, model="linear")  # fmt: skip
+@example(
+    start=None,
+    direction=["0"] * 5 + ["3.595386269724632e+306"],
+    axes=[],
+    max_distance=None,
+    tolerance=None,
+    model="linear",
+)  # fmt: skip  (thorough profile, session 3: overflow warning)
 def test_workspace_travel(start, direction, axes, max_distance, tolerance, model):
     argv = ["workspace", "travel", "--model", model] + _flag("--from", start) + _flag("--direction", direction)
     for a in axes:

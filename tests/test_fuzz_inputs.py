@@ -113,6 +113,14 @@ def csv_case(draw):
 @example(case=("ik", CSV_COMMANDS["ik"][0], "x,y,z,rx,ry,rz\n1,0,0,0,0,0\n".encode("utf-16")))  # bug: UTF-16
 @example(case=("fk", CSV_COMMANDS["fk"][0], b"s1,s2,s3,s4,s5,s6\n\xff\xfe0,0,0,0,0,0\n"))  # bug: not UTF-8
 @example(case=("ik", CSV_COMMANDS["ik"][0], "\ufeffx,y,z,rx,ry,rz\n1,0,0,0,0,0\n".encode()))  # a BOM (Excel)
+# thorough profile (session 3): an inf in a workspace file reached the viewer's arithmetic (a NumPy warning)
+@example(
+    case=(
+        "view-workspace",
+        CSV_COMMANDS["view-workspace"][0],
+        b"x,y,z,rx,ry,rz,reachable,limiting\n0.0,0.0,0.0,0.0,0.0,inf,1_0\n",
+    )
+)
 def test_csv_inputs(case):
     name, argv, data = case
     with workdir() as d:
@@ -195,6 +203,10 @@ def _scaled(body, f):
 @example(data=VALID.replace("diameter = 1.0,", "diameter = 1e-300,").encode(), model="linear")
 # found by the thorough profile: an overflow warning from a home position of 1e300 mm
 @example(data=re.sub(r"position = \[[^]]*\]", "position = [1e300, 0, 0]", VALID, count=1).encode(), model="linear")
+# thorough profile (session 3): a slider direction of [1e300, 0, 0] overflowed its norm (NumPy warning)
+@example(
+    data=VALID.replace("direction      = [1.0, 0.0, 0.0]", "direction      = [1e300, 0, 0]", 1).encode(), model="linear"
+)
 def test_platform_files(data, model):
     """Load (API): a Platform or a ConfigError.  Then ik at home and near it (CLI): the contract."""
     with workdir() as d:
