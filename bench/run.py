@@ -626,10 +626,6 @@ def guard_lines(repeat=5):
     return lines
 
 
-if __name__ == "__main__":
-    sys.exit(main())
-
-
 # -- shear-deformable legs (issue 19) -------------------------------------------------------------
 def shear_lines(platform, n=1000, calls=500):
     """NonlinearModel(shear=True) against shear=False: equilibrium IK random batch and Tracker
@@ -652,3 +648,7 @@ def shear_lines(platform, n=1000, calls=500):
         f"  Tracker median along the trajectory: {warm[False]:.1f} vs {warm[True]:.1f} µs ({cost_warm:+.0%}); "
         "target ≤ 30 %",
     ]
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -112,14 +112,17 @@ def ek_inverse_here():
 
 def test_the_integrator_entry_point_is_built_per_variant_on_first_use():
     """``Geometry.integrator`` is the address of the C entry point of one method and rod theory,
-    built when a model first needs it: a fresh process has none, an RK4 model adds only RK4's.
-    A plain ``int`` (an ``int`` subclass sends numba's argument typing down its slow path)."""
+    built when a model first needs it: a fresh process has none, building a model adds none (a
+    refused command pays no ≈ 1 s cache load), its first solve adds only RK4's.  A plain ``int``
+    (an ``int`` subclass sends numba's argument typing down its slow path)."""
     proc = _run(
         """
         from elastokin.models import _entry
         import elastokin as ek
         assert _entry._ENTRIES == {}, _entry._ENTRIES
         m = ek.NonlinearModel(ek.load_platform("hou-6pss"), integrator="rk4")
+        assert _entry._ENTRIES == {}, _entry._ENTRIES
+        m.inverse([[1.0, 0, 0, 0, 0, 0]])
         assert sorted(_entry._ENTRIES) == [("rk4", False)], sorted(_entry._ENTRIES)
         assert type(m._geo.integrator) is int and m._geo.integrator == _entry._ENTRIES["rk4", False].address
         print("ok")

@@ -157,14 +157,28 @@ class NonlinearModel(KinematicModel):
         if not isinstance(shear, (bool, np.bool_)):
             raise ConfigError(f"shear must be True or False, got {shear!r}")
         self.shear = bool(shear)
-        self._geo = geometry(platform, steps, self.tangent_steps, integrator, self.shear)
+        self._geometry = None  # built on first use: see _geo
         self._load = load_table(self.payload_mass, self.payload_com, self.gravity, self.wrench)
         self._home_jac = {}
+
+    @property
+    def _geo(self):
+        """The kernels' :class:`~.state.Geometry`, built on first use: it holds the integrator's
+        address, and loading the integrator from numba's cache costs ≈ 1 s, which a command
+        refused before any solve (a resource guard, a bad argument) should not pay."""
+        if self._geometry is None:
+            self._geometry = geometry(self.platform, self.steps, self.tangent_steps, self.integrator, self.shear)
+        return self._geometry
+
+    @_geo.setter
+    def _geo(self, value):
+        self._geometry = value
 
     def __setstate__(self, state):
         """Unpickled: the integrator's address (``Geometry.integrator``) is this process's own."""
         self.__dict__.update(state)
-        self._geo = self._geo._replace(integrator=integrator_address(self.integrator, self.shear))
+        if self._geometry is not None:
+            self._geometry = self._geometry._replace(integrator=integrator_address(self.integrator, self.shear))
 
     def __repr__(self) -> str:
         tail = ", shear=True" if self.shear else ""
