@@ -232,6 +232,8 @@ def test_elastokin_serve_runs_and_stops_on_ctrl_c():
         [sys.executable, "-m", "elastokin", "serve", "--port", "0", "--model", "linear"],
         stderr=subprocess.PIPE,
         text=True,
+        # a test run in a background job inherits SIGINT ignored, and Python keeps it ignored
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         line, deadline = "", time.monotonic() + 300  # kernels load from the on-disk cache
