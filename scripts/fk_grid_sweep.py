@@ -327,7 +327,7 @@ def format_branch_points(platform, results) -> str:
     against the yield strength, the FK Jacobian's conditioning, the warm-start chain lengths."""
     from elastokin.motion.limits import flexure_allowables
 
-    yield_mpa = float(np.nanmin(flexure_allowables(platform, "yield", 1.0)))
+    yield_mpa = float(np.nanmin(flexure_allowables(platform, "yield", 1.0)[0]))
     lines = [f"points decided on the batch's branch (yield strength {yield_mpa:.0f} MPa):"]
     for r in results:
         by = {}
@@ -341,10 +341,16 @@ def format_branch_points(platform, results) -> str:
             lines.append(
                 f"  {r.model} {name}: {len(pts)} points; max flexure stress {stress.min():.0f}-{stress.max():.0f} MPa "
                 f"({stress.min() / yield_mpa:.1f}-{stress.max() / yield_mpa:.1f} x yield); cond(dq/ds) "
-                f"{np.nanmin(cond):.3g}-{np.nanmax(cond):.3g}; chain {chain.min()}-{chain.max()} solves; "
-                f"worst |IK - s| {np.nanmax(err) if np.isfinite(err).any() else float('nan'):.2e} mm"
+                f"{_finite_range(cond, '.3g')}; chain {chain.min()}-{chain.max()} solves; "
+                f"worst |IK - s| {err[np.isfinite(err)].max() if np.isfinite(err).any() else float('nan'):.2e} mm"
             )
     return "\n".join(lines)
+
+
+def _finite_range(values, spec) -> str:
+    """``"min-max"`` of the finite values, ``"n/a"`` when there are none."""
+    finite = values[np.isfinite(values)]
+    return f"{finite.min():{spec}}-{finite.max():{spec}}" if finite.size else "n/a"
 
 
 def main(argv=None) -> int:

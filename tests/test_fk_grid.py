@@ -13,6 +13,7 @@ per model (docs/nonlinear.md, "Honest failure").
 import importlib.util
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -101,3 +102,7 @@ def test_inverse_on_the_batch_branch_tells_answers_apart(platform):
         assert 1 < check["cond"] < 1e3  # a well-conditioned forward map near home
     off = sweep_script.ik_on_branch(model, acts, chains[2], fk.poses[2] + np.r_[0.0, 0.0, 1e-3, 0, 0, 0])
     assert off["outcome"] == sweep_script.UNVERIFIED
+    # the --details summary of such points (stress against yield, conditioning, chain lengths)
+    points = [dict(max_stress=100.0, **check), dict(max_stress=3000.0, **off)]
+    text = sweep_script.format_branch_points(platform, [SimpleNamespace(model="nonlinear", branch_points=points)])
+    assert "yield strength 1000 MPa" in text and "nonlinear unverified: 1 points" in text and "3.0-3.0 x yield" in text
