@@ -599,6 +599,20 @@ GUARD_COMMANDS = {
     "trajectory circle --radius 1e9": ["trajectory", "circle", "--radius", "1e9"],
     "workspace slice 1e5 x 1e5": ["workspace", "slice", "--grid", "x", "-15", "15", "100000"]
     + ["--grid", "y", "-15", "15", "100000"],
+    "trajectory raster --spacing 1e-6": [
+        "trajectory",
+        "raster",
+        "--width",
+        "1",
+        "--height",
+        "1e6",
+        "--spacing",
+        "1e-6",
+    ],
+    "sweep tolerance --samples 1e9": ["sweep", "tolerance", "--samples", "1000000000", "--output", "s.parquet"],
+    "sweep design 1000 x 1000": ["sweep", "design", "--grid", "rod_length", "90", "110", "1000"]
+    + ["--grid", "leg_elevation", "30", "60", "1000", "--output", "s.parquet"],
+    "calibrate plan --count 1e9": ["calibrate", "plan", "--count", "1000000000", "--output", "plan.csv"],
 }
 
 

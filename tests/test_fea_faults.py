@@ -61,33 +61,6 @@ def _children(pid):
     return out
 
 
-@needs_ccx
-def test_ccx_killed_mid_run(tmp_path):
-    """The test kills the real ccx child of a running ``elastokin fea ik`` with SIGKILL."""
-    root = tmp_path / "tmp"
-    root.mkdir()
-    env = dict(os.environ, TMPDIR=str(root), PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "elastokin", *POSE],
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    ccx = None
-    t0 = time.monotonic()
-    while ccx is None and proc.poll() is None and time.monotonic() - t0 < 300:
-        ccx = next((pid for pid, name in _children(proc.pid) if name == "ccx"), None)
-        time.sleep(0.01)
-    assert ccx is not None, "ccx never started (or finished before it could be killed)"
-    os.kill(ccx, signal.SIGKILL)
-    assert proc.wait(timeout=120) == 1
-    line = _sentence(proc.stderr.read())
-    assert "CalculiX was killed by SIGKILL during the inverse analysis" in line
-    assert "nothing was read" in line
-    assert list(root.iterdir()) == []  # the work folder is gone
-
-
 def _cmdline(pid) -> str:
     try:
         return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
@@ -95,32 +68,46 @@ def _cmdline(pid) -> str:
         return ""
 
 
-@pytest.mark.skipif(not ek.fea.opensees.available(), reason="openseespy is not installed")
-def test_opensees_killed_mid_run(tmp_path):
-    """The test kills the OpenSees worker process of a running ``elastokin fea ik --solver opensees``
-    with SIGKILL: one sentence naming the signal, exit 1, the work folder removed."""
+def _kill_child_mid_run(tmp_path, extra_args, is_solver, solver_name):
+    """Run ``elastokin fea ik`` (plus ``extra_args``), SIGKILL its first child for which
+    ``is_solver(pid, name)`` holds, and check the outcome: exit 1, one sentence naming the solver
+    and the signal, nothing read, the work folder removed."""
     root = tmp_path / "tmp"
     root.mkdir()
     env = dict(os.environ, TMPDIR=str(root), PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "elastokin", *POSE, "--solver", "opensees"],
+        [sys.executable, "-m", "elastokin", *POSE, *extra_args],
         env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    worker = None
+    child = None
     t0 = time.monotonic()
-    while worker is None and proc.poll() is None and time.monotonic() - t0 < 300:
-        worker = next((pid for pid, _ in _children(proc.pid) if "elastokin.fea.opensees" in _cmdline(pid)), None)
+    while child is None and proc.poll() is None and time.monotonic() - t0 < 300:
+        child = next((pid for pid, name in _children(proc.pid) if is_solver(pid, name)), None)
         time.sleep(0.01)
-    assert worker is not None, "the OpenSees worker never started (or finished before it could be killed)"
-    os.kill(worker, signal.SIGKILL)
+    assert child is not None, f"{solver_name} never started (or finished before it could be killed)"
+    os.kill(child, signal.SIGKILL)
     assert proc.wait(timeout=120) == 1
     line = _sentence(proc.stderr.read())
-    assert "OpenSees was killed by SIGKILL during the inverse analysis" in line
+    assert f"{solver_name} was killed by SIGKILL during the inverse analysis" in line
     assert "nothing was read" in line
     assert list(root.iterdir()) == []  # the work folder is gone
+
+
+@needs_ccx
+def test_ccx_killed_mid_run(tmp_path):
+    """The test kills the real ccx child of a running ``elastokin fea ik`` with SIGKILL."""
+    _kill_child_mid_run(tmp_path, [], lambda pid, name: name == "ccx", "CalculiX")
+
+
+@pytest.mark.skipif(not ek.fea.opensees.available(), reason="openseespy is not installed")
+def test_opensees_killed_mid_run(tmp_path):
+    """The test kills the OpenSees worker process of a running ``elastokin fea ik --solver opensees``."""
+    _kill_child_mid_run(
+        tmp_path, ["--solver", "opensees"], lambda pid, name: "elastokin.fea.opensees" in _cmdline(pid), "OpenSees"
+    )
 
 
 @needs_ccx

@@ -5,6 +5,7 @@ References: the pre-sampling counts are checked against the counts the code real
 (trajectory samples, mesh elements), the geometric bound against its closed form.
 """
 
+import json
 import socket
 import subprocess
 import sys
@@ -74,6 +75,67 @@ def test_issue_commands_as_processes(tmp_path):
         assert proc.returncode == 2, proc.stderr
         assert names in _one_sentence(proc.stderr)
     assert list(tmp_path.iterdir()) == []
+
+
+#: One command per CLI guard (the issue's three first); ``{tmp}`` is a scratch folder holding
+#: ``p.csv``, a 20-row pose file.
+EVERY_GUARD = [argv for argv, _ in ISSUE_COMMANDS] + [
+    ["trajectory", "raster", "--width", "1", "--height", "1e6", "--spacing", "1e-6"],
+    ["trajectory", "waypoints", "--file", "{tmp}/p.csv", "--max-rows", "10"],
+    ["ik", "--poses", "{tmp}/p.csv", "--model", "nonlinear", "--max-rows", "10"],
+    ["check", "--poses", "{tmp}/p.csv", "--max-rows", "10"],
+    ["sweep", "tolerance", "--samples", "1000000000", "--output", "{tmp}/s.parquet"],
+    ["sweep", "tolerance", "--samples", "10", "--workers", "1000", "--output", "{tmp}/s.parquet"],
+    ["sweep", "design", "--grid", "rod_length", "90", "110", "1000", "--grid", "leg_elevation", "30", "60", "1000"]
+    + ["--output", "{tmp}/s.parquet"],
+    ["calibrate", "plan", "--count", "1000000000", "--output", "{tmp}/plan.csv"],
+]
+
+
+#: Imports of ≈ 0.4–0.5 s each that a refusal must not pay for (of the 1 s the issue allows it).
+HEAVY_MODULES = ("numba", "scipy.optimize", "scipy.spatial")
+
+
+def test_no_refusal_imports_the_model_kernels(tmp_path):
+    """A refusal is decided before any model is built: the process never imports numba (the
+    models' kernels), SciPy's optimiser or its rotations (the whole process's wall time is a
+    ``make bench`` row, "resource guards").  Nor does ``import elastokin``."""
+    _pose_file(tmp_path / "p.csv", 20)
+    script = (
+        "import sys, json\n"
+        f"heavy = {HEAVY_MODULES!r}\n"
+        "import elastokin\n"
+        "after_import = [m for m in heavy if m in sys.modules]\n"
+        "from elastokin.cli import main\n"
+        "codes = [main(argv) for argv in json.loads(sys.argv[1])]\n"
+        "print(json.dumps([after_import, [m for m in heavy if m in sys.modules], codes]))\n"
+    )
+    argvs = [[a.replace("{tmp}", str(tmp_path)) for a in argv] for argv in EVERY_GUARD]
+    proc = subprocess.run(
+        [sys.executable, "-c", script, json.dumps(argvs)], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr
+    after_import, after_refusals, codes = json.loads(proc.stdout)
+    assert codes == [2] * len(EVERY_GUARD), proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == len(EVERY_GUARD)  # one sentence each
+    assert after_import == [] and after_refusals == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.csv"]
+
+
+def test_models_load_on_first_use():
+    """``MODELS`` lists the built-in models by name without importing them; a lookup imports one."""
+    script = (
+        "import sys\n"
+        "from elastokin.models import MODELS\n"
+        "assert sorted(MODELS) == ['linear', 'nonlinear', 'rigid'] and 'linear' in MODELS and 'spline' not in MODELS\n"
+        "assert 'elastokin.models.linear' not in sys.modules and 'numba' not in sys.modules\n"
+        "import elastokin as ek\n"
+        "assert ek.MODELS['linear'] is ek.LinearModel is ek.models.LinearModel\n"
+        "assert 'elastokin.models.linear' in sys.modules and 'elastokin.models.nonlinear' not in sys.modules\n"
+        "assert ek.MODELS['nonlinear'].name == 'nonlinear' and dict(ek.MODELS)['rigid'] is ek.RigidModel\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
 
 
 def test_refusal_names_ceiling_estimate_and_override(capsys):

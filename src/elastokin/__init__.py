@@ -31,16 +31,7 @@ from .errors import (
     SolverError,
     UnreachablePoseError,
 )
-from .models import (
-    MODELS,
-    FKResult,
-    IKResult,
-    KinematicModel,
-    LinearModel,
-    NonlinearModel,
-    RigidModel,
-    Status,
-)
+from .models import MODELS, FKResult, IKResult, KinematicModel, Status
 from .motion import (
     Frames,
     MotionLimits,
@@ -124,10 +115,15 @@ __all__ = [
 
 #: Subpackages imported on first attribute access (``ek.fea``): heavier, optional pieces.
 _LAZY_SUBPACKAGES = ("fea", "view", "align", "device")
-#: Calibration (SciPy's optimiser and rotations: ~0.5 s of import) loads on first use, so that
-#: a CLI call that needs none of it — and every refusal of bad input — starts fast.
+#: Names whose modules load on first use, so that a CLI call that needs none of them — and every
+#: refusal of bad input — starts fast: the models (numba and their kernels, ~0.5 s of import) and
+#: calibration (SciPy's optimiser and rotations, ~0.5 s).
 _LAZY_NAMES = {
-    name: "elastokin.calibration" for name in ("Measurements", "read_measurements", "calibrate", "calibration_poses")
+    **{name: "elastokin.models" for name in ("RigidModel", "LinearModel", "NonlinearModel")},
+    **{
+        name: "elastokin.calibration"
+        for name in ("Measurements", "read_measurements", "calibrate", "calibration_poses")
+    },
 }
 #: Names the top level exported before the API was trimmed → where they live now.  They still
 #: resolve (with a DeprecationWarning) so that existing code keeps working.

@@ -172,6 +172,7 @@ def require_within(
     seconds_each: float = 0.0,
     detail: str = "",
     fix: str = "",
+    at_least: bool = False,
 ) -> None:
     """Refuse ``requested`` items of ``what`` over ``limit`` with one sentence.
 
@@ -191,6 +192,8 @@ def require_within(
         How the count comes about ("rate 1e+09 Hz × 7.5 s"), for the message.
     fix : str
         What to change instead ("lower --rate"), for the message.
+    at_least : bool
+        ``requested`` is a lower bound (counting stopped at the ceiling): the message says so.
 
     Raises
     ------
@@ -213,7 +216,7 @@ def require_within(
         cost.append(f"≈ {human_seconds(n * seconds_each)}")
     override = f"{flag} N (API {keyword}=N; 0: no ceiling)" if flag else f"{keyword}=N (0 or None: no ceiling)"
     message = (
-        f"the request needs {count} {what}"
+        f"the request needs {'at least ' if at_least else ''}{count} {what}"
         + (f" ({detail})" if detail else "")
         + f", over the ceiling of {limit:,}"
         + (f" ({' and '.join(cost)})" if cost else "")
@@ -243,12 +246,13 @@ def require_samples(count, max_samples=MAX_SAMPLES, *, cost=POSE_COST["linear"],
     )
 
 
-def check_input_file(path, max_rows=MAX_INPUT_ROWS, rows=None) -> None:
+def check_input_file(path, max_rows=MAX_INPUT_ROWS, rows=None, *, counted_all=False) -> None:
     """Refuse an input file of more than ``max_rows`` data rows (0 or None: no ceiling).
 
     Without ``rows``: by its size, before it is read (more than :data:`MAX_INPUT_BYTES_PER_ROW`
     bytes a row on average); with ``rows`` (the rows read so far): by that count — call it
-    when the count passes ``max_rows``.
+    when the count passes ``max_rows``; ``counted_all``: ``rows`` is the file's whole count,
+    not the count at which reading stopped (the message says "at least" otherwise).
 
     Raises
     ------
@@ -280,6 +284,7 @@ def check_input_file(path, max_rows=MAX_INPUT_ROWS, rows=None) -> None:
         seconds_each=5e-6,
         detail=f"in {path}",
         fix="split the file",
+        at_least=not counted_all,
     )
 
 

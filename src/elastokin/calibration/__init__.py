@@ -8,8 +8,9 @@
     cal.residuals_after.rms, cal.unidentifiable, cal.platform.to_toml()
 """
 
+import importlib
+
 from .asbuilt import as_built
-from .fit import LOSSES, calibrate
 from .measurements import Measurements, read_measurements
 from .poses import CalibrationPlan, calibration_poses
 from .parameters import PARAMETER_SETS, Parametrisation, instrument_reading
@@ -30,3 +31,17 @@ __all__ = [
     "LOSSES",
     "PARAMETER_SETS",
 ]
+
+#: The fit (SciPy's optimiser, ≈ 0.4 s of import) loads on first use: ``calibrate plan`` and
+#: every refusal of bad input start without it.
+_LAZY = {"calibrate": ".fit", "LOSSES": ".fit"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -187,7 +187,7 @@ def read_measurements(path, max_rows=MAX_INPUT_ROWS) -> Measurements:
     if not lines:
         raise ConfigError(f"{path} is empty; expected {expected}")
     if max_rows and len(lines) - 1 > max_rows:
-        check_input_file(path, max_rows, rows=len(lines) - 1)
+        check_input_file(path, max_rows, rows=len(lines) - 1, counted_all=True)
     rows = csv.reader(line for _, line in lines)
     header = [h.strip() for h in next(rows)]
     unknown = [h for h in header if h not in ACTUATOR_COLUMNS + POSE_COLUMNS]

@@ -32,7 +32,6 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ..errors import ConfigError
 from ..platform import Platform
@@ -239,6 +238,8 @@ def instrument_reading(poses, frame) -> np.ndarray:
     ndarray, shape (n, 6)
         mm and degrees.
     """
+    from scipy.spatial.transform import Rotation  # ≈ 0.5 s of import: not for a refused `calibrate plan`
+
     frame = np.asarray(frame, dtype=float)
     if not frame.any():
         return poses

@@ -20,7 +20,6 @@ import numpy as np
 from ..errors import ConfigError, LimitError
 from ..platform import Platform
 from ..resources import MAX_PLAN_POSES, require_within
-from .fit import _Problem
 from .measurements import Measurements, _parse_components
 from .parameters import Parametrisation
 
@@ -143,6 +142,8 @@ def calibration_poses(
     mask = np.isin(("x", "y", "z", "rx", "ry", "rz"), names)
     zeros = np.where(mask, 0.0, np.nan) * np.ones((len(s), 1))
     par = Parametrisation.of(platform, parameters)
+    from .fit import _Problem  # SciPy's optimiser: ≈ 0.4 s of import, not for a refused request
+
     problem = _Problem(par, Measurements(s, zeros), MODELS[model], np.r_[[sigma_translation] * 3, [sigma_rotation] * 3])
     r0 = problem.residual(par.nominal)
     J = problem.jacobian(par.nominal, r0).reshape(len(s), int(mask.sum()), par.size)

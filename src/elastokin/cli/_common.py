@@ -81,13 +81,6 @@ def shear_options(args) -> dict:
     return {"shear": True}
 
 
-def model_or_sheared(args, platform):
-    """``args.model`` (a name), or ``NonlinearModel(platform, shear=True)`` with ``--shear``
-    (for the subcommands that take a model name: view, serve, align)."""
-    options = shear_options(args)
-    return MODELS["nonlinear"](platform, **options) if options else args.model
-
-
 def ceiling(text) -> int:
     """argparse type of a resource ceiling: a non-negative integer (0: no ceiling); ``1e6`` is accepted."""
     try:
@@ -99,14 +92,17 @@ def ceiling(text) -> int:
     return int(value)
 
 
-def add_max_rows_arg(parser):
+def add_ceiling_arg(parser, flag, default, what, metavar="N"):
+    """Add a resource-ceiling flag (``--max-…``, docs/limits.md): type :func:`ceiling`, help
+    ``"{what} (default {default}; 0: no ceiling)"``."""
     parser.add_argument(
-        "--max-rows",
-        type=ceiling,
-        default=MAX_INPUT_ROWS,
-        metavar="N",
-        help=f"refuse an input file of more than N data rows before reading it all (default {MAX_INPUT_ROWS:,}; "
-        "0: no ceiling)",
+        flag, type=ceiling, default=default, metavar=metavar, help=f"{what} (default {default:,}; 0: no ceiling)"
+    )
+
+
+def add_max_rows_arg(parser):
+    add_ceiling_arg(
+        parser, "--max-rows", MAX_INPUT_ROWS, "refuse an input file of more than N data rows before reading it all"
     )
 
 
@@ -158,17 +154,17 @@ def load_platform_arg(args):
     return load_platform(args.platform)
 
 
+#: The model flags of :func:`add_model_args` (their ``args`` attributes), ``None`` when not given.
+MODEL_FLAGS = ("actuator_compliance", "ik_mode", "shear")
+
+
 def build_model(args, platform):
     """The model named by ``--model`` with the options it accepts from the command line."""
     cls = MODELS[args.model]
     accepted = inspect.signature(cls).parameters
-    options = {
-        "actuator_compliance": getattr(args, "actuator_compliance", None),
-        "ik_mode": getattr(args, "ik_mode", None),
-        "shear": getattr(args, "shear", None),
-    }
     kwargs = {}
-    for key, value in options.items():
+    for key in MODEL_FLAGS:
+        value = getattr(args, key, None)
         if value is None:
             continue
         if key not in accepted:
@@ -176,6 +172,16 @@ def build_model(args, platform):
             raise ConfigError(f"{flag} does not apply to --model {args.model}")
         kwargs[key] = value
     return cls(platform, **kwargs)
+
+
+def model_arg(args, platform):
+    """``model=`` for the functions that take a model or its name (check, plan, workspace, view,
+    serve): the ``--model`` name when no model flag is given — the function builds the model
+    after checking its input, so that a refused request does not import the kernels (numba,
+    ≈ 0.5 s) — else the model :func:`build_model` builds with the flags."""
+    if all(getattr(args, key, None) is None for key in MODEL_FLAGS):
+        return args.model
+    return build_model(args, platform)
 
 
 def read_csv(path, columns, max_rows=MAX_INPUT_ROWS) -> np.ndarray:

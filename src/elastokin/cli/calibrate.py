@@ -95,13 +95,7 @@ def register(sub):
     )
     c.add_platform_arg(q)
     q.add_argument("--count", type=int, required=True, help="number of poses")
-    q.add_argument(
-        "--max-poses",
-        type=c.ceiling,
-        default=MAX_PLAN_POSES,
-        metavar="N",
-        help=f"refuse a --count over N before drawing candidates (default {MAX_PLAN_POSES:,}; 0: no ceiling)",
-    )
+    c.add_ceiling_arg(q, "--max-poses", MAX_PLAN_POSES, "refuse a --count over N before drawing candidates")
     q.add_argument("--output", required=True, metavar="poses.csv", help="CSV file ('-' for stdout)")
     q.add_argument(
         "--measured",

@@ -114,7 +114,7 @@ def run(args) -> int:
     if args.actuator_velocity is not None and times is None:
         raise ConfigError("--actuator-velocity needs timed poses: --poses FILE.csv with a 't' column (s)")
     platform = c.load_platform_arg(args)
-    model = c.build_model(args, platform)
+    model = c.model_arg(args, platform)
     res = check(
         platform,
         poses,

@@ -74,13 +74,12 @@ def register(subparsers):
     )
     from ..resources import MAX_GCS_LINE
 
-    p.add_argument(
+    c.add_ceiling_arg(
+        p,
         "--max-line",
-        type=c.ceiling,
-        default=MAX_GCS_LINE,
+        MAX_GCS_LINE,
+        "longest command line accepted; a longer one is dropped and latches GCS error 3, the connection stays open",
         metavar="BYTES",
-        help=f"longest command line accepted; a longer one is dropped and latches GCS error 3, the connection "
-        f"stays open (default {MAX_GCS_LINE}; 0: no ceiling)",
     )
     p.add_argument("--servo-rate", type=float, default=1000.0, metavar="HZ", help="setpoints per second (default 1000)")
     a = p.add_argument_group("alignment bench (--align)")
@@ -118,7 +117,7 @@ def build_server(args):
             raise ConfigError(f"{flag} must be a positive number of {unit}, got {value!r}")
     if args.align:
         return _align_server(args, platform, as_built)
-    model = c.model_or_sheared(args, platform)
+    model = c.model_arg(args, platform)
     shear = c.shear_options(args)  # --shear: the simulated machine's legs too, as on the --align bench
     sim = SimulatedPlatform(
         as_built,

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 
 from ..conventions import POSE_AXES as LABELS
-from ..models.linear import LinearModel
 from . import _common as c
 
 
@@ -24,6 +23,8 @@ def register(sub):
 
 def run(args) -> int:
     platform = c.load_platform_arg(args)
+    from ..models import LinearModel  # imported here: the CLI starts without numba
+
     k = LinearModel(platform).stiffness()
     if args.json:
         c.print_json(

@@ -143,24 +143,12 @@ def _execution_args(p):
     )
     p.add_argument("--scheduler", metavar="URL", help="address of a running Dask scheduler (overrides --cluster)")
     p.add_argument("--workers", type=int, metavar="K", help="local cluster workers (default: one per core)")
-    p.add_argument(
-        "--max-workers",
-        type=c.ceiling,
-        default=MAX_WORKERS,
-        metavar="N",
-        help=f"refuse more than N --workers, ≈ 200 MB each (default {MAX_WORKERS}; 0: no ceiling)",
-    )
+    c.add_ceiling_arg(p, "--max-workers", MAX_WORKERS, "refuse more than N --workers, ≈ 200 MB each")
     p.add_argument("--progress", action="store_true", help="progress bar on stderr")
 
 
 def _ceiling_args(p, default, what):
-    p.add_argument(
-        "--max-cells",
-        type=c.ceiling,
-        default=default,
-        metavar="N",
-        help=f"refuse more than N {what} before starting (default {default:,}; 0: no ceiling)",
-    )
+    c.add_ceiling_arg(p, "--max-cells", default, f"refuse more than N {what} before starting")
     c.add_max_rows_arg(p)
 
 

@@ -7,7 +7,6 @@ import math
 import numpy as np
 
 from .. import paper
-from ..models import LinearModel, RigidModel
 from . import _common as c
 
 
@@ -26,6 +25,8 @@ def register(sub):
 
 def compute(platform) -> dict:
     """Every column of the comparison, each shape (5, 6), mm."""
+    from ..models import LinearModel, RigidModel  # imported here: the CLI starts without numba
+
     poses = paper.TABLE2_POSES
     return {
         "paper_elastokinematic": np.array(paper.TABLE2_ELASTOKINEMATIC),

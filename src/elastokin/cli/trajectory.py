@@ -159,13 +159,7 @@ def _shape(shapes, name, help_text):
         help="per-axis acceleration limits (mm/s², deg/s²)",
     )
     g.add_argument("--actuator-velocity", type=float, metavar="MM_S", help="max slider speed, mm/s (default: none)")
-    g.add_argument(
-        "--max-samples",
-        type=c.ceiling,
-        default=MAX_SAMPLES,
-        metavar="N",
-        help=f"refuse a trajectory of more than N samples before sampling it (default {MAX_SAMPLES:,}; 0: no ceiling)",
-    )
+    c.add_ceiling_arg(g, "--max-samples", MAX_SAMPLES, "refuse a trajectory of more than N samples before sampling it")
     if name == "waypoints":
         c.add_max_rows_arg(g)
     g.add_argument("-o", "--output", metavar="FILE.csv", help="write the setpoints CSV ('-': standard output)")
@@ -196,7 +190,7 @@ def limits_from_args(args) -> MotionLimits:
 
 def run(args) -> int:
     platform = c.load_platform_arg(args)
-    model = c.build_model(args, platform)
+    model = c.model_arg(args, platform)
     frames = frames_from_args(args)
     path = args.build(args, frames.reference())
     traj = plan(

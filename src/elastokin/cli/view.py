@@ -66,7 +66,7 @@ def run(args) -> int:
         pose=args.pose,
         trajectory=args.trajectory,
         workspace=args.workspace,
-        model=c.model_or_sheared(args, platform),
+        model=c.model_arg(args, platform),
         magnify=args.magnify,
         output=args.output,
         frames=frames_from_args(args),

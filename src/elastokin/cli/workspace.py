@@ -49,13 +49,7 @@ def register(sub):
         help="a varied coordinate (x, y, z, rx, ry, rz), its range (mm or deg) and points; give "
         "twice (default: --grid x -15 15 200 --grid y -15 15 200)",
     )
-    s.add_argument(
-        "--max-cells",
-        type=c.ceiling,
-        default=MAX_GRID_CELLS,
-        metavar="N",
-        help=f"refuse a grid of more than N poses before making it (default {MAX_GRID_CELLS:,}; 0: no ceiling)",
-    )
+    c.add_ceiling_arg(s, "--max-cells", MAX_GRID_CELLS, "refuse a grid of more than N poses before making it")
     s.add_argument("--at", nargs=6, type=float, metavar=POSE6, help="pose of the held coordinates (default 0)")
     s.add_argument("--plot", metavar="FILE.png", help="save the slice coloured by limiting constraint")
     s.add_argument(
@@ -122,7 +116,7 @@ def _grid(args):
 
 def run_slice(args) -> int:
     platform = c.load_platform_arg(args)
-    model = c.build_model(args, platform)
+    model = c.model_arg(args, platform)
     axes, ranges, shape = _grid(args)
     t0 = time.perf_counter()
     ws = workspace(
@@ -201,7 +195,7 @@ def _directions(args) -> np.ndarray:
 
 def run_travel(args) -> int:
     platform = c.load_platform_arg(args)
-    model = c.build_model(args, platform)
+    model = c.model_arg(args, platform)
     start = np.zeros(6) if args.start is None else np.array(args.start)
     tr = max_travel(
         platform,

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .base import Status
+
 #: Kernel status codes (int64 in the kernels' output arrays).
 OK, NOT_CONVERGED, SINGULAR, UNREACHABLE = 0, 1, 2, 3
 #: Result status string of each code.
@@ -29,9 +31,9 @@ SINGULAR_PIVOT_RIGID = 1e-10
 def status_from_codes(codes) -> np.ndarray:
     """Result statuses (:class:`~elastokin.models.Status` members, object array, same shape)
     for an array of kernel codes."""
-    from .base import Status
+    return _MEMBERS[np.asarray(codes)]
 
-    codes = np.asarray(codes)
-    members = np.empty(len(STATUS_NAMES), dtype=object)
-    members[:] = [Status(STATUS_NAMES[k]) for k in range(len(STATUS_NAMES))]
-    return members[codes]
+
+#: The Status member of each kernel code, indexed by code (a constant table).
+_MEMBERS = np.empty(len(STATUS_NAMES), dtype=object)
+_MEMBERS[:] = [Status(STATUS_NAMES[k]) for k in range(len(STATUS_NAMES))]

@@ -58,6 +58,9 @@ STATUS_ERRORS = {
     Status.NOT_CONVERGED: ConvergenceError,
     Status.SINGULAR: ConvergenceError,
 }
+#: ``Status.OK``'s string, for comparing status arrays in the hot paths: NumPy compares an object
+#: array with a plain ``str`` ≈ 6× faster than with the member (≈ 1.5 against 9 µs for one pose).
+_OK = Status.OK.value
 #: Statuses of a pose the model found no solution for (its values are not usable at all).
 UNSOLVED = frozenset({Status.UNREACHABLE, Status.NOT_CONVERGED, Status.SINGULAR})
 
@@ -123,7 +126,7 @@ class _Result:
     @property
     def ok(self) -> np.ndarray:
         """Boolean mask of poses solved within limits, shape (...)."""
-        return self.status == Status.OK
+        return self.status == _OK
 
     @property
     def solved(self) -> np.ndarray:
@@ -133,7 +136,7 @@ class _Result:
     def raise_for_status(self, what: str) -> None:
         """Raise the error of the first failed pose, naming it (``what`` is 'pose' or 'actuators')."""
         flat = self.status.reshape(-1)
-        bad = np.flatnonzero(flat != Status.OK)
+        bad = np.flatnonzero(flat != _OK)
         if bad.size == 0:
             return
         k = int(bad[0])
@@ -255,7 +258,7 @@ def closed_form_result(poses, actuators, status=None, reason=None, extras=None) 
         actuators=actuators,
         status=status,
         reason=reason,
-        converged=status == Status.OK,
+        converged=status == _OK,
         iterations=np.zeros(n, dtype=int),
         residual=np.zeros(n),
         extras=extras or {},
@@ -264,6 +267,8 @@ def closed_form_result(poses, actuators, status=None, reason=None, extras=None) 
 
 def _as_floats(x, name) -> np.ndarray:
     """``np.asarray(x, dtype=float)``, with a ConfigError for what is not real numbers."""
+    if type(x) is np.ndarray and x.dtype == np.float64:  # the common case, at single-pose speed
+        return x
     try:
         is_complex = np.iscomplexobj(x)  # float() of a complex array would drop the imaginary part
         a = None if is_complex else np.asarray(x, dtype=float)
@@ -287,7 +292,7 @@ def _mark_stroke(out: dict, flat_actuators, strokes) -> dict:
     lo, hi = strokes[:, 0], strokes[:, 1]
     below = flat_actuators < lo
     above = flat_actuators > hi
-    hit = (below | above).any(axis=1) & (out["status"] == Status.OK)
+    hit = (below | above).any(axis=1) & (out["status"] == _OK)
     if not hit.any():
         return out
     status, reason = out["status"].copy(), out["reason"].copy()

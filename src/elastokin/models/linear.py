@@ -92,6 +92,11 @@ def joint_adjoints(platform: Platform) -> np.ndarray:
     return adjoint(np.eye(3), -platform.platform_joints)
 
 
+#: Pose coordinates below this magnitude (mm, degrees) cannot overflow the linear map (its entries
+#: are below 1e3 in any consistent units: 6 × 1e150 × 1e3 is far from the float64 range).
+_MODERATE = 1e150
+
+
 class LinearModel(KinematicModel):
     """The paper's linear compliance-matrix elastokinematic model, eqs. (1)–(24).
 
@@ -153,8 +158,12 @@ class LinearModel(KinematicModel):
         a = _as_floats(poses, "poses")
         if a.ndim == 0 or a.shape[-1] != 6:
             _as_batch(a, "poses")  # raises the shape error
-        with np.errstate(over="ignore", invalid="ignore"):
-            s = a @ self._pose_to_actuators
+        values = a.ravel().tolist() if a.size == 6 else None
+        if values and max(values) < _MODERATE and min(values) > -_MODERATE:  # (NaN: harmless either way)
+            s = a @ self._pose_to_actuators  # one moderate pose cannot overflow: no np.errstate (≈ 2 µs)
+        else:
+            with np.errstate(over="ignore", invalid="ignore"):
+                s = a @ self._pose_to_actuators
         if not self._within(s, check_limits):
             return super().inverse(poses, check_limits=check_limits)  # raises, naming the pose
         return s
@@ -169,10 +178,14 @@ class LinearModel(KinematicModel):
         a = _as_floats(actuators, "actuators")
         if a.ndim == 0 or a.shape[-1] != 6:
             _as_batch(a, "actuators")
+        if check_limits:  # within stroke: finite and small, nothing can overflow
+            if not self._within(a, True):
+                return super().forward(actuators, check_limits=True)  # raises, naming the input
+            return a @ self._actuators_to_pose
         with np.errstate(over="ignore", invalid="ignore"):
             q = a @ self._actuators_to_pose
-        if not self._within(a, check_limits) or not np.isfinite(q).all():
-            return super().forward(actuators, check_limits=check_limits)
+        if not np.isfinite(q).all():  # a non-finite input, or one so large that the pose overflows
+            return super().forward(actuators, check_limits=False)
         return q
 
     def _within(self, s, check_limits) -> bool:
@@ -285,4 +298,4 @@ def _overflow_unreachable(out: dict) -> dict:
     reason[~finite] = (
         "the linear model's values overflow the float range at this input: far beyond any reach of the platform"
     )
-    return {**out, "status": status, "reason": reason, "converged": status == Status.OK}
+    return {**out, "status": status, "reason": reason, "converged": status == Status.OK.value}

@@ -12,21 +12,30 @@ def default_model_name() -> str:
     return "nonlinear" if "nonlinear" in MODELS else "linear"
 
 
+def model_name(model) -> str:
+    """The registry name of ``model`` (an instance, a name in MODELS, or None: the default), without
+    building it: the functions that take a model check their input first, then build it."""
+    if model is None:
+        return default_model_name()
+    if isinstance(model, str):
+        if model not in MODELS:
+            raise ConfigError(f"unknown model {model!r}; available: {', '.join(sorted(MODELS))}")
+        return model
+    if isinstance(model, KinematicModel):
+        return model.name
+    raise ConfigError(f"model must be a KinematicModel, a name ({', '.join(sorted(MODELS))}) or None, got {model!r}")
+
+
 def resolve_model(platform: Platform, model) -> KinematicModel:
     """A model instance for ``platform``: an instance (checked), a name in MODELS, or None (default)."""
     if not isinstance(platform, Platform):
         raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")
-    if model is None:
-        model = default_model_name()
-    if isinstance(model, str):
-        if model not in MODELS:
-            raise ConfigError(f"unknown model {model!r}; available: {', '.join(sorted(MODELS))}")
-        return MODELS[model](platform)
-    if isinstance(model, KinematicModel):
-        if model.platform != platform:
-            raise ConfigError(
-                f"the model was built for platform {model.platform.name!r} ({model.platform.source}), "
-                f"not for the platform passed ({platform.name!r}, {platform.source})"
-            )
-        return model
-    raise ConfigError(f"model must be a KinematicModel, a name ({', '.join(sorted(MODELS))}) or None, got {model!r}")
+    name = model_name(model)
+    if not isinstance(model, KinematicModel):
+        return MODELS[name](platform)
+    if model.platform != platform:
+        raise ConfigError(
+            f"the model was built for platform {model.platform.name!r} ({model.platform.source}), "
+            f"not for the platform passed ({platform.name!r}, {platform.source})"
+        )
+    return model

@@ -66,7 +66,7 @@ def read_trajectory_csv(path, max_rows=MAX_INPUT_ROWS) -> TrajectoryTable:
         got = lines[0] if lines else "<empty file>"
         raise ConfigError(f"{p}: expected the header {','.join(CSV_HEADER)}, got {got!r}")
     if max_rows and len(lines) - 1 > max_rows:
-        check_input_file(p, max_rows, rows=len(lines) - 1)
+        check_input_file(p, max_rows, rows=len(lines) - 1, counted_all=True)
     try:
         data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:] if ln.strip()])
     except ValueError:

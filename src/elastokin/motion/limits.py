@@ -409,10 +409,10 @@ def check(
     ConfigError
         Malformed poses, times or limits.
     """
-    mdl = resolve_model(platform, model)
     q = np.asarray(poses, dtype=float)
     if q.ndim == 0 or q.shape[-1] != 6:
         raise ConfigError(f"poses must have shape (..., 6) (mm, degrees), got shape {q.shape}")
+    mdl = resolve_model(platform, model)
     if frames is not None:
         q = frames.to_platform(q)
     lead = q.shape[:-1]

@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import LimitError
 from ..platform import Platform
 from ..resources import MAX_SAMPLES, POSE_COST, check_plausible
-from ._model import resolve_model
+from ._model import model_name, resolve_model
 from .frames import Frames
 from .io import write_trajectory_csv
 from .limits import DEFAULT_SAFETY_FACTOR, CheckResult, MotionLimits, check
@@ -139,7 +139,6 @@ def plan(
         (number, time, pose, quantity and margin) and counts the rest.  No setpoints are
         returned.
     """
-    mdl = resolve_model(platform, model)
     frames = frames or Frames()
     limits = limits or MotionLimits()
     with np.errstate(over="ignore", invalid="ignore"):  # a huge path: inf/NaN extent, refused just below
@@ -147,8 +146,9 @@ def plan(
     # a user pose sits the work frame's and the command frame's offsets away from P
     slack = np.linalg.norm(frames.work.translation) + np.linalg.norm(frames.T_P_C.translation)
     check_plausible(platform, lo, hi, f"the {path.name}", slack=slack)
-    cost = POSE_COST.get(mdl.name, POSE_COST["nonlinear"])
+    cost = POSE_COST.get(model_name(model), POSE_COST["nonlinear"])
     timed = time_parametrize(path, limits, rate, max_samples=max_samples, _sample_cost=cost)
+    mdl = resolve_model(platform, model)  # after the guards: a refused request builds no model
     vact = limits.actuator_velocity
 
     def run_check(tp):

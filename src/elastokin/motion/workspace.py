@@ -19,7 +19,7 @@ from ..conventions import AXIS_UNITS, POSE_AXES, axis_index
 from ..errors import ConfigError
 from ..platform import Platform
 from ..resources import MAX_GRID_CELLS, POSE_COST, require_within
-from ._model import resolve_model
+from ._model import model_name, resolve_model
 from .frames import Frames
 from .limits import DEFAULT_SAFETY_FACTOR, CheckResult, check
 
@@ -158,8 +158,7 @@ def workspace(
     if base.shape != (6,):
         raise ConfigError(f"at must be one pose of 6 numbers (mm, degrees), got shape {base.shape}")
     frames = frames or Frames()
-    mdl = resolve_model(platform, model)
-    bytes_each, seconds_each = POSE_COST.get(mdl.name, POSE_COST["nonlinear"])
+    bytes_each, seconds_each = POSE_COST.get(model_name(model), POSE_COST["nonlinear"])
     require_within(
         "workspace grid cells",
         n1 * n2,
@@ -175,7 +174,7 @@ def workspace(
     poses = np.broadcast_to(base, (n1, n2, 6)).copy()
     poses[:, :, idx[0]] = v1[:, None]
     poses[:, :, idx[1]] = v2[None, :]
-    res = check(platform, poses, model=mdl, frames=frames, allowable=allowable, safety_factor=safety_factor)
+    res = check(platform, poses, model=model, frames=frames, allowable=allowable, safety_factor=safety_factor)
     return Workspace(tuple(axes), (v1, v2), base, poses, res, frames)
 
 
@@ -275,8 +274,7 @@ def max_travel(
             f"a direction has a component over {MAX_REACH:g}; give a unit-sized direction (mm and degrees)"
         )
     frames = frames or Frames()
-    mdl = resolve_model(platform, model)
-    kw = dict(model=mdl, frames=frames, allowable=allowable, safety_factor=safety_factor)
+    kw = dict(model=resolve_model(platform, model), frames=frames, allowable=allowable, safety_factor=safety_factor)
     k = d.shape[0]
 
     lam = np.linspace(0.0, max_distance, samples + 1)
