@@ -36,3 +36,22 @@ def test_opensees_timoshenko_is_shear_deformable_and_matches(platform):
     # and it is the shear that is matched: the shear-free model is further off than that
     plain = ek.NonlinearModel(platform, ik_mode="free-sliders").inverse(pose)
     assert np.abs(plain - extrapolated).max() > 2 * np.abs(model - extrapolated).max()
+
+
+def test_fea_cli_shear_is_the_api_option(platform, capsys):
+    """``elastokin fea ik --solver opensees --shear`` runs the Timoshenko beams of the API option
+    (the same actuators to the last printed digit); with CalculiX it is refused (exit 2)."""
+    import json
+
+    from elastokin.cli import main
+
+    _need_opensees()
+    argv = ["fea", "ik", "--pose", "6", "0", "0", "0", "0", "0", "--solver", "opensees", "--json"]
+    assert main(argv + ["--shear"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    api = fea.inverse(platform, np.array([6.0, 0, 0, 0, 0, 0]), solver="opensees", shear=True).actuators
+    assert out["shear"] is True and np.allclose(out["actuators"], api, rtol=0, atol=1e-12)
+    plain = fea.inverse(platform, np.array([6.0, 0, 0, 0, 0, 0]), solver="opensees").actuators
+    assert np.abs(np.array(out["actuators"]) - plain).max() > 1e-5  # mm: shear moves sliders 2, 5 by 0.025 µm
+    assert main(argv[:-3] + ["--shear"]) == 2
+    assert "--shear applies to --solver opensees only" in capsys.readouterr().err

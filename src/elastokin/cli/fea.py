@@ -74,6 +74,12 @@ def _common_args(p):
         metavar="N",
         help="CalculiX large deflection: increments per step before giving up (default 1000)",
     )
+    p.add_argument(
+        "--shear",
+        action="store_true",
+        help="OpenSees: shear-deformable (Timoshenko) force-based beams, shear areas kappa*A, the reference of "
+        "--model nonlinear --shear (CalculiX's B32R beams expand into bricks and carry shear anyway)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
 
@@ -114,6 +120,13 @@ def _solver_options(args) -> dict:
         options["max_increments"] = args.max_increments
     if options and args.solver != "calculix":
         raise ConfigError("--increments and --max-increments apply to --solver calculix only")
+    if args.shear:
+        if args.solver != "opensees":
+            raise ConfigError(
+                "--shear applies to --solver opensees only (CalculiX's beams expand into bricks, which carry shear "
+                "anyway)"
+            )
+        options["shear"] = True
     return dict(solver=args.solver, nlgeom=not args.linear, keep=args.keep, timeout=args.timeout, **options)
 
 
@@ -121,6 +134,7 @@ def _report(args, platform, res, analysis) -> int:
     if args.json:
         rec = {
             "model": res.model,
+            "shear": bool(args.shear),
             "analysis": analysis,
             "platform": platform.name,
             "solver_version": res.solver_version,
@@ -149,8 +163,8 @@ def _report(args, platform, res, analysis) -> int:
         c.print_json(rec)
         return 0
     print(
-        f"FEA {analysis} kinematics · {res.model} ({res.solver_version}) · platform {platform.name} · "
-        f"{res.wall_time:.1f} s"
+        f"FEA {analysis} kinematics · {res.model}{', shear-deformable beams' if args.shear else ''} "
+        f"({res.solver_version}) · platform {platform.name} · {res.wall_time:.1f} s"
     )
     headers = pose_labels() + actuator_labels()
     print(c.table([list(res.poses) + list(res.actuators)], headers))
