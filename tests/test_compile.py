@@ -205,3 +205,165 @@ def test_a_second_process_loads_the_integrator_and_the_solver_from_the_cache():
     assert second.returncode == 0, second.stderr
     out = json.loads(second.stdout.strip().splitlines()[-1])
     assert out == {"compiled": [], "hits": 1}
+
+
+def test_copy_into_copies_and_refuses_what_it_cannot_copy():
+    """The ``memcpy`` intrinsic: the same bytes as a slice assignment; a non-contiguous array or a
+    dtype mismatch is a typing error naming it, different sizes a ``ValueError``."""
+    from numba import njit
+    from numba.core.errors import TypingError
+
+    from elastokin.models._kernels import copy_into
+
+    @njit
+    def copy(dst, src):
+        copy_into(dst, src)
+
+    src = np.random.default_rng(0).normal(size=(6, 7, 7))
+    dst = np.zeros_like(src)
+    copy(dst, src)
+    assert np.array_equal(dst, src)
+    piv = np.zeros((6, 7), dtype=np.int64)
+    copy(piv, np.arange(42).reshape(6, 7))
+    assert np.array_equal(piv, np.arange(42).reshape(6, 7))
+    with pytest.raises(ValueError, match="different sizes"):
+        copy(np.zeros(5), np.zeros(6))
+    with pytest.raises(TypingError, match="src must be a C-contiguous array"):
+        copy(np.zeros(3), np.zeros(6)[::2])
+    with pytest.raises(TypingError, match="same dtype"):
+        copy(np.zeros(3), np.zeros(3, dtype=np.int64))
+
+
+def test_call_solver_refuses_arguments_of_another_type():
+    """The solver is called through its address with the types it was compiled for: a call with
+    any other type is a typing error naming the argument (not a jump into code reading the
+    arguments with another layout)."""
+    from numba import njit
+    from numba.core.errors import TypingError
+
+    import elastokin as ek
+    from elastokin.models.nonlinear.newton import call_solver
+    from elastokin.models.nonlinear.state import make_state
+
+    geo = ek.NonlinearModel(ek.load_platform("hou-6pss"))._geo
+    st = make_state()
+
+    @njit
+    def call(s, t, Rp, lam, geo, load, ws):
+        return call_solver(0, s, t, Rp, lam, 1.0, geo, load, 1e-9, 1, False, ws)
+
+    with pytest.raises(TypingError, match=r"lam is array\(float32"):
+        call(st.s, st.t, st.Rp, st.lam.astype(np.float32), geo, np.zeros((3, 6)), st.ws)
+    with pytest.raises(TypingError, match="load is"):
+        call(st.s, st.t, st.Rp, st.lam, geo, np.zeros((3, 6))[:, ::2], st.ws)
+
+
+@pytest.mark.parametrize("integrator, shear", [("rk6", False), ("rk4", False), ("rk6", True)])
+def test_the_types_prepare_compiles_for_are_those_a_solve_uses(integrator, shear):
+    """``prepare`` compiles the parts for types built from placeholders (no model geometry, no
+    integrator): they must be the types of a real solve's arguments, else the solve would compile
+    its kernels again (the geometry of the built-in platform, whose arrays are read-only, included)."""
+    from numba import typeof
+
+    import elastokin as ek
+    from elastokin.models.nonlinear.newton import MODE_EQ, SOLVERS, solver_arg_types
+    from elastokin.models.nonlinear.batch import _SOLVE_BATCH
+    from elastokin.models.nonlinear.prepare import batch_arg_types
+    from elastokin.models.nonlinear.state import geometry_type
+
+    model = ek.NonlinearModel(ek.load_platform("hou-6pss"), integrator=integrator, shear=shear)
+    assert geometry_type(integrator, shear) == typeof(model._geo)
+    model.inverse([1.0, 0, 0, 0, 0, 0])
+    assert batch_arg_types(model, MODE_EQ) in _SOLVE_BATCH[MODE_EQ].overloads
+    assert solver_arg_types(typeof(model._geo)) in SOLVERS[MODE_EQ].overloads
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("parallel", ["1", "0"])
+def test_a_first_solve_from_an_empty_cache_compiles_its_parts_in_children(tmp_path, parallel):
+    """From an empty cache (on a machine with more than one CPU) the integrator and the solver
+    are compiled by two children while this process compiles the batch kernel; the solve then
+    loads them (this process compiles neither) and gives this process's answer.
+    ``ELASTOKIN_PARALLEL_COMPILE=0``: no children, everything compiled here."""
+    import os
+
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one usable CPU: no children")
+    proc = _run(
+        """
+        import json
+        from numba.core import event
+        names = []
+
+        class Recorder(event.Listener):
+            def on_start(self, e):
+                pass
+
+            def on_end(self, e):
+                names.append(e.data["dispatcher"].py_func.__qualname__)
+
+        event.register("numba:compile", Recorder())
+        import elastokin as ek
+        from elastokin.models.nonlinear import prepare
+        children = []
+        original = prepare.prepare
+        prepare.prepare = lambda model, mode: children.append(original(model, mode)) or children[-1]
+        from elastokin.models.nonlinear import model as model_module
+        model_module.prepare = prepare.prepare
+        s = ek.NonlinearModel(ek.load_platform("hou-6pss")).inverse([6.0, 0, 0, 0, 0, 0])
+        print(json.dumps({"s": s.tolist(), "compiled": names, "children": children}))
+        """,
+        {"NUMBA_CACHE_DIR": str(tmp_path), "ELASTOKIN_PARALLEL_COMPILE": parallel},
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    compiled = out["compiled"]
+    if parallel == "1":
+        assert out["children"] == [2]
+        assert not [k for k in compiled if "newton_platform" in k or "step_rk6" in k or "eliminate_chains" in k]
+    else:
+        assert out["children"] == [0]
+        assert [k for k in compiled if "newton_platform" in k] and [k for k in compiled if "step_rk6" in k]
+    assert [k for k in compiled if "solve_batch_kernel" in k] == ["_make_solve_batch.<locals>.solve_batch_kernel"]
+    np.testing.assert_allclose(np.array(out["s"]), ek_inverse_here(), rtol=0, atol=1e-12)
+
+
+def test_each_variant_of_a_factory_kernel_has_a_symbol_name_of_its_own():
+    """Kernels made by one factory (the Newton solver per direction, the batch kernel per mode,
+    the Runge–Kutta steps and the integrator entry per variant) are named after their variant:
+    compiled by two processes (a first solve's children) two variants could otherwise get the
+    same symbol, and a call through one's address would reach the other."""
+    from elastokin.models import _rod
+    from elastokin.models.nonlinear.batch import _SOLVE_BATCH
+    from elastokin.models.nonlinear.newton import SOLVERS
+
+    assert len({d.py_func.__qualname__ for d in SOLVERS.values()}) == len(SOLVERS)
+    assert len({d.py_func.__qualname__ for d in _SOLVE_BATCH.values()}) == len(_SOLVE_BATCH)
+    assert len({d.py_func.__qualname__ for d in _rod._STEPS}) == len(_rod._STEPS)
+    entries = {
+        (m, sh): _rod.integrator_entry(m, sh, compile=False).__qualname__ for m in ("rk6", "rk4") for sh in (0, 1)
+    }
+    assert len(set(entries.values())) == 4
+
+
+def test_inverse_kinematics_after_forward_kinematics_in_one_process_is_unchanged():
+    """The solvers are reached through their addresses: a forward solve first (its solver loaded
+    or compiled first) leaves the inverse solve's answer and iteration counts as in a process
+    that solves the inverse alone (same code: the same bits)."""
+    code = """
+        import json, sys
+        import numpy as np
+        import elastokin as ek
+        m = ek.NonlinearModel(ek.load_platform("hou-6pss"))
+        if sys.argv[1] == "fk":
+            m.forward(np.zeros(6))
+        rng = np.random.default_rng(5)
+        r = m.solve_inverse(rng.uniform(-2, 2, (300, 6)), check_limits=False)
+        print(json.dumps({"s": r.actuators.tolist(), "it": r.iterations.tolist()}))
+        """
+    outs = []
+    for first in ("fk", "ik"):
+        proc = subprocess.run([sys.executable, "-c", textwrap.dedent(code), first], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        outs.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    assert outs[0] == outs[1]

@@ -10,7 +10,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils, errors
+from numba.extending import intrinsic
 
 _DEG = math.pi / 180.0
 
@@ -45,6 +47,21 @@ def kernel_only(**options):
         return disp
 
     return decorate
+
+
+def variant(suffix):
+    """Name a kernel made by a factory after its variant (``__qualname__ + "_" + suffix``), before
+    numba compiles it: numba's symbol names are the qualified name, a per-process counter and
+    the argument types, so two variants with one name and signature, compiled by two processes
+    (``nonlinear.prepare``'s children, or any two runs sharing the cache), could get the same
+    symbol — and the JIT resolves a symbol by its name: a call would reach the other variant."""
+
+    def rename(func):
+        func.__qualname__ = f"{func.__qualname__}_{suffix}"
+        func.__name__ = f"{func.__name__}_{suffix}"
+        return func
+
+    return rename
 
 
 @njit(cache=True, no_cfunc_wrapper=True)
@@ -167,14 +184,29 @@ def rotate_left(phi, R, tmp):
             R[a, b] = tmp[a, b]
 
 
-@kernel_only()
-def copy_into(dst, src):
-    """``dst[...] = src`` for C-contiguous arrays of the same size, as one flat loop.
+@intrinsic
+def copy_into(typingctx, dst, src):
+    """``dst[...] = src`` for C-contiguous arrays of the same dtype and size: one ``memcpy``.
 
-    numba compiles an array-to-array slice assignment with its broadcasting checks and their
-    error-message formatting: ≈ 10 % of the nonlinear kernels' first-call compile time.
+    An intrinsic (code emitted into each caller, no kernel of its own to compile): numba
+    compiles an array-to-array slice assignment with its broadcasting checks and their
+    error-message formatting (≈ 10 % of the first-call compile), and a loop kernel once per
+    array type (five: 1.0–1.4 s; docs/nonlinear.md, "First call").  Arrays of different sizes
+    raise ``ValueError``.
     """
-    d = dst.reshape(dst.size)
-    s = src.reshape(src.size)
-    for k in range(s.size):
-        d[k] = s[k]
+    for name, ty in (("dst", dst), ("src", src)):
+        if not (isinstance(ty, types.Array) and ty.layout == "C"):
+            raise errors.TypingError(f"copy_into: {name} must be a C-contiguous array, got {ty}")
+    if dst.dtype != src.dtype:
+        raise errors.TypingError(f"copy_into: dst and src must have the same dtype, got {dst.dtype} and {src.dtype}")
+
+    def codegen(context, builder, signature, args):
+        d = context.make_array(dst)(context, builder, args[0])
+        s = context.make_array(src)(context, builder, args[1])
+        with cgutils.if_unlikely(builder, builder.icmp_unsigned("!=", d.nitems, s.nitems)):
+            context.call_conv.return_user_exc(builder, ValueError, ("copy_into: arrays of different sizes",))
+        itemsize = context.get_constant(types.intp, context.get_abi_sizeof(context.get_data_type(dst.dtype)))
+        cgutils.raw_memcpy(builder, d.data, s.data, d.nitems, itemsize)
+        return context.get_dummy_value()
+
+    return types.void(dst, src), codegen

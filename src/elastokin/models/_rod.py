@@ -63,7 +63,7 @@ import math
 import numpy as np
 from numba import carray, cfunc, njit, types
 
-from ._kernels import kernel_only
+from ._kernels import kernel_only, variant
 
 
 #: Columns of the per-segment property table ``seg[c, j]`` (SEG_GA: the shear stiffness κGA, N,
@@ -202,6 +202,8 @@ def _make_integrator(lanes):
     Y0 = row(_ROW_Y)
     K0, K1, K2, K3, K4, K5, K6 = (row(_ROW_K + j * N_STATE) for j in range(7))
     DR, DT = U(OFF_DR * lanes), U(OFF_DT * lanes)
+    # row offsets 2..11 as constants: ``W[d + S3]`` is one addition to type, ``W[d + U(3) * UL]`` three
+    S2, S3, S4, S5, S6, S7, S8, S9, S10, S11 = (U(k * lanes) for k in range(2, 12))
 
     @njit(inline="always", fastmath=FASTMATH)
     def lane_state(W, y, c):
@@ -209,14 +211,14 @@ def _make_integrator(lanes):
         ``R`` (row-major), the stretch ``1 + n·d3/EA`` and ``1/EA``, ``1/EI``, ``1/GJ``."""
         ex = W[y] - W[P0 + c]
         ey = W[y + UL] - W[P0 + UL + c]
-        ez = W[y + U(2) * UL] - W[P0 + U(2) * UL + c]
-        n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + U(2) * UL + c]
-        mx = W[LAM + U(3) * UL + c] + n1 * ez - n2 * ey
-        my = W[LAM + U(4) * UL + c] + n2 * ex - n0 * ez
-        mz = W[LAM + U(5) * UL + c] + n0 * ey - n1 * ex
-        R00, R01, R02 = W[y + U(3) * UL], W[y + U(4) * UL], W[y + U(5) * UL]
-        R10, R11, R12 = W[y + U(6) * UL], W[y + U(7) * UL], W[y + U(8) * UL]
-        R20, R21, R22 = W[y + U(9) * UL], W[y + U(10) * UL], W[y + U(11) * UL]
+        ez = W[y + S2] - W[P0 + S2 + c]
+        n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + S2 + c]
+        mx = W[LAM + S3 + c] + n1 * ez - n2 * ey
+        my = W[LAM + S4 + c] + n2 * ex - n0 * ez
+        mz = W[LAM + S5 + c] + n0 * ey - n1 * ex
+        R00, R01, R02 = W[y + S3], W[y + S4], W[y + S5]
+        R10, R11, R12 = W[y + S6], W[y + S7], W[y + S8]
+        R20, R21, R22 = W[y + S9], W[y + S10], W[y + S11]
         ie = W[IEA + c]
         # r' = (1 + n·d3/EA) d3, d3 = third column of R
         f = 1.0 + (n0 * R02 + n1 * R12 + n2 * R22) * ie
@@ -264,16 +266,16 @@ def _make_integrator(lanes):
             d = dst + c
             W[d] = f * R02
             W[d + UL] = f * R12
-            W[d + U(2) * UL] = f * R22
-            W[d + U(3) * UL] = R01 * k2 - R02 * k1
-            W[d + U(4) * UL] = R02 * k0 - R00 * k2
-            W[d + U(5) * UL] = R00 * k1 - R01 * k0
-            W[d + U(6) * UL] = R11 * k2 - R12 * k1
-            W[d + U(7) * UL] = R12 * k0 - R10 * k2
-            W[d + U(8) * UL] = R10 * k1 - R11 * k0
-            W[d + U(9) * UL] = R21 * k2 - R22 * k1
-            W[d + U(10) * UL] = R22 * k0 - R20 * k2
-            W[d + U(11) * UL] = R20 * k1 - R21 * k0
+            W[d + S2] = f * R22
+            W[d + S3] = R01 * k2 - R02 * k1
+            W[d + S4] = R02 * k0 - R00 * k2
+            W[d + S5] = R00 * k1 - R01 * k0
+            W[d + S6] = R11 * k2 - R12 * k1
+            W[d + S7] = R12 * k0 - R10 * k2
+            W[d + S8] = R10 * k1 - R11 * k0
+            W[d + S9] = R21 * k2 - R22 * k1
+            W[d + S10] = R22 * k0 - R20 * k2
+            W[d + S11] = R20 * k1 - R21 * k0
         if nst == 12:
             return
         for c in range(UL):  # a second loop: a branch inside the first would stop vectorisation
@@ -292,8 +294,8 @@ def _make_integrator(lanes):
                 w2 = 1.0 if k == 5 else 0.0
                 a = y + DR + U(3 * k) * UL
                 b = y + DT + U(3 * k) * UL
-                drx, dry, drz = W[a], W[a + UL], W[a + U(2) * UL]
-                dtx, dty, dtz = W[b], W[b + UL], W[b + U(2) * UL]
+                drx, dry, drz = W[a], W[a + UL], W[a + S2]
+                dtx, dty, dtz = W[b], W[b + UL], W[b + S2]
                 # δm = δm0 + δn × (r − r0) + n × δr
                 dmx = w0 + u1 * ez - u2 * ey + n1 * drz - n2 * dry
                 dmy = w1 + u2 * ex - u0 * ez + n2 * drx - n0 * drz
@@ -306,7 +308,7 @@ def _make_integrator(lanes):
                 a = d + DR + U(3 * k) * UL
                 W[a] = g * R02 + f * q0
                 W[a + UL] = g * R12 + f * q1
-                W[a + U(2) * UL] = g * R22 + f * q2
+                W[a + S2] = g * R22 + f * q2
                 # δθ' = R C⁻¹ Rᵀ (δm + m × δθ)
                 v0 = dmx + my * dtz - mz * dty
                 v1 = dmy + mz * dtx - mx * dtz
@@ -317,7 +319,7 @@ def _make_integrator(lanes):
                 b = d + DT + U(3 * k) * UL
                 W[b] = R00 * s0 + R01 * s1 + R02 * s2
                 W[b + UL] = R10 * s0 + R11 * s1 + R12 * s2
-                W[b + U(2) * UL] = R20 * s0 + R21 * s1 + R22 * s2
+                W[b + S2] = R20 * s0 + R21 * s1 + R22 * s2
 
     @kernel_only(cache=False, forceinline=True, fastmath=FASTMATH)
     def rhs_shear(W, src, dst, nst):
@@ -328,20 +330,20 @@ def _make_integrator(lanes):
         for c in range(UL):
             y = src + c
             d = dst + c
-            n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + U(2) * UL + c]
-            R02, R12, R22 = W[y + U(5) * UL], W[y + U(8) * UL], W[y + U(11) * UL]
+            n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + S2 + c]
+            R02, R12, R22 = W[y + S5], W[y + S8], W[y + S11]
             ig = W[IGA + c]
             N = n0 * R02 + n1 * R12 + n2 * R22
             W[d] += ig * (n0 - N * R02)
             W[d + UL] += ig * (n1 - N * R12)
-            W[d + U(2) * UL] += ig * (n2 - N * R22)
+            W[d + S2] += ig * (n2 - N * R22)
         if nst == 12:
             return
         for c in range(UL):
             y = src + c
             d = dst + c
-            n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + U(2) * UL + c]
-            R02, R12, R22 = W[y + U(5) * UL], W[y + U(8) * UL], W[y + U(11) * UL]
+            n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + S2 + c]
+            R02, R12, R22 = W[y + S5], W[y + S8], W[y + S11]
             ig = W[IGA + c]
             N = n0 * R02 + n1 * R12 + n2 * R22
             for k in range(6):
@@ -349,7 +351,7 @@ def _make_integrator(lanes):
                 u1 = 1.0 if k == 1 else 0.0
                 u2 = 1.0 if k == 2 else 0.0
                 b = y + DT + U(3 * k) * UL
-                dtx, dty, dtz = W[b], W[b + UL], W[b + U(2) * UL]
+                dtx, dty, dtz = W[b], W[b + UL], W[b + S2]
                 q0 = dty * R22 - dtz * R12
                 q1 = dtz * R02 - dtx * R22
                 q2 = dtx * R12 - dty * R02
@@ -357,12 +359,13 @@ def _make_integrator(lanes):
                 a = d + DR + U(3 * k) * UL
                 W[a] += ig * (u0 - dN * R02 - N * q0)
                 W[a + UL] += ig * (u1 - dN * R12 - N * q1)
-                W[a + U(2) * UL] += ig * (u2 - dN * R22 - N * q2)
+                W[a + S2] += ig * (u2 - dN * R22 - N * q2)
 
-    def make_steps(rhs):
+    def make_steps(rhs, theory):
         """The Runge–Kutta steps on a right-hand side: :func:`rhs` (no shear) or :func:`rhs_shear`."""
 
         @kernel_only(cache=False, fastmath=FASTMATH)
+        @variant(theory)  # one symbol name per rod theory (_kernels.variant)
         def step_rk6(W, nst):
             """One step of Butcher's 7-stage 6th-order method (``"rk6"``, coefficients as literals)
             on the first ``nst`` rows of the state (12: state only; N_STATE: with the tangent)."""
@@ -403,6 +406,7 @@ def _make_integrator(lanes):
                 )
 
         @kernel_only(cache=False, fastmath=FASTMATH)
+        @variant(theory)
         def step_rk4(W, nst):
             """One classical RK4 step (the ``"rk4"`` tableau, coefficients as literals), as
             :func:`step_rk6`."""
@@ -421,14 +425,14 @@ def _make_integrator(lanes):
 
         return step_rk6, step_rk4
 
-    step_rk6, step_rk4 = make_steps(rhs)
-    step_rk6_shear, step_rk4_shear = make_steps(rhs_shear)
+    step_rk6, step_rk4 = make_steps(rhs, "kirchhoff")
+    step_rk6_shear, step_rk4_shear = make_steps(rhs_shear, "shear")
 
     def make_work():
         """Scratch of :func:`integrate_chains`: the flat buffer, λ and r0 as (component, lane)."""
         return np.zeros(_ROWS * lanes), np.zeros((6, lanes)), np.zeros((3, lanes))
 
-    def entry(integrator, shear):
+    def entry(integrator, shear, compile=True):
         """The chain integrator of one method (``"rk6"``, ``"rk4"``) and rod theory (``shear``) as a
         C callback (``numba.cfunc``, cached) on the arrays' data pointers, reached through
         :func:`integrate_chains`.  Only that method's step (of that rod theory) is compiled:
@@ -437,10 +441,12 @@ def _make_integrator(lanes):
         The steps are reached as the module globals ``_STEPS_*`` (the six-lane ones), not as
         closure variables: numba keys a cached function on its closure variables' pickles, and a
         dispatcher pickles with a per-process id — a closure holding one would miss the cache in
-        every new process (tested: a second process compiles nothing)."""
+        every new process (tested: a second process compiles nothing).  ``compile=False``: the
+        Python function, not compiled (:mod:`elastokin.models.nonlinear.prepare` asks the cache)."""
         method = ("rk6", "rk4").index(integrator) + (2 if shear else 0)
         sheared = (True,) if shear else ()
 
+        @variant(f"{integrator}_shear" if shear else integrator)  # one symbol per variant (_kernels.variant)
         def integrate_lanes(r0p, R0p, lamp, segp, stepsp, Yp, Wp, L2p, P2p, stressp, ncol, want_stress):
             """Integrate every chain from its lower clamp to its upper end (all chains in lock-step).
 
@@ -522,6 +528,8 @@ def _make_integrator(lanes):
                 for c in range(UL):
                     Y[a, c] = W[Y0 + a * UL + c]
 
+        if not compile:
+            return integrate_lanes
         return cfunc(_ENTRY_SIGNATURE, cache=True, fastmath=FASTMATH)(integrate_lanes)
 
     return entry, make_work, (step_rk6, step_rk4, step_rk6_shear, step_rk4_shear)

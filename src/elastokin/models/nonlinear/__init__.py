@@ -58,6 +58,7 @@ Modules
   shared by inverse and forward kinematics, the 6×6 assembly;
 * :mod:`.newton` — the Newton solvers at one point (platform, free sliders) and the home Jacobian;
 * :mod:`.batch` — continuation, warm starts along a batch, the locality order, threads;
+* :mod:`.prepare` — a first solve from an empty numba cache: its compiles on every core;
 * :mod:`.chain` — the single-chain problem (``solve_chain``, ``centerlines``);
 * :mod:`.model` — :class:`NonlinearModel` and :class:`Tracker`.
 
@@ -84,4 +85,4 @@ from .. import _cache, _rod  # noqa: E402
 from . import newton as _newton  # noqa: E402
 
 # numba's cache misses edits to called kernels in other modules: clear it when models/ changed
-_cache.clear_stale([_rod.closure, _newton.newton])
+_cache.clear_stale([_rod.closure, _newton.newton_inverse])

@@ -15,14 +15,14 @@ import numpy as np
 from numba import njit
 
 from .. import _rod
-from .._kernels import angles_from_rotation, copy_into, kernel_only, rotation_from_angles
+from .._kernels import angles_from_rotation, copy_into, kernel_only, rotation_from_angles, variant
 from .._entry import integrate_chains
 from .._rod import STATE_ONLY, STRESS, closure
 from .._status import NOT_CONVERGED, OK, UNREACHABLE
 from .equilibrium import clamp_targets, equilibrium, home_state, nanmax
-from .newton import MODE_EQ, MODE_FK, MODE_FREE, newton
+from .newton import MODE_EQ, MODE_FK, MODE_FREE, call_solver, solver_address
 from .policy import CHORD_REACH
-from .state import FACTORISED, TIPS_VALID
+from .state import FACTORISED, TIPS_VALID, HomeJacobian, make_state
 
 #: Poses per chunk of a fresh batch (each chunk starts cold, from home: ≈ 0.1 % of its time at
 #: this size; small enough that a 10³ batch already fills two cores).
@@ -30,8 +30,9 @@ CHUNK = 256
 
 
 @njit(cache=True, inline="always")
-def solve_point(mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol, maxit, maxsub, ws, home_jac):
-    """Newton at ``target``; on failure, continuation from ``start`` in 2, 4, … sub-steps.
+def solve_point(mode, solver, target, start, load0, cold, s, t, Rp, lam, geo, load, tol, maxit, maxsub, ws, home_jac):
+    """Newton at ``target`` (the solver of ``mode`` at the address ``solver``); on failure,
+    continuation from ``start`` in 2, 4, … sub-steps.
 
     ``start`` is the point (pose for IK, inputs for FK) at which the state (s, t, Rp, λ) is a
     solution under the load scale ``load0`` (``cold``: home, unloaded); pose/inputs and load
@@ -83,7 +84,7 @@ def solve_point(mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol,
                 for a in range(3):
                     t[a] = x[a]
                 rotation_from_angles(x[3:6], Rp)
-            code, it, step = newton(mode, s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws)
+            code, it, step = call_solver(solver, s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws)
             total += it
             if code != OK:
                 ok = False
@@ -140,6 +141,7 @@ def _make_solve_batch(mode):
     """
 
     @njit(cache=True, nogil=True, no_cfunc_wrapper=True)
+    @variant(("eq", "free", "fk")[mode])  # one symbol name per mode (_kernels.variant)
     def solve_batch_kernel(
         targets,
         warm,
@@ -160,8 +162,14 @@ def _make_solve_batch(mode):
         rail,
         wrench,
         lams,
+        solver,
+        jacobian_only,
     ):
         """Solve a flat batch in order; see :class:`NonlinearModel` for warm starts and continuation.
+
+        ``solver``: the address of the mode's Newton solver (:func:`~.newton.solver_address`).
+        ``jacobian_only``: instead, one Newton iteration at home from the (empty) ``state``:
+        the home Jacobian (:func:`~.newton.home_jacobian`; ``targets`` is not read).
 
         ``state`` (:class:`SolverState`) is carried from pose to pose (and across calls by a
         Tracker).  ``post``: also compute the closure residual, flexure stresses and net platform
@@ -170,6 +178,9 @@ def _make_solve_batch(mode):
         written.  Releases the GIL (chunks of a batch run on threads).
         """
         ws, s, t, Rp, lam, prev, have = state
+        if jacobian_only:
+            call_solver(solver, s, t, Rp, lam, 1.0, geo, load, tol, maxit, False, ws)
+            return 0
         Edir = geo.rails
         n = targets.shape[0]
         zero = np.zeros(6)
@@ -205,7 +216,7 @@ def _make_solve_batch(mode):
                     continue
                 start, load0 = (zero, 0.0) if cold else (prev, 1.0)
                 code, it, nsub, step = solve_point(
-                    mode, target, start, load0, cold, s, t, Rp, lam, geo, load, tol, maxit, maxsub, ws, home_jac
+                    mode, solver, target, start, load0, cold, s, t, Rp, lam, geo, load, tol, maxit, maxsub, ws, home_jac
                 )
                 total += it
             codes[k] = code
@@ -242,10 +253,30 @@ def solve_batch(mode, targets, *args):
     """Solve a flat batch in order (the kernel of ``mode``, compiled on its first use).
 
     Arguments after ``targets``: ``warm, post, geo, load, tol, maxit, maxsub, home_jac, state,
-    values, codes, iters, subs, resid, stress, rail, wrench, lams`` (see the kernel's
-    docstring, :func:`_make_solve_batch`).  Releases the GIL (chunks of a batch run on threads).
+    values, codes, iters, subs, resid, stress, rail, wrench, lams, solver, jacobian_only`` (see
+    the kernel's docstring, :func:`_make_solve_batch`).  Releases the GIL (chunks of a batch run on threads).
     """
     return _SOLVE_BATCH[mode](targets, *args)
+
+
+def home_jacobian(mode, geo, load, tol, solver=None):
+    """The factorised Jacobian at home (λ = 0, s = 0, pose 0) of ``mode``'s Newton iteration
+    (:class:`~.state.HomeJacobian`): one iteration of that mode's solver from an empty
+    workspace, run by the batch kernel (``jacobian_only``; a kernel of its own would compile
+    a Python entry point, or link the whole solver, a second time).  ``solver``: the solver's
+    address (:func:`~.newton.solver_address`, looked up when not given)."""
+    state = make_state()
+    ws = state.ws
+    n = 0
+    out = (np.empty((n, 6)), *(np.empty(n, dtype=np.int64) for _ in range(3)), np.empty(n))
+    out += (np.empty((n, 6, 2)), np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6, 6)))
+    empty = HomeJacobian(ws.JLU, ws.JPIV, ws.V, ws.H, ws.H_piv, ws.F7, ws.F7PIV)  # not read
+    if solver is None:
+        solver = solver_address(mode, geo)
+    solve_batch(mode, np.empty((0, 6)), False, False, geo, load, tol, 1, 1, empty, state, *out, solver, True)
+    return HomeJacobian(
+        ws.JLU.copy(), ws.JPIV.copy(), ws.V.copy(), ws.H.copy(), ws.H_piv.copy(), ws.F7.copy(), ws.F7PIV.copy()
+    )
 
 
 def locality_order(points, bits: int = 4):

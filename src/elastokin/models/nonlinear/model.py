@@ -15,9 +15,10 @@ from .._parallel import run_chunks
 from .._status import OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR, UNREACHABLE, status_from_codes
 from ..base import KinematicModel, _as_floats
 from . import chain
-from .batch import CHUNK, locality_order, solve_batch
+from .batch import CHUNK, home_jacobian, locality_order, solve_batch
 from .chain import ChainSolution
-from .newton import MODE_EQ, MODE_FK, MODE_FREE, home_jacobian
+from .newton import MODE_EQ, MODE_FK, MODE_FREE, solver_address
+from .prepare import prepare
 from .._entry import integrator_address
 from .state import geometry, load_table, make_state
 
@@ -160,6 +161,7 @@ class NonlinearModel(KinematicModel):
         self._geometry = None  # built on first use: see _geo
         self._load = load_table(self.payload_mass, self.payload_com, self.gravity, self.wrench)
         self._home_jac = {}
+        self._solvers = {}  # per mode: the Newton solver's address (this process's: see _solver)
 
     @property
     def _geo(self):
@@ -173,10 +175,12 @@ class NonlinearModel(KinematicModel):
     @_geo.setter
     def _geo(self, value):
         self._geometry = value
+        self._solvers = {}  # compiled for the geometry's type (method, rod theory)
 
     def __setstate__(self, state):
         """Unpickled: the integrator's address (``Geometry.integrator``) is this process's own."""
         self.__dict__.update(state)
+        self._solvers = {}
         if self._geometry is not None:
             self._geometry = self._geometry._replace(integrator=integrator_address(self.integrator, self.shear))
 
@@ -194,8 +198,17 @@ class NonlinearModel(KinematicModel):
         """Factorised Newton Jacobian at home for ``mode`` (design-derived, computed once)."""
         jac = self._home_jac.get(mode)
         if jac is None:
-            jac = self._home_jac[mode] = home_jacobian(mode, self._geo, self._load, self.tolerance)
+            jac = self._home_jac[mode] = home_jacobian(mode, self._geo, self._load, self.tolerance, self._solver(mode))
         return jac
+
+    def _solver(self, mode):
+        """Address of ``mode``'s Newton solver for this model's geometry (compiled or loaded on
+        first use; an address is valid in its process only: cleared when unpickled)."""
+        address = self._solvers.get(mode)
+        if address is None:
+            prepare(self, mode)  # from an empty cache: the parts compiled in parallel
+            address = self._solvers[mode] = solver_address(mode, self._geo)
+        return address
 
     def _run(self, mode, flat, post=True, state=None):
         n = flat.shape[0]
@@ -212,6 +225,7 @@ class NonlinearModel(KinematicModel):
         # a fresh batch of scattered poses is solved in a locality order (each pose then
         # warm-starts from a near one), in chunks of CHUNK poses on threads; a Tracker's calls
         # keep their order and their state (the previous call's)
+        solver = self._solver(mode)  # first: compiles what is missing (the geometry's integrator too)
         order = locality_order(flat) if state is None and self.warm_start else None
         if order is not None:
             flat = flat[order]
@@ -228,11 +242,11 @@ class NonlinearModel(KinematicModel):
             self._home_jacobian(mode),
         )
         if state is not None or n <= CHUNK:  # one call (a Tracker's, or a small batch)
-            solve_batch(mode, flat, *settings, make_state() if state is None else state, *out)
+            solve_batch(mode, flat, *settings, make_state() if state is None else state, *out, solver, False)
         else:
 
             def solve(lo, hi):
-                solve_batch(mode, flat[lo:hi], *settings, make_state(), *(a[lo:hi] for a in out))
+                solve_batch(mode, flat[lo:hi], *settings, make_state(), *(a[lo:hi] for a in out), solver, False)
 
             run_chunks(solve, n, CHUNK)
         if order is not None:

@@ -7,10 +7,15 @@ Iteration kinds and their order: :mod:`.policy`.  Chain elimination and assembly
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+import functools
 
-from .._kernels import kernel_only, lu_factor, lu_solve, rotate_left
+import numpy as np
+from llvmlite import ir
+from numba import njit, typeof, types
+from numba.core import callconv, cgutils, errors
+from numba.extending import intrinsic
+
+from .._kernels import kernel_only, lu_factor, lu_solve, rotate_left, variant
 from .._rod import STATE_ONLY, WITH_TANGENT, closure
 from .._status import NOT_CONVERGED, OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR
 from .equilibrium import (
@@ -34,7 +39,7 @@ from .policy import (
     refreshes,
     same_steps,
 )
-from .state import FACTORISED, TIPS_VALID, HomeJacobian, make_workspace
+from .state import FACTORISED, TIPS_VALID, make_workspace
 
 #: Modes of the solvers (kernel integers): equilibrium IK, free-sliders IK, forward kinematics.
 MODE_EQ, MODE_FREE, MODE_FK = 0, 1, 2
@@ -81,7 +86,8 @@ def _make_newton_platform(forward):
     variable: numba prunes the other direction's branches before typing), so the inverse
     kinematics compile no forward assembly and the forward kinematics no inverse one."""
 
-    @njit(cache=True, no_cfunc_wrapper=True)
+    @kernel_only()
+    @variant("forward" if forward else "inverse")  # one symbol name per direction (_kernels.variant)
     def newton_platform(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
         """Equilibrium of the free platform under the chains and ``ls`` × load.
 
@@ -162,12 +168,14 @@ newton_inverse = _make_newton_platform(False)
 newton_forward = _make_newton_platform(True)
 
 
-@njit(cache=True, no_cfunc_wrapper=True)
-def newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws):
+@kernel_only()
+def newton_free_sliders(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
     """Per chain: ``(λ_i, s_i)`` with the upper end at the held platform and zero rail force.
 
     Newton on 7 unknowns per chain, the six chains iterated together (one integration of all
     chains per iteration), with the predictor and chord steps of :func:`newton_platform`.
+    The arguments are :func:`newton_platform`'s (one call signature for :func:`call_solver`);
+    the load (``ls``, ``load``) does not enter: the held platform takes it.
     """
     Edir = geo.rails
     Y, g, J, MAt, rhs, F7, F7PIV, flags = ws.Y, ws.g, ws.J, ws.MAt, ws.rhs, ws.F7, ws.F7PIV, ws.flags
@@ -214,32 +222,82 @@ def newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws):
     return NOT_CONVERGED, maxit, prev
 
 
-@njit(cache=True, inline="always")
-def newton(mode, s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
-    """The Newton solve of ``mode`` (``MODE_EQ``, ``MODE_FREE``, ``MODE_FK``) at one point.
+#: The Newton solver of each mode.
+SOLVERS = {MODE_EQ: newton_inverse, MODE_FREE: newton_free_sliders, MODE_FK: newton_forward}
+#: What every solver returns: code, iterations, last correction.
+SOLVER_RESULT = types.Tuple((types.int64, types.int64, types.float64))
+SOLVER_ARGS = ("s", "t", "Rp", "lam", "ls", "geo", "load", "tol", "maxit", "near", "ws")
 
-    Inlined into kernels built for one mode (``mode`` a closure constant there): numba then
-    prunes the other modes' branches, and only that mode's solver is compiled.
+
+@functools.cache
+def _workspace_type():
+    return typeof(make_workspace())
+
+
+def solver_arg_types(geo_type):
+    """The one signature every solver is compiled for and called with (``geo_type``: numba's
+    type of the model's :class:`~.state.Geometry`, which depends on its method and rod theory)."""
+    f1 = types.Array(types.float64, 1, "C")
+    f2 = types.Array(types.float64, 2, "C")
+    return (f1, f1, f2, f2, types.float64, geo_type, f2, types.float64, types.int64, types.boolean, _workspace_type())
+
+
+def compile_solver(mode, geo_type):
+    """``mode``'s Newton solver compiled (or loaded from numba's cache) for a geometry of numba
+    type ``geo_type`` (:func:`solver_arg_types`): its compile result."""
+    disp = SOLVERS[mode]
+    args = solver_arg_types(geo_type)
+    cres = disp.overloads.get(args)
+    if cres is None:
+        disp.compile(args)
+        cres = disp.overloads[args]
+    if cres.signature.return_type != SOLVER_RESULT:  # the caller reads the result with this layout
+        raise RuntimeError(f"{disp.py_func.__qualname__} returns {cres.signature.return_type}, not {SOLVER_RESULT}")
+    return cres
+
+
+def solver_address(mode, geo) -> int:
+    """The address of ``mode``'s Newton solver compiled for the geometry ``geo``
+    (:func:`compile_solver` on first use in a process): what the batch kernel calls through
+    :func:`call_solver`.  Valid in this process only."""
+    cres = compile_solver(mode, typeof(geo))
+    return int(cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name))
+
+
+@intrinsic
+def call_solver(typingctx, address, s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws):
+    """Call the Newton solver at ``address`` (:func:`solver_address`) with the arguments of
+    :func:`newton_platform`; returns its ``(code, iterations, last correction)``.
+
+    The solvers are called through their address (numba's own calling convention), not linked:
+    numba links the library of every kernel a kernel calls into its own and LLVM optimises and
+    compiles all of it once more, so the batch kernel re-compiled the whole solver below it
+    (docs/nonlinear.md, "First call").  The arguments must have the types the solver was
+    compiled for (:func:`solver_arg_types`): anything else is a typing error naming it.
     """
-    if mode == MODE_FREE:
-        return newton_free_sliders(t, Rp, s, lam, geo, tol, maxit, near, ws)
-    if mode == MODE_FK:
-        return newton_forward(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws)
-    return newton_inverse(s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws)
+    given = tuple(types.unliteral(a) for a in (s, t, Rp, lam, ls, geo, load, tol, maxit, near, ws))
+    expected = solver_arg_types(given[5])
+    wrong = [f"{name} is {g}, not {e}" for name, g, e in zip(SOLVER_ARGS, given, expected) if g != e]
+    if wrong:
+        raise errors.TypingError("call_solver: " + "; ".join(wrong))
+    if not isinstance(address, types.Integer):
+        raise errors.TypingError(f"call_solver: address must be an integer (solver_address), got {address}")
+    sig = SOLVER_RESULT(types.int64, *expected)
 
+    def codegen(context, builder, signature, args):
+        conv = context.call_conv
+        argtys = signature.args[1:]
+        fnty = conv.get_function_type(SOLVER_RESULT, argtys)
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        retty = conv.get_return_type(SOLVER_RESULT).pointee
+        retval = cgutils.alloca_once(builder, retty)
+        builder.store(cgutils.get_null_value(retty), retval)
+        excinfo = cgutils.alloca_once(builder, ir.PointerType(callconv.excinfo_t), name="excinfo")
+        packed = list(conv._get_arg_packer(argtys).as_arguments(builder, args[1:]))
+        code = builder.call(fn, [retval, excinfo, *packed])
+        status = conv._get_return_status(builder, code, builder.load(excinfo))
+        with cgutils.if_unlikely(builder, status.is_error):
+            conv.return_status_propagate(builder, status)
+        return context.get_returned_value(builder, SOLVER_RESULT, builder.load(retval))
 
-def home_jacobian(mode, geo, load, tol):
-    """The factorised Jacobian at home (λ = 0, s = 0, pose 0) of ``mode``'s Newton iteration
-    (:class:`~.state.HomeJacobian`): one iteration of that mode's Newton kernel, called from
-    Python (a kernel of its own would compile and link the whole solver a second time)."""
-    ws = make_workspace()
-    s, t, Rp, lam = np.zeros(6), np.zeros(3), np.eye(3), np.zeros((6, 6))
-    one, near = 1, False  # one iteration, not near (the types solve_point calls the kernels with)
-    if mode == MODE_FREE:
-        newton_free_sliders(t, Rp, s, lam, geo, tol, one, near, ws)
-    else:
-        solver = newton_forward if mode == MODE_FK else newton_inverse
-        solver(s, t, Rp, lam, 1.0, geo, load, tol, one, near, ws)
-    return HomeJacobian(
-        ws.JLU.copy(), ws.JPIV.copy(), ws.V.copy(), ws.H.copy(), ws.H_piv.copy(), ws.F7.copy(), ws.F7PIV.copy()
-    )
+    return sig, codegen

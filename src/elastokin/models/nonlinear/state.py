@@ -160,12 +160,14 @@ def geometry(platform: Platform, steps, tangent_steps, integrator, shear: bool =
             seg[i, j, _rod.SEG_RADIUS] = sec.radius
             # κGA, N: κ of a solid circle, Cowper (1966) (sections.shear_coefficient)
             seg[i, j, _rod.SEG_GA] = shear_coefficient(mat.poisson_ratio) * mat.shear_modulus * sec.area
-    joints = np.ascontiguousarray(platform.platform_joints, dtype=float)
+    # copies, writeable: a platform's read-only arrays would give the kernels another argument
+    # type (a compile of their own, and not the type of geometry_type, which prepare compiles for)
+    joints = np.array(platform.platform_joints, dtype=float, order="C")
     return Geometry(
-        base=np.ascontiguousarray(platform.base_joints, dtype=float),
-        rails=np.ascontiguousarray(platform.directions, dtype=float),
+        base=np.array(platform.base_joints, dtype=float, order="C"),
+        rails=np.array(platform.directions, dtype=float, order="C"),
         joints=joints,
-        home=np.ascontiguousarray(platform.home_position, dtype=float),
+        home=np.array(platform.home_position, dtype=float, order="C"),
         clamp_frames=np.ascontiguousarray(frame_along(platform.leg_axes)),
         segments=seg,
         steps=np.asarray(steps, dtype=np.int64),
@@ -175,6 +177,30 @@ def geometry(platform: Platform, steps, tangent_steps, integrator, shear: bool =
         shear=(True,) if shear else (),
         integrator=integrator_address(integrator, shear),
     )
+
+
+def geometry_type(integrator: str, shear: bool = False):
+    """numba's type of the :class:`Geometry` of any platform for ``integrator`` and ``shear``
+    (the arrays' shapes are those of every 6-PSS platform; the method and rod theory are the
+    tuple lengths), from placeholder values: no integrator is compiled or loaded."""
+    from numba import typeof
+
+    z = np.zeros
+    placeholder = Geometry(
+        base=z((6, 3)),
+        rails=z((6, 3)),
+        joints=z((6, 3)),
+        home=z(3),
+        clamp_frames=z((6, 3, 3)),
+        segments=z((6, 3, N_SEG_PROPS)),
+        steps=z(3, dtype=np.int64),
+        joint_radius=0.0,
+        tangent_steps=z(3, dtype=np.int64),
+        rk_weights=tuple(float(b) for b in _rod.TABLEAUX[integrator][1]),
+        shear=(True,) if shear else (),
+        integrator=0,
+    )
+    return typeof(placeholder)
 
 
 def load_table(payload_mass, payload_com, gravity, wrench) -> np.ndarray:

@@ -1,0 +1,182 @@
+"""A first solve from an empty numba cache: its three independent compiles on every core.
+
+The solvers' code is three parts that do not link each other (each calls the next through an
+address): the chain integrator (:func:`.._rod.integrator_entry`), the Newton solver of the mode
+(:func:`.newton.compile_solver`) and the batch kernel (:mod:`.batch`).  Compiled one after the
+other they take ≈ 25 s of one core; when more than one of them is missing from numba's on-disk
+cache, :func:`prepare` compiles all but one in child processes (each writes its part into the
+cache) while this process compiles the last, then waits for them; the solve that follows loads
+every part from the cache.  docs/nonlinear.md, "First call".
+
+Nothing changes when everything is cached (the check reads numba's cache index files: a few
+milliseconds), on one core, without a writable cache, or with ``ELASTOKIN_PARALLEL_COMPILE=0``
+(then the parts compile in this process as they are first used).  A child that fails or
+hangs only costs time: whatever it did not cache is compiled here.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from numba import typeof, types
+from numba.core import ccallback, sigutils
+
+from .. import _rod
+from .batch import _SOLVE_BATCH
+from .newton import SOLVERS, solver_arg_types
+from .state import HomeJacobian, geometry_type, make_state
+
+#: Environment variable: "0" compiles everything in this process (default: children on a
+#: machine with more than one usable CPU).
+PARALLEL_ENV = "ELASTOKIN_PARALLEL_COMPILE"
+#: A child compiling longer than this (s) is stopped; its part is then compiled here.
+CHILD_TIMEOUT = 600.0
+
+_PREPARED = set()  # (mode, integrator, shear) already prepared in this process
+
+
+def _is_cached(cache, sig, codegen) -> bool:
+    """numba's on-disk ``cache`` (a ``FunctionCache``) holds an entry for ``sig``."""
+    if not getattr(cache, "_enabled", False):
+        return False
+    try:
+        return cache._index_key(sig, codegen) in cache._cache_file._load_index()
+    except Exception:  # an unreadable index: treated as missing (numba recompiles likewise)
+        return False
+
+
+def _cache_writable(cache) -> bool:
+    path = Path(getattr(cache, "_cache_path", ""))
+    return bool(str(path)) and (path.is_dir() and os.access(path, os.W_OK) or not path.exists())
+
+
+def batch_arg_types(model, mode):
+    """The argument types the model's solves call ``mode``'s batch kernel with
+    (:meth:`NonlinearModel._run`; the home Jacobian's call has the same types)."""
+    f1, f2, f3 = (types.Array(types.float64, k, "C") for k in (1, 2, 3))
+    i1 = types.Array(types.int64, 1, "C")
+    ws = make_state().ws
+    home_jac = typeof(HomeJacobian(ws.JLU, ws.JPIV, ws.V, ws.H, ws.H_piv, ws.F7, ws.F7PIV))
+    return (
+        f2,  # targets
+        typeof(model.warm_start),
+        types.boolean,  # post
+        geometry_type(model.integrator, model.shear),
+        typeof(model._load),
+        typeof(model.tolerance),
+        typeof(model.max_iterations),
+        typeof(model.max_substeps),
+        home_jac,
+        typeof(make_state()),
+        *(f2, i1, i1, i1, f1, f3, f2, f2, f3),  # values, codes, iters, subs, resid, stress, rail, wrench, lams
+        types.int64,  # solver
+        types.boolean,  # jacobian_only
+    )
+
+
+def _parts(model, mode):
+    """The missing parts, as (name, compile-it-here function, child arguments)."""
+    integrator, shear = model.integrator, model.shear
+    entry = ccallback.CFunc(  # what numba.cfunc builds before it compiles, with its cache attached
+        _rod.integrator_entry(integrator, shear, compile=False),
+        sigutils.normalize_signature(_rod._ENTRY_SIGNATURE),
+        {},
+        {"fastmath": _rod.FASTMATH},
+    )
+    entry.enable_caching()
+    codegen = entry._targetdescr.target_context.codegen()
+    solver = SOLVERS[mode]
+    solver_args = solver_arg_types(geometry_type(integrator, shear))
+    batch = _SOLVE_BATCH[mode]
+    batch_args = batch_arg_types(model, mode)
+    parts = []
+    caches = (entry._cache, solver._cache, batch._cache)
+    if not all(_cache_writable(c) for c in caches):
+        return None
+    if not _is_cached(entry._cache, entry._sig, codegen):
+        parts.append(("integrator", None, ("integrator", integrator, str(shear))))
+    if solver_args not in solver.overloads and not _is_cached(solver._cache, solver_args, codegen):
+        parts.append(("solver", None, ("solver", integrator, str(shear), str(mode))))
+    if batch_args not in batch.overloads and not _is_cached(batch._cache, batch_args, codegen):
+        parts.append(("batch", lambda: batch.compile(batch_args), None))
+    return parts
+
+
+def _parallel() -> bool:
+    """Children may compile: more than one usable CPU and ``ELASTOKIN_PARALLEL_COMPILE`` not "0"."""
+    if os.environ.get(PARALLEL_ENV, "1").strip() == "0":
+        return False
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cpus = os.cpu_count() or 1
+    return cpus > 1
+
+
+def prepare(model, mode) -> int:
+    """Before ``model``'s first solve of ``mode`` in this process: compile its missing parts in
+    parallel (module docstring).  Returns the number of child processes used (0: nothing to do
+    in parallel)."""
+    key = (mode, model.integrator, model.shear)
+    if key in _PREPARED:
+        return 0
+    _PREPARED.add(key)
+    if not _parallel():
+        return 0
+    parts = _parts(model, mode)
+    if not parts or len(parts) < 2:
+        return 0
+    # the batch kernel here (its argument types are this model's), every other part in a child
+    # of its own — on two cores too: the three processes share them (the parts take 7–11 s each),
+    # where two parts here would leave a core idle while this process compiled its second
+    here = [p for p in parts if p[1] is not None]
+    children = [p for p in parts if p[1] is None]
+    if not here:  # the batch kernel is cached: one of the children's parts is done here instead
+        here.append(children.pop())
+    env = dict(os.environ)
+    package_root = str(Path(__file__).resolve().parents[3])  # the folder holding elastokin/
+    env["PYTHONPATH"] = os.pathsep.join([package_root, *filter(None, [env.get("PYTHONPATH")])])
+    env[PARALLEL_ENV] = "0"
+    procs = []
+    for _, _, argv in children:
+        code = f"from elastokin.models.nonlinear.prepare import compile_part; compile_part{tuple(argv)!r}"
+        try:
+            procs.append(
+                subprocess.Popen(
+                    [sys.executable, "-c", code], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+                )
+            )
+        except OSError:  # no child processes here: everything compiles in this process
+            break
+    for name, compile_here, argv in here:
+        if compile_here is not None:
+            compile_here()
+        else:
+            compile_part(*argv)
+    for proc in procs:
+        try:
+            proc.wait(timeout=CHILD_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return len(procs)
+
+
+def compile_part(part: str, integrator: str, shear: str, mode: str | None = None) -> None:
+    """Compile (into numba's cache) one part: ``"integrator"`` or ``"solver"`` (of ``mode``) for
+    ``integrator`` and ``shear`` (``"True"``/``"False"``).  What a child process of
+    :func:`prepare` runs."""
+    sheared = shear == "True"
+    if part == "integrator":
+        from .._entry import integrator_address
+
+        integrator_address(integrator, sheared)
+    elif part == "solver":
+        from .newton import compile_solver
+
+        compile_solver(int(mode), geometry_type(integrator, sheared))
+    else:
+        raise ValueError(f"compile_part: unknown part {part!r} (integrator, solver)")
