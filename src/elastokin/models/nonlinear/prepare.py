@@ -9,8 +9,9 @@ cache) while this process compiles the last, then waits for them; the solve that
 every part from the cache.  docs/nonlinear.md, "First call".
 
 Nothing changes when everything is cached (the check reads numba's cache index files: a few
-milliseconds), on one core, without a writable cache, or with ``ELASTOKIN_PARALLEL_COMPILE=0``
-(then the parts compile in this process as they are first used).  A child that fails or
+milliseconds), on one core or a busy machine (:data:`IDLE_CPUS`), without a writable cache, or
+with ``ELASTOKIN_PARALLEL_COMPILE=0`` (then the parts compile in this process as they are
+first used); ``ELASTOKIN_PARALLEL_COMPILE=1`` uses children whatever the load.  A child that fails or
 hangs only costs time: whatever it did not cache is compiled here.
 """
 
@@ -29,9 +30,12 @@ from .batch import _SOLVE_BATCH
 from .newton import SOLVERS, solver_arg_types
 from .state import HomeJacobian, geometry_type, make_state
 
-#: Environment variable: "0" compiles everything in this process (default: children on a
-#: machine with more than one usable CPU).
+#: Environment variable: "0" compiles everything in this process, "1" uses children whatever
+#: the load (default: children when more than IDLE_CPUS CPUs are idle).
 PARALLEL_ENV = "ELASTOKIN_PARALLEL_COMPILE"
+#: Idle CPUs (usable CPUs minus the 1-minute load average) above which children compile: one for
+#: this process and half of one more.
+IDLE_CPUS = 1.5
 #: A child compiling longer than this (s) is stopped; its part is then compiled here.
 CHILD_TIMEOUT = 600.0
 
@@ -80,7 +84,7 @@ def batch_arg_types(model, mode):
 def _parts(model, mode):
     """The missing parts, as (name, compile-it-here function, child arguments)."""
     integrator, shear = model.integrator, model.shear
-    entry = ccallback.CFunc(  # what numba.cfunc builds before it compiles, with its cache attached
+    entry = ccallback.CFunc(  # what numba.ccallback builds before it compiles, with its cache attached
         _rod.integrator_entry(integrator, shear, compile=False),
         sigutils.normalize_signature(_rod._ENTRY_SIGNATURE),
         {},
@@ -106,14 +110,22 @@ def _parts(model, mode):
 
 
 def _parallel() -> bool:
-    """Children may compile: more than one usable CPU and ``ELASTOKIN_PARALLEL_COMPILE`` not "0"."""
-    if os.environ.get(PARALLEL_ENV, "1").strip() == "0":
-        return False
+    """Children may compile: ``ELASTOKIN_PARALLEL_COMPILE`` is "1", or not set and, of the usable CPUs,
+    more than :data:`IDLE_CPUS` are idle (the 1-minute load average): on a busy machine the
+    children would only take turns with this process, and their own imports and the kernels
+    both sides compile cost ≈ 25 % more CPU in all (measured: docs/nonlinear.md, "First call")."""
+    setting = os.environ.get(PARALLEL_ENV, "").strip()
+    if setting in ("0", "1"):
+        return setting == "1"
     try:
         cpus = len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
         cpus = os.cpu_count() or 1
-    return cpus > 1
+    try:
+        load = os.getloadavg()[0]
+    except OSError:  # not available here: assume busy
+        return False
+    return cpus - load > IDLE_CPUS
 
 
 def prepare(model, mode) -> int:
