@@ -324,7 +324,7 @@ def test_a_first_solve_from_an_empty_cache_compiles_its_parts_in_children(tmp_pa
     else:
         assert out["children"] == [0]
         assert [k for k in compiled if "newton_platform" in k] and [k for k in compiled if "step_rk6" in k]
-    assert [k for k in compiled if "solve_batch_kernel" in k] == ["_make_solve_batch.<locals>.solve_batch_kernel"]
+    assert [k for k in compiled if "solve_batch_kernel" in k] == ["_make_solve_batch.<locals>.solve_batch_kernel_eq"]
     np.testing.assert_allclose(np.array(out["s"]), ek_inverse_here(), rtol=0, atol=1e-12)
 
 

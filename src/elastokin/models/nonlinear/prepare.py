@@ -4,9 +4,10 @@ The solvers' code is three parts that do not link each other (each calls the nex
 address): the chain integrator (:func:`.._rod.integrator_entry`), the Newton solver of the mode
 (:func:`.newton.compile_solver`) and the batch kernel (:mod:`.batch`).  Compiled one after the
 other they take ≈ 25 s of one core; when more than one of them is missing from numba's on-disk
-cache, :func:`prepare` compiles all but one in child processes (each writes its part into the
-cache) while this process compiles the last, then waits for them; the solve that follows loads
-every part from the cache.  docs/nonlinear.md, "First call".
+cache, :func:`prepare` compiles the largest in a child process (the solver; on more idle CPUs
+the integrator too: one child per idle CPU beyond this process's), which writes it into the
+cache, while this process compiles the rest, then waits; the solve that follows loads every
+part from the cache.  docs/nonlinear.md, "First call".
 
 Nothing changes when everything is cached (the check reads numba's cache index files: a few
 milliseconds), on one core or a busy machine (:data:`IDLE_CPUS`), without a writable cache, or
@@ -30,8 +31,8 @@ from .batch import _SOLVE_BATCH
 from .newton import SOLVERS, solver_arg_types
 from .state import HomeJacobian, geometry_type, make_state
 
-#: Environment variable: "0" compiles everything in this process, "1" uses children whatever
-#: the load (default: children when more than IDLE_CPUS CPUs are idle).
+#: Environment variable: "0" compiles everything in this process, "1" uses a child for every
+#: part but one whatever the load (default: one child per idle CPU beyond one, see IDLE_CPUS).
 PARALLEL_ENV = "ELASTOKIN_PARALLEL_COMPILE"
 #: Idle CPUs (usable CPUs minus the 1-minute load average) above which children compile: one for
 #: this process and half of one more.
@@ -82,7 +83,8 @@ def batch_arg_types(model, mode):
 
 
 def _parts(model, mode):
-    """The missing parts, as (name, compile-it-here function, child arguments)."""
+    """The parts missing from the cache, largest first: ``(name, child arguments)``, or None
+    without a writable cache."""
     integrator, shear = model.integrator, model.shear
     entry = ccallback.CFunc(  # what numba.ccallback builds before it compiles, with its cache attached
         _rod.integrator_entry(integrator, shear, compile=False),
@@ -92,40 +94,39 @@ def _parts(model, mode):
     )
     entry.enable_caching()
     codegen = entry._targetdescr.target_context.codegen()
-    solver = SOLVERS[mode]
+    solver, batch = SOLVERS[mode], _SOLVE_BATCH[mode]
     solver_args = solver_arg_types(geometry_type(integrator, shear))
-    batch = _SOLVE_BATCH[mode]
     batch_args = batch_arg_types(model, mode)
-    parts = []
-    caches = (entry._cache, solver._cache, batch._cache)
-    if not all(_cache_writable(c) for c in caches):
+    if not all(_cache_writable(c) for c in (entry._cache, solver._cache, batch._cache)):
         return None
-    if not _is_cached(entry._cache, entry._sig, codegen):
-        parts.append(("integrator", None, ("integrator", integrator, str(shear))))
+    parts = []
     if solver_args not in solver.overloads and not _is_cached(solver._cache, solver_args, codegen):
-        parts.append(("solver", None, ("solver", integrator, str(shear), str(mode))))
+        parts.append(("solver", ("solver", integrator, str(shear), str(mode))))
+    if not _is_cached(entry._cache, entry._sig, codegen):
+        parts.append(("integrator", ("integrator", integrator, str(shear))))
     if batch_args not in batch.overloads and not _is_cached(batch._cache, batch_args, codegen):
-        parts.append(("batch", lambda: batch.compile(batch_args), None))
+        parts.append(("batch", None))  # here only: its argument types are this model's
     return parts
 
 
-def _parallel() -> bool:
-    """Children may compile: ``ELASTOKIN_PARALLEL_COMPILE`` is "1", or not set and, of the usable CPUs,
-    more than :data:`IDLE_CPUS` are idle (the 1-minute load average): on a busy machine the
-    children would only take turns with this process, and their own imports and the kernels
-    both sides compile cost ≈ 25 % more CPU in all (measured: docs/nonlinear.md, "First call")."""
+def _children_wanted() -> int:
+    """How many children may compile: ``ELASTOKIN_PARALLEL_COMPILE`` ("0": none, "1": as many
+    as there are parts but one, whatever the load), else one per idle CPU (usable CPUs minus the
+    1-minute load average) beyond this process's, none below :data:`IDLE_CPUS` idle.  On a busy
+    machine children only take turns with this process, and their imports and the kernels both
+    sides compile cost CPU (measured: docs/nonlinear.md, "First call")."""
     setting = os.environ.get(PARALLEL_ENV, "").strip()
     if setting in ("0", "1"):
-        return setting == "1"
+        return 2 * int(setting)
     try:
         cpus = len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
         cpus = os.cpu_count() or 1
     try:
-        load = os.getloadavg()[0]
+        idle = cpus - os.getloadavg()[0]
     except OSError:  # not available here: assume busy
-        return False
-    return cpus - load > IDLE_CPUS
+        return 0
+    return round(idle - 1.0) if idle > IDLE_CPUS else 0
 
 
 def prepare(model, mode) -> int:
@@ -136,24 +137,23 @@ def prepare(model, mode) -> int:
     if key in _PREPARED:
         return 0
     _PREPARED.add(key)
-    if not _parallel():
+    wanted = _children_wanted()
+    if wanted < 1:
         return 0
     parts = _parts(model, mode)
     if not parts or len(parts) < 2:
         return 0
-    # the batch kernel here (its argument types are this model's), every other part in a child
-    # of its own — on two cores too: the three processes share them (the parts take 7–11 s each),
-    # where two parts here would leave a core idle while this process compiled its second
-    here = [p for p in parts if p[1] is not None]
-    children = [p for p in parts if p[1] is None]
-    if not here:  # the batch kernel is cached: one of the children's parts is done here instead
-        here.append(children.pop())
+    # children take the largest parts (the solver, then the integrator), this process the rest:
+    # the integrator before the batch kernel, whose callees (closure, equilibrium, …) the solver's
+    # child has by then mostly put into the cache (numba loads a callee from it)
+    children = [argv for _, argv in parts if argv is not None][: min(wanted, len(parts) - 1)]
+    here = [(name, argv) for name, argv in parts if argv not in children]
     env = dict(os.environ)
     package_root = str(Path(__file__).resolve().parents[3])  # the folder holding elastokin/
     env["PYTHONPATH"] = os.pathsep.join([package_root, *filter(None, [env.get("PYTHONPATH")])])
     env[PARALLEL_ENV] = "0"
     procs = []
-    for _, _, argv in children:
+    for argv in children:
         code = f"from elastokin.models.nonlinear.prepare import compile_part; compile_part{tuple(argv)!r}"
         try:
             procs.append(
@@ -161,11 +161,11 @@ def prepare(model, mode) -> int:
                     [sys.executable, "-c", code], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
                 )
             )
-        except OSError:  # no child processes here: everything compiles in this process
+        except OSError:  # no child processes here: what they would have done compiles on first use
             break
-    for name, compile_here, argv in here:
-        if compile_here is not None:
-            compile_here()
+    for name, argv in here:
+        if name == "batch":
+            _SOLVE_BATCH[mode].compile(batch_arg_types(model, mode))
         else:
             compile_part(*argv)
     for proc in procs:
