@@ -56,8 +56,8 @@ Modules
 * :mod:`.policy` — the kinds of Newton iteration, their order and thresholds;
 * :mod:`.equilibrium` — clamp targets, the platform equilibrium, the per-chain elimination
   shared by inverse and forward kinematics, the 6×6 assembly;
-* :mod:`.newton` — the Newton solvers at one point (platform, free sliders) and the home Jacobian;
-* :mod:`.batch` — continuation, warm starts along a batch, the locality order, threads;
+* :mod:`.newton` — the Newton solvers at one point (platform, free sliders), called through their address;
+* :mod:`.batch` — continuation, warm starts along a batch, the locality order, threads, the home Jacobian;
 * :mod:`.prepare` — a first solve from an empty numba cache: its compiles on every core;
 * :mod:`.chain` — the single-chain problem (``solve_chain``, ``centerlines``);
 * :mod:`.model` — :class:`NonlinearModel` and :class:`Tracker`.

@@ -169,7 +169,7 @@ def _make_solve_batch(mode):
 
         ``solver``: the address of the mode's Newton solver (:func:`~.newton.solver_address`).
         ``jacobian_only``: instead, one Newton iteration at home from the (empty) ``state``:
-        the home Jacobian (:func:`~.newton.home_jacobian`; ``targets`` is not read).
+        the home Jacobian (:func:`home_jacobian`; ``targets`` is not read).
 
         ``state`` (:class:`SolverState`) is carried from pose to pose (and across calls by a
         Tracker).  ``post``: also compute the closure residual, flexure stresses and net platform

@@ -1,5 +1,5 @@
 """Newton solvers at one point and a fixed load scale: the platform (inverse or forward) and the
-free sliders, and the factorised Jacobian at home.
+free sliders, compiled on their own and called through their address (:func:`call_solver`).
 
 Iteration kinds and their order: :mod:`.policy`.  Chain elimination and assembly:
 :mod:`.equilibrium`.
