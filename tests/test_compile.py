@@ -64,8 +64,9 @@ def test_kernel_only_keeps_the_python_callable_options_apart():
 @pytest.mark.slow
 def test_first_equilibrium_ik_from_an_empty_cache_compiles_only_its_kernels(tmp_path):
     """From an empty ``NUMBA_CACHE_DIR``: the free-slider and forward solvers are not compiled,
-    and no kernel is compiled twice (literal-argument specialisations) except ``copy_into``
-    (one compile per array type).  The answer is the one of this process (same code)."""
+    and no kernel is compiled twice (literal-argument specialisations; ``copy_into``, once
+    compiled per array type, is an intrinsic now).  The answer is the one of this process
+    (same code)."""
     proc = _run(
         """
         import json, time
@@ -96,7 +97,8 @@ def test_first_equilibrium_ik_from_an_empty_cache_compiles_only_its_kernels(tmp_
     assert not [k for k in compiled if "free_sliders" in k or "assemble_forward" in k or "rotate_left" in k]
     # only the integrator in use: neither the RK4 steps nor the shear variant
     assert not [k for k in compiled if "step_rk4" in k or "shear" in k]
-    twice = {k: n for k, n in compiled.items() if n > 1 and "copy_into" not in k and "<locals>.impl" not in k}
+    twice = {k: n for k, n in compiled.items() if n > 1 and "<locals>.impl" not in k}
+    assert not [k for k in compiled if "copy_into" in k]
     assert twice == {}
     here = ek_inverse_here()
     # same code: the same answer (a fresh compile may order fastmath arithmetic differently: 1e-14 mm)
