@@ -15,7 +15,7 @@ from .._parallel import run_chunks
 from .._status import OK, SINGULAR, SINGULAR_PIVOT_NONLINEAR, UNREACHABLE, status_from_codes
 from ..base import KinematicModel, _as_floats
 from . import chain
-from .batch import CHUNK, home_jacobian, locality_order, solve_batch
+from .batch import _SOLVE_BATCH, CHUNK, home_jacobian, locality_order
 from .chain import ChainSolution
 from .newton import MODE_EQ, MODE_FK, MODE_FREE, solver_address
 from .prepare import prepare
@@ -162,6 +162,7 @@ class NonlinearModel(KinematicModel):
         self._load = load_table(self.payload_mass, self.payload_com, self.gravity, self.wrench)
         self._home_jac = {}
         self._solvers = {}  # per mode: the Newton solver's address (this process's: see _solver)
+        self._kernels = {}  # per mode: the batch kernel's entry point for this model's argument types
 
     @property
     def _geo(self):
@@ -176,11 +177,16 @@ class NonlinearModel(KinematicModel):
     def _geo(self, value):
         self._geometry = value
         self._solvers = {}  # compiled for the geometry's type (method, rod theory)
+        self._kernels = {}
+
+    def __getstate__(self):
+        return {**self.__dict__, "_kernels": {}}  # entry points are this process's (and not picklable)
 
     def __setstate__(self, state):
         """Unpickled: the integrator's address (``Geometry.integrator``) is this process's own."""
         self.__dict__.update(state)
         self._solvers = {}
+        self._kernels = {}
         if self._geometry is not None:
             self._geometry = self._geometry._replace(integrator=integrator_address(self.integrator, self.shear))
 
@@ -242,17 +248,32 @@ class NonlinearModel(KinematicModel):
             self._home_jacobian(mode),
         )
         if state is not None or n <= CHUNK:  # one call (a Tracker's, or a small batch)
-            solve_batch(mode, flat, *settings, make_state() if state is None else state, *out, solver, False)
+            args = (flat, *settings, make_state() if state is None else state, *out, solver, False)
+            self._batch_kernel(mode, args)(*args)
         else:
 
             def solve(lo, hi):
-                solve_batch(mode, flat[lo:hi], *settings, make_state(), *(a[lo:hi] for a in out), solver, False)
+                args = (flat[lo:hi], *settings, make_state(), *(a[lo:hi] for a in out), solver, False)
+                self._batch_kernel(mode, args)(*args)
 
             run_chunks(solve, n, CHUNK)
         if order is not None:
             for mine, solved in zip((values, codes, iters, subs, resid, stress, rail, wrench, lams), out):
                 mine[order] = solved
         return values, codes, iters, subs, resid, stress, rail, wrench, lams
+
+    def _batch_kernel(self, mode, args):
+        """``mode``'s batch kernel (:func:`.batch.solve_batch`) compiled for the types of ``args``:
+        its C entry point, resolved (compiled or loaded) on the first call, as every call of this
+        model passes the same argument types (C-contiguous float64 and int64 arrays of fixed
+        ranks, this model's geometry, load and settings).  Calling it skips numba's per-call
+        dispatch, which types every argument to pick the compiled version: ≈ 10 µs for these
+        ≈ 60 arrays, 12 % of a Tracker step (measured).  It releases the GIL like the dispatcher."""
+        kernel = self._kernels.get(mode)
+        if kernel is None:
+            dispatcher = _SOLVE_BATCH[mode]
+            kernel = self._kernels[mode] = dispatcher.compile(tuple(dispatcher.typeof_pyval(a) for a in args))
+        return kernel
 
     def _fast(self, mode, x, check_limits, state=None):
         """Values only (no stresses): the path of :meth:`inverse` / :meth:`forward`.
