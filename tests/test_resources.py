@@ -122,6 +122,15 @@ def test_no_refusal_imports_the_model_kernels(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.csv"]
 
 
+def test_guards_before_the_model_still_check_the_platform_first():
+    """plan and workspace build their model after their guards, but a platform of the wrong type
+    is still a ConfigError naming the fix (not an AttributeError from a guard)."""
+    with pytest.raises(ConfigError, match="expected a Platform"):
+        ek.plan(circle(radius=1.0), "hou-6pss")
+    with pytest.raises(ConfigError, match="expected a Platform"):
+        ek.workspace("hou-6pss", axes=("x", "y"), ranges=((-1, 1), (-1, 1)), shape=(3, 3))
+
+
 def test_models_load_on_first_use():
     """``MODELS`` lists the built-in models by name without importing them; a lookup imports one."""
     script = (

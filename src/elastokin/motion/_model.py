@@ -26,10 +26,15 @@ def model_name(model) -> str:
     raise ConfigError(f"model must be a KinematicModel, a name ({', '.join(sorted(MODELS))}) or None, got {model!r}")
 
 
-def resolve_model(platform: Platform, model) -> KinematicModel:
-    """A model instance for ``platform``: an instance (checked), a name in MODELS, or None (default)."""
+def check_platform(platform) -> None:
+    """ConfigError unless ``platform`` is a :class:`~elastokin.platform.Platform`."""
     if not isinstance(platform, Platform):
         raise ConfigError(f"expected a Platform (see elastokin.load_platform), got {type(platform).__name__}")
+
+
+def resolve_model(platform: Platform, model) -> KinematicModel:
+    """A model instance for ``platform``: an instance (checked), a name in MODELS, or None (default)."""
+    check_platform(platform)
     name = model_name(model)
     if not isinstance(model, KinematicModel):
         return MODELS[name](platform)

@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import LimitError
 from ..platform import Platform
 from ..resources import MAX_SAMPLES, POSE_COST, check_plausible
-from ._model import model_name, resolve_model
+from ._model import check_platform, model_name, resolve_model
 from .frames import Frames
 from .io import write_trajectory_csv
 from .limits import DEFAULT_SAFETY_FACTOR, CheckResult, MotionLimits, check
@@ -139,6 +139,7 @@ def plan(
         (number, time, pose, quantity and margin) and counts the rest.  No setpoints are
         returned.
     """
+    check_platform(platform)
     frames = frames or Frames()
     limits = limits or MotionLimits()
     with np.errstate(over="ignore", invalid="ignore"):  # a huge path: inf/NaN extent, refused just below
