@@ -18,6 +18,23 @@ import pytest
 from elastokin.models import _kernels
 
 
+#: Script prelude (for :func:`_run`): the qualified name of every function numba compiles, in ``names``.
+RECORD_COMPILES = """
+        import json
+        from numba.core import event
+        names = []
+
+        class Recorder(event.Listener):
+            def on_start(self, e):
+                pass
+
+            def on_end(self, e):
+                names.append(e.data["dispatcher"].py_func.__qualname__)
+
+        event.register("numba:compile", Recorder())
+"""
+
+
 def _run(code: str, env_extra: dict | None = None) -> subprocess.CompletedProcess:
     env = dict(os.environ, **(env_extra or {}))
     return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, env=env)
@@ -183,24 +200,15 @@ def test_a_second_process_loads_the_integrator_and_the_solver_from_the_cache():
     """The entry point is cached like the kernels: after one process has compiled (or loaded)
     them, the next one compiles nothing for a nonlinear IK (a closure variable that pickles
     differently per process, such as a dispatcher, would make numba miss every time)."""
-    code = """
-        import json
-        from numba.core import event
-        names = []
-
-        class Recorder(event.Listener):
-            def on_start(self, e):
-                pass
-
-            def on_end(self, e):
-                names.append(e.data["dispatcher"].py_func.__qualname__)
-
-        event.register("numba:compile", Recorder())
+    code = (
+        RECORD_COMPILES
+        + """
         import elastokin as ek
         from elastokin.models import _entry
         ek.NonlinearModel(ek.load_platform("hou-6pss")).inverse([6.0, 0, 0, 0, 0, 0])
         print(json.dumps({"compiled": names, "hits": _entry._ENTRIES["rk6", False].cache_hits}))
         """
+    )
     first = _run(code)
     assert first.returncode == 0, first.stderr
     second = _run(code)
@@ -292,19 +300,8 @@ def test_a_first_solve_from_an_empty_cache_compiles_its_parts_in_children(tmp_pa
     if len(os.sched_getaffinity(0)) < 2:
         pytest.skip("one usable CPU: no children")
     proc = _run(
-        """
-        import json
-        from numba.core import event
-        names = []
-
-        class Recorder(event.Listener):
-            def on_start(self, e):
-                pass
-
-            def on_end(self, e):
-                names.append(e.data["dispatcher"].py_func.__qualname__)
-
-        event.register("numba:compile", Recorder())
+        RECORD_COMPILES
+        + """
         import elastokin as ek
         from elastokin.models.nonlinear import prepare
         children = []

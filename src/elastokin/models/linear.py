@@ -31,7 +31,7 @@ import numpy as np
 from ..platform import Platform
 from ..transforms import adjoint, frame_along
 from ..errors import ConfigError
-from .base import KinematicModel, Status, _as_batch, _as_floats, closed_form_result
+from .base import _OK, KinematicModel, Status, _as_batch, _as_floats, closed_form_result
 
 #: Default slider compliance c_s, mm/N: the value that best matches the paper's
 #: elastokinematic column of Table II (scripts/fit_hou_geometry.py).
@@ -298,4 +298,4 @@ def _overflow_unreachable(out: dict) -> dict:
     reason[~finite] = (
         "the linear model's values overflow the float range at this input: far beyond any reach of the platform"
     )
-    return {**out, "status": status, "reason": reason, "converged": status == Status.OK.value}
+    return {**out, "status": status, "reason": reason, "converged": status == _OK}
