@@ -3,8 +3,9 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+REFS   := $(VENV)/.references
 
-.PHONY: setup ccx kernels demo lint test docs bench bench-sweep clean
+.PHONY: setup ccx chromium references kernels demo lint test docs bench bench-sweep clean
 
 setup: $(STAMP) ccx kernels
 
@@ -12,7 +13,7 @@ setup: $(STAMP) ccx kernels
 # the cache is cleared automatically when src/elastokin/models/ changes (models/_cache.py).
 # Both variants: shear-free and shear-deformable legs (--shear, a set of kernels of its own).
 kernels: $(STAMP)
-	$(PY) -c 'from elastokin.models._warm import warm; warm(); warm(shear=True)'
+	$(VENV)/bin/elastokin compile --shear
 
 # CalculiX for the FEA checks (Debian/Ubuntu package calculix-ccx); installed when missing and apt-get can.
 ccx:
@@ -20,6 +21,21 @@ ccx:
 	  if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
 	    DEBIAN_FRONTEND=noninteractive apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq calculix-ccx >/dev/null; \
 	  else echo "CalculiX (ccx) is missing: install it, e.g. sudo apt-get install calculix-ccx" >&2; exit 1; fi; }
+
+# Chromium for the viewer's browser tests (Debian package chromium); installed when missing and apt-get can.
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+	    DEBIAN_FRONTEND=noninteractive apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else echo "Chromium is missing (the viewer's browser tests skip, or fail under ELASTOKIN_REQUIRE_REFERENCES=1): install it, e.g. sudo apt-get install chromium" >&2; fi; }
+
+# The tests' reference codes (tests/references.py): the opt-in extras interop (PI's PIPython, the GCS
+# client that drives the server) and exudyn (the shear rods' peer code), and Chromium.
+references: $(REFS) chromium
+
+$(REFS): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[interop,exudyn]'
+	touch $(REFS)
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -35,8 +51,10 @@ lint: setup
 	$(VENV)/bin/ruff check src tests bench examples scripts
 	$(VENV)/bin/ruff format --check src tests bench examples scripts
 
-test: lint
-	$(PY) -m pytest -q
+# the default suite on every core (pytest-xdist; -n auto: one worker per CPU), after the lint and
+# with every reference code installed; CI sets ELASTOKIN_REQUIRE_REFERENCES=1 (a missing one fails)
+test: lint references
+	$(PY) -m pytest -q -n auto
 
 # the API reference from the docstrings (Sphinx autodoc + napoleon), every warning an error
 docs: setup

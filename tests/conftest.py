@@ -3,6 +3,15 @@ import pytest
 
 import elastokin as ek
 
+from . import references
+
+
+def pytest_sessionstart(session):
+    """With ``ELASTOKIN_REQUIRE_REFERENCES=1`` (CI) the run stops before its first test when a
+    reference code is missing, naming each (tests/references.py)."""
+    if references.required() and (lacking := references.missing()):
+        pytest.exit(references.missing_message(lacking), returncode=pytest.ExitCode.USAGE_ERROR)
+
 
 @pytest.fixture(scope="session")
 def platform():

@@ -16,6 +16,8 @@ from elastokin.align import GaussianCoupling, SimulatedBench, fibre_frames
 from elastokin.align.gcs import RESULT_IDS, AlignmentGCSDevice
 from elastokin.device.gcs import GCSSession
 
+from . import references
+
 GAP = 0.025  # mm
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -134,7 +136,7 @@ def test_mov_settles_on_the_simulated_clock(platform):
 def test_pipython_example_aligns_through_the_server(platform):
     """examples/align_gcs.py with PIPython against a TCP server on a free port: a coarse spiral area
     scan, a fine Gaussian-fit raster and a gradient search, then the results read with qFRR."""
-    pytest.importorskip("pipython", reason="PIPython is not installed (opt-in test extra: pip install -e '.[interop]')")
+    references.need("pipython")
     from elastokin.device.server import GCSServer
 
     session, bench, device = make_session(platform, [0.025, -0.02, GAP, 0.2, -0.1, 0], seed=7)

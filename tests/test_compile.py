@@ -109,6 +109,11 @@ def test_first_equilibrium_ik_from_an_empty_cache_compiles_only_its_kernels(tmp_
         {"NUMBA_CACHE_DIR": str(tmp_path)},
     )
     assert proc.returncode == 0, proc.stderr
+    # a first run says what it is doing: one line, before the compile (issue 28)
+    assert [line for line in proc.stderr.splitlines() if line.startswith("elastokin:")] == [
+        "elastokin: compiling the nonlinear model's kernels for inverse kinematics (equilibrium): once, then "
+        "cached (about 24 s on one core); `elastokin compile` does it ahead, as `make setup` does"
+    ]
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     compiled = out["compiles"]
     assert not [k for k in compiled if "free_sliders" in k or "assemble_forward" in k or "rotate_left" in k]
@@ -215,6 +220,31 @@ def test_a_second_process_loads_the_integrator_and_the_solver_from_the_cache():
     assert second.returncode == 0, second.stderr
     out = json.loads(second.stdout.strip().splitlines()[-1])
     assert out == {"compiled": [], "hits": 1}
+    assert "compiling" not in second.stderr  # a warm cache: no first-run notice
+
+
+def test_a_cold_cache_is_announced_and_a_warm_one_is_not(tmp_path):
+    """The first-run notice reads numba's real cache: from an empty ``NUMBA_CACHE_DIR`` a first
+    IK or FK would compile its three parts (announced); from the warm default cache nothing
+    (silent).  Checked without compiling; the end-to-end line is asserted by the slow
+    empty-cache test above."""
+    code = """
+        import json
+        import elastokin as ek
+        from elastokin.models.nonlinear.newton import MODE_EQ, MODE_FK
+        from elastokin.models.nonlinear.prepare import _parts
+        model = ek.NonlinearModel(ek.load_platform("hou-6pss"))
+        print(json.dumps({mode: [name for name, _ in _parts(model, m)] for mode, m in (("eq", MODE_EQ), ("fk", MODE_FK))}))
+        """
+    cold = _run(code, {"NUMBA_CACHE_DIR": str(tmp_path)})
+    assert cold.returncode == 0, cold.stderr
+    assert json.loads(cold.stdout.splitlines()[-1]) == {
+        "eq": ["solver", "integrator", "batch"],
+        "fk": ["solver", "integrator", "batch"],
+    }
+    warm = _run(code)
+    assert warm.returncode == 0, warm.stderr
+    assert json.loads(warm.stdout.splitlines()[-1]) == {"eq": [], "fk": []}
 
 
 def test_copy_into_copies_and_refuses_what_it_cannot_copy():

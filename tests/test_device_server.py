@@ -19,6 +19,8 @@ from elastokin.device.gcs_commands import GCSDevice
 from elastokin.device.server import GCSServer
 from elastokin.transforms import rotation_matrix
 
+from . import references
+
 RES = 1e-6  # encoder quantum, mm
 HOST = "127.0.0.1"
 
@@ -32,10 +34,7 @@ def served(platform):
 
 
 def _pipython():
-    return pytest.importorskip(
-        "pipython",
-        reason="PIPython is not installed (opt-in test extra: pip install -e '.[interop]'); the interop tests need it",
-    )
+    return references.need("pipython")
 
 
 def _connect(server):

@@ -9,6 +9,8 @@ import pytest
 import elastokin as ek
 from elastokin.models import Status
 
+from . import references
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
@@ -51,10 +53,7 @@ def test_check_limits():
 
 @pytest.mark.fea
 def test_fea_comparison():
-    from elastokin import fea
-
-    if not fea.opensees.available():
-        pytest.skip("OpenSeesPy is not installed")
+    references.need("openseespy")
     rods, res = run("fea_comparison.py", "opensees")
     # default FEA mesh: ≤ 0.22 µm (README, Models table; tests/test_nonlinear_vs_fea.py)
     assert np.abs(rods.actuators - res.actuators).max() <= 0.25e-3

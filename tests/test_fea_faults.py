@@ -4,7 +4,6 @@ a ``--keep`` folder that already holds files.  Each: the exit code, one sentence
 work folder removed unless ``--keep``, and no stale result reused (cache included)."""
 
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -19,9 +18,23 @@ import elastokin as ek
 from elastokin.cli import main
 from elastokin.fea.cache import CACHE_FORMAT, FEACache
 
+from . import references
+
 pytestmark = pytest.mark.fea
 SRC = str(Path(__file__).resolve().parents[1] / "src")
-needs_ccx = pytest.mark.skipif(shutil.which("ccx") is None, reason="CalculiX (ccx) is not installed")
+needs_ccx = pytest.mark.usefixtures("calculix")
+
+
+@pytest.fixture
+def calculix():
+    return references.need("calculix")
+
+
+@pytest.fixture
+def openseespy():
+    return references.need("openseespy")
+
+
 POSE = ["fea", "ik", "--pose", "1", "0", "0", "0", "0", "0"]
 
 
@@ -102,7 +115,7 @@ def test_ccx_killed_mid_run(tmp_path):
     _kill_child_mid_run(tmp_path, [], lambda pid, name: name == "ccx", "CalculiX")
 
 
-@pytest.mark.skipif(not ek.fea.opensees.available(), reason="openseespy is not installed")
+@pytest.mark.usefixtures("openseespy")
 def test_opensees_killed_mid_run(tmp_path):
     """The test kills the OpenSees worker process of a running ``elastokin fea ik --solver opensees``."""
     _kill_child_mid_run(

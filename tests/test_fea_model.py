@@ -6,13 +6,14 @@
 """
 
 import math
-import shutil
 
 import numpy as np
 import pytest
 
 import elastokin as ek
 from elastokin.models import Status
+
+from . import references
 
 fea = pytest.importorskip("elastokin.fea")
 
@@ -32,11 +33,7 @@ CALCULIX_S = 1e-3  # mm
 CALCULIX_STRESS = 0.02
 
 
-def _need(solver):
-    if solver == "opensees" and not fea.opensees.available():
-        pytest.skip("OpenSeesPy is not installed")
-    if solver == "calculix" and shutil.which("ccx") is None:
-        pytest.skip("CalculiX (ccx) is not on PATH")
+_need = references.need_solver
 
 
 def _linear_free_platform(model: ek.LinearModel, s):

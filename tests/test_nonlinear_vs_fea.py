@@ -21,6 +21,8 @@ from elastokin.paper import TABLE2_POSES
 
 from .conftest import random_poses
 
+from . import references
+
 
 pytestmark = pytest.mark.fea
 
@@ -47,14 +49,7 @@ def _full_set():
     return np.r_[TABLE2_POSES, -TABLE2_POSES, random_poses(rng, 20)]
 
 
-def _need(solver):
-    if solver == "opensees" and not fea.opensees.available():
-        pytest.skip("OpenSeesPy is not installed")
-    if solver == "calculix":
-        import shutil
-
-        if shutil.which("ccx") is None:
-            pytest.skip("CalculiX (ccx) is not on PATH")
+_need = references.need_solver
 
 
 @pytest.fixture(scope="module")

@@ -30,9 +30,9 @@ import elastokin as ek
 from elastokin.paper import TABLE2_POSES
 from elastokin.transforms import rotation_matrix
 
-pytest.importorskip(
-    "exudyn", reason="Exudyn is not installed: pip install exudyn (the [exudyn] extra) for the shear references"
-)
+from . import references
+
+references.need("exudyn")
 
 from .exudyn_platform import solve_forward  # noqa: E402  (needs exudyn)
 

@@ -16,12 +16,13 @@ import pytest
 import elastokin as ek
 from elastokin import fea
 
+from . import references
+
 pytestmark = pytest.mark.fea
 
 
 def _need_opensees():
-    if not fea.opensees.available():
-        pytest.skip("OpenSeesPy is not installed (the [fea] extra)")
+    references.need("openseespy")
 
 
 def test_opensees_timoshenko_is_shear_deformable_and_matches(platform):

@@ -17,6 +17,8 @@ import elastokin as ek
 from elastokin.cli import main
 from elastokin.view.scene import COLORMAP, LIMIT_COLORS
 
+from . import references
+
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 OUT = Path(__file__).resolve().parents[1] / "out"
 ARGS = ["--use-gl=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox"]
@@ -49,9 +51,8 @@ def test_1000_sample_trajectory_file_is_at_most_3_mb(track_html):
 # -- the browser --------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def browser():
-    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed (pip install playwright)")
-    if not Path(CHROMIUM).is_file():
-        pytest.skip(f"Chromium not found at {CHROMIUM} (apt-get install chromium)")
+    sync_api = references.need("playwright")
+    references.need("chromium")
     with sync_api.sync_playwright() as pw:
         b = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         yield b

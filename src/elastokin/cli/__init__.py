@@ -21,6 +21,7 @@ from . import (
     calibrate,
     check,
     fea,
+    kernels,
     kinematics,
     reproduce,
     serve,
@@ -47,6 +48,7 @@ COMMANDS = [
     sweep,
     serve,
     align,
+    kernels,
 ]
 
 CONVENTIONS = """\

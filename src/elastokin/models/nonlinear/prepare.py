@@ -9,7 +9,8 @@ the integrator too: one child per idle CPU beyond this process's), which writes 
 cache, while this process compiles the rest, then waits; the solve that follows loads every
 part from the cache.  docs/nonlinear.md, "First call".
 
-Nothing changes when everything is cached (the check reads numba's cache index files: a few
+Before it compiles, the first solve prints one line on stderr (:func:`compile_notice`); nothing
+when the cache is warm.  Nothing else changes when everything is cached (the check reads numba's cache index files: a few
 milliseconds), on one core or a busy machine (:data:`IDLE_CPUS`), without a writable cache, or
 with ``ELASTOKIN_PARALLEL_COMPILE=0`` (then the parts compile in this process as they are
 first used); ``ELASTOKIN_PARALLEL_COMPILE=1`` uses children whatever the load.  A child that fails or
@@ -28,7 +29,7 @@ from numba.core import ccallback, sigutils
 
 from .. import _rod
 from .batch import _SOLVE_BATCH
-from .newton import SOLVERS, solver_arg_types
+from .newton import MODE_EQ, MODE_FK, MODE_FREE, SOLVERS, solver_arg_types
 from .state import HomeJacobian, geometry_type, make_state
 
 #: Environment variable: "0" compiles everything in this process, "1" uses a child for every
@@ -39,6 +40,16 @@ PARALLEL_ENV = "ELASTOKIN_PARALLEL_COMPILE"
 IDLE_CPUS = 1.5
 #: A child compiling longer than this (s) is stopped; its part is then compiled here.
 CHILD_TIMEOUT = 600.0
+
+#: What each mode solves, for :func:`compile_notice`.
+MODE_NAMES = {
+    MODE_EQ: "inverse kinematics (equilibrium)",
+    MODE_FREE: "inverse kinematics (free sliders)",
+    MODE_FK: "forward kinematics",
+}
+#: Seconds of one core per part compiled from an empty cache, rounded up (docs/nonlinear.md,
+#: "First call": ≈ 22–25 s for the three parts serially on the development machine).
+SECONDS_PER_PART = 8
 
 _PREPARED = set()  # (mode, integrator, shear) already prepared in this process
 
@@ -137,11 +148,11 @@ def prepare(model, mode) -> int:
     if key in _PREPARED:
         return 0
     _PREPARED.add(key)
-    wanted = _children_wanted()
-    if wanted < 1:
-        return 0
     parts = _parts(model, mode)
-    if not parts or len(parts) < 2:
+    if parts is None or parts:
+        print(compile_notice(mode, model.shear, parts), file=sys.stderr, flush=True)
+    wanted = _children_wanted()
+    if wanted < 1 or not parts or len(parts) < 2:
         return 0
     # children take the largest parts (the solver, then the integrator), this process the rest:
     # the integrator before the batch kernel, whose callees (closure, equilibrium, …) the solver's
@@ -175,6 +186,24 @@ def prepare(model, mode) -> int:
             proc.kill()
             proc.wait()
     return len(procs)
+
+
+def compile_notice(mode, shear: bool, parts) -> str:
+    """The one line a first solve prints on stderr before it compiles (issue 28: a first run
+    says what it is doing): what, about how long, that it happens once, and the command that
+    does it ahead.  ``parts``: :func:`_parts`' answer (None: the cache cannot be written)."""
+    what = f"{MODE_NAMES[mode]}{' with shear' if shear else ''}"
+    if parts is None:
+        return (
+            f"elastokin: compiling the nonlinear model's kernels for {what} (about 25 s); numba's cache folder "
+            "cannot be written, so every run compiles again: set NUMBA_CACHE_DIR to a writable folder"
+        )
+    seconds = SECONDS_PER_PART * len(parts)
+    ahead = "elastokin compile --shear" if shear else "elastokin compile"
+    return (
+        f"elastokin: compiling the nonlinear model's kernels for {what}: once, then cached "
+        f"(about {seconds} s on one core); `{ahead}` does it ahead, as `make setup` does"
+    )
 
 
 def compile_part(part: str, integrator: str, shear: str, mode: str | None = None) -> None:
