@@ -191,7 +191,7 @@ class SimulatedBench:
 
         The lateral error is the distance from the lateral position of maximum coupling at
         the present tilt and gap (:meth:`GaussianCoupling.best_offset`) — with the axes
-        tilted, that optimum is off the target's axis by about tilt × gap.
+        tilted by θ, that optimum is off the source's axis by θ · gap · w_t² / (w_s² + w_t²).
         """
         offset_um, tilt, gap_um = self._misalignment(channel)
         best = self.coupling.best_offset(tilt, gap_um)

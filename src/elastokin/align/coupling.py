@@ -209,7 +209,10 @@ class GaussianCoupling:
         """Lateral offset of maximum coupling for a given tilt and gap, µm.
 
         Per axis the exponent of :func:`axis_efficiency` is quadratic in the offset ``d``;
-        its maximum is at ``d* = k θ Im(u) / (2 (b Re(u) − 1))`` with ``u = 1 / (a + b)``.
+        its maximum is at ``d* = k θ Im(u) / (2 (b Re(u) − 1))`` with ``u = 1 / (a + b)``, which
+        equals ``θ · gap · w_t² / (w_s² + w_t²)`` (16.8 nm at 0.5° and 25 µm for SMF-28 on a 3 µm
+        coupler: far less than the ray picture's θ · gap).  Tested against a numerical maximisation
+        of the overlap integral by quadrature (tests/test_align_coupling.py) to 0.02 nm.
 
         Parameters
         ----------
