@@ -180,12 +180,11 @@ def test_pivot_holds_on_a_calibrated_platform(platform):
     (the as-built platform's equilibrium at the true slider positions).  Measured (±1°, 5 stops per
     axis): calibrated nonlinear 0.006 µm, linear 6.5 µm, rigid 2.2 µm; the nominal nonlinear
     controller on the same machine 0.31 µm."""
-    from elastokin.align import calibrated_platform
-    from elastokin.device import Controller, SimulatedPlatform, as_built_platform
+    from elastokin.device import Controller, SimulatedPlatform
 
-    as_built = as_built_platform(platform, seed=14)
-    cal = calibrated_platform(platform, as_built)
-    assert cal.converged
+    from .test_align_asbuilt import as_built_machine, calibrated_machine
+
+    as_built = as_built_machine()  # seed 14, the default bounds (shared with test_align_asbuilt.py)
 
     def drift(believed, model):
         axes = SimulatedPlatform(as_built, actuator_velocity=5.0, actuator_acceleration=1000.0)
@@ -193,7 +192,7 @@ def test_pivot_holds_on_a_calibrated_platform(platform):
         bench = SimulatedBench(ctl, GaussianCoupling(), target_pose=[0, 0, GAP, 0, 0, 0], seed=0)
         return pivot_drift(bench, span=1.0, points=5)
 
-    calibrated = {m: drift(cal.platform, m) for m in ("nonlinear", "linear", "rigid")}
+    calibrated = {m: drift(calibrated_machine(), m) for m in ("nonlinear", "linear", "rigid")}
     nominal = drift(platform, "nonlinear")
     print(f"\npivot drift over ±1°, calibrated platform: {calibrated} µm; nominal nonlinear {nominal:.3f} µm")
     assert calibrated["nonlinear"] <= 0.5  # the issue's target

@@ -35,6 +35,16 @@ def make_session(platform, target, *, channels=1, seed=0):
     return GCSSession(device), bench, device
 
 
+def true_xy(bench, tip_at_start) -> np.ndarray:
+    """Where the simulated machine really put the fibre tip, in the command frame's x and y, mm.
+
+    The truth, not the controller: the bench's true tip (the simulated platform's equilibrium at the
+    true slider positions, through the tool transform) minus where it was when the bench was built
+    (the sliders at home, command pose 0); :func:`fibre_frames`' work frame has the home frame's axes.
+    """
+    return (bench.fibre_tip() - tip_at_start)[:2]
+
+
 def ask(session, text) -> str:
     return session.receive(text.encode()).decode("cp1252")
 
@@ -49,14 +59,22 @@ def answer_dict(text) -> dict:
 
 
 def test_area_scan_then_gradient_search_over_gcs(platform):
+    """FRR? against the simulated machine's truth: ids 3 and 4 are where the fibre tip really is (the
+    true pose, to 1 nm: the encoders' resolution; the controller here believes the machine's own
+    platform, so only quantisation and settling separate them) and where the coupling peaks — the
+    target's lateral placement (6, 4) µm, on the fibre's axis since neither is tilted (no coupling
+    formula involved) — to 50 nm after the Gaussian-fit area scan (as area_scan's test) and 20 nm
+    after the gradient search (the issue's target)."""
     session, bench, _ = make_session(platform, [0.006, 0.004, GAP, 0, 0, 0])
+    tip_at_start = bench.fibre_tip().copy()
     assert ask(session, "FDR scan X 0.03 Y 0.03 L 0.001 CM 1\nERR?\n") == "0\n"
     assert ask(session, "FRS scan\nERR?\n") == "0\n"
     assert ask(session, "FRP? scan\n") == "scan=0\n"  # ran to its end on the simulated clock
     res = answer_dict(ask(session, "FRR? scan 1 scan 3 scan 4 scan 5\n"))
     assert res[("scan", "1")] == "1"
-    # the result is where the machine now is, and the truth: Gaussian fit within 50 nm (as area_scan's test)
-    np.testing.assert_allclose([float(res[("scan", k)]) for k in "34"], bench.pose()[:2], atol=1e-12)
+    reported = np.array([float(res[("scan", k)]) for k in "34"])  # mm
+    np.testing.assert_allclose(1e6 * reported, 1e6 * true_xy(bench, tip_at_start), rtol=0, atol=1.0)  # nm
+    np.testing.assert_allclose(1e6 * reported, [6000.0, 4000.0], rtol=0, atol=50.0)  # nm
     assert bench.alignment_error()[0] < 50.0
     assert 0.1 < float(res[("scan", "5")]) < 2.0  # simulated seconds: a 30 µm raster at 2 mm/s, 21 lines
 
@@ -64,6 +82,9 @@ def test_area_scan_then_gradient_search_over_gcs(platform):
     res = answer_dict(ask(session, "FRR? climb\n"))
     assert set(k for _, k in res) == {str(k) for k in RESULT_IDS}
     assert res[("climb", "1")] == "1" and bench.alignment_error()[0] < 20.0  # nm, the issue's target
+    reported = np.array([float(res[("climb", k)]) for k in "34"])  # mm
+    np.testing.assert_allclose(1e6 * reported, 1e6 * true_xy(bench, tip_at_start), rtol=0, atol=1.0)  # nm
+    np.testing.assert_allclose(1e6 * reported, [6000.0, 4000.0], rtol=0, atol=20.0)  # nm
     # the end value is the optimum's power (mW), to the noise of a 12-reading mean and < 0.01 dB
     assert float(res[("climb", "6")]) == pytest.approx(bench.optimum_power() / 1e-3, rel=3e-3)
     tci = ask(session, "TCI? 1\n")
@@ -138,10 +159,14 @@ def test_pipython_example_aligns_through_the_server(platform):
     from elastokin.device.server import GCSServer
 
     session, bench, device = make_session(platform, [0.025, -0.02, GAP, 0.2, -0.1, 0], seed=7)
+    tip_at_start = bench.fibre_tip().copy()
     with GCSServer(device, host="127.0.0.1", port=0) as server:
         results = runpy.run_path(str(EXAMPLES / "align_gcs.py"))["main"](*server.address)
     assert results["coarse"][1] == "1" and results["fine"][1] == "1" and results["climb"][1] == "1"
     assert bench.alignment_error()[0] < 20.0  # nm
+    # qFRR's X and Y of the end (mm, 10 digits over the wire) are where the tip truly is, to the 1 nm encoders
+    reported = np.array([float(results["climb"][3]), float(results["climb"][4])])
+    np.testing.assert_allclose(1e6 * reported, 1e6 * true_xy(bench, tip_at_start), rtol=0, atol=1.0)  # nm
     assert float(results["climb"][6]) == pytest.approx(bench.optimum_power() / 1e-3, rel=3e-3)
 
 
@@ -175,8 +200,10 @@ def test_middle_positions_and_return_to_start(platform):
     """MP1/MP2 centre the scan away from the current pose; ST 2 returns there afterwards while the
     results keep the estimate: the target's lateral offset (zero tilt: the optimum is on its axis)."""
     session, bench, _ = make_session(platform, [0.021, -0.017, GAP, 0, 0, 0])
+    tip_at_start = bench.fibre_tip().copy()
     assert ask(session, "FDR s X 0.03 Y 0.03 MP1 0.02 MP2 -0.02 ST 2\nFRS s\nERR?\n") == "0\n"
     res = answer_dict(ask(session, "FRR? s 1 s 3 s 4\n"))
     assert res[("s", "1")] == "1"
     np.testing.assert_allclose([float(res[("s", "3")]), float(res[("s", "4")])], [0.021, -0.017], atol=50e-6)
-    np.testing.assert_allclose(bench.pose()[:2], 0.0, atol=1e-12)  # back at the start
+    # back at the start: the true tip (not the commanded pose) within the encoders' 1 nm
+    np.testing.assert_allclose(1e6 * true_xy(bench, tip_at_start), 0.0, atol=1.0)  # nm
