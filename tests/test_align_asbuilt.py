@@ -67,6 +67,12 @@ def platform():
     return ek.load_platform("hou-6pss")
 
 
+@pytest.fixture(scope="module")
+def calibrated():
+    """The calibrated platform (its ≈ 12 s of calibration shows as this fixture's setup)."""
+    return calibrated_machine()
+
+
 def run_recipe(believed, seed):
     """The recipe (:func:`align`) on the as-built machine driven by a controller believing ``believed``.
 
@@ -89,7 +95,7 @@ def run_recipe(believed, seed):
     return report_json(report, bench), 1e6 * float(np.linalg.norm(read_back - true_xyz)), bench
 
 
-def test_the_as_built_machine_is_not_the_drawing(platform):
+def test_the_as_built_machine_is_not_the_drawing(platform, calibrated):
     """The machine the other tests align on differs from the drawing by more than the targets resolve:
     the same slider inputs (the drawing's IK of a 0.5° tilt about the fibre tip) put the as-built
     platform's fibre tip more than 50 nm (2.5× the 20 nm target) from where the drawing says
@@ -108,15 +114,15 @@ def test_the_as_built_machine_is_not_the_drawing(platform):
     )  # 0.5° about rx, pivot at the tip
     truth = tip(as_built_machine(), s)
     assert 1e6 * np.linalg.norm(tip(platform, s) - truth) > 50.0  # nm
-    assert 1e6 * np.linalg.norm(tip(calibrated_machine(), s) - truth) < READ_BACK_NM  # nm
+    assert 1e6 * np.linalg.norm(tip(calibrated, s) - truth) < READ_BACK_NM  # nm
 
 
-def test_recipe_with_the_calibrated_controller_meets_the_targets():
+def test_recipe_with_the_calibrated_controller_meets_the_targets(calibrated):
     """(b): the recipe's nm, dB and time targets hold on the as-built machine for the controller
     calibrated from 40 measurements of it, and its record of the aligned position is the truth to
     :data:`READ_BACK_NM`.  Measured (seed 4): 1.9 nm, 0.00003 dB, 2.63 s simulated, residual tilt
     1.0 mrad, read-back 2.0 nm from the true tip."""
-    out, read_back_nm, _ = run_recipe(calibrated_machine(), seed=4)
+    out, read_back_nm, _ = run_recipe(calibrated, seed=4)
     print(f"\ncalibrated controller: {out['final']}, {out['elapsed_s']:.2f} s, read-back {read_back_nm:.1f} nm")
     assert out["first_light"]["found"]
     assert out["final"]["position_error_nm"] <= TARGET_NM
@@ -141,7 +147,7 @@ def test_recipe_with_the_nominal_controller_aligns_but_misplaces_the_fibre(platf
     assert read_back_nm > 10 * READ_BACK_NM  # 100 nm: the pivot error at 0.42° of tilt
 
 
-def test_fast_alignment_results_are_the_true_position_on_the_calibrated_machine():
+def test_fast_alignment_results_are_the_true_position_on_the_calibrated_machine(calibrated):
     """FRR? over GCS on the as-built machine: ids 3 and 4 (the scan and step axes' position at the
     end, mm) against the true tip (reference: the as-built platform's pose), within 1 nm for the
     calibrated controller (measured 0.05 nm over a 32 µm approach; the same comparison for the
@@ -151,9 +157,7 @@ def test_fast_alignment_results_are_the_true_position_on_the_calibrated_machine(
     from elastokin.device import Controller, SimulatedPlatform
 
     axes = SimulatedPlatform(as_built_machine(), actuator_velocity=5.0, actuator_acceleration=1000.0)
-    ctl = Controller(
-        calibrated_machine(), axes, model="nonlinear", frames=fibre_frames(), velocity=5.0, acceleration=500.0
-    )
+    ctl = Controller(calibrated, axes, model="nonlinear", frames=fibre_frames(), velocity=5.0, acceleration=500.0)
     bench = SimulatedBench(ctl, GaussianCoupling(), target_pose=[0.025, -0.02, 0.025, 0.2, -0.1, 0], seed=0)
     tip_at_start = bench.fibre_tip().copy()
     session = GCSSession(AlignmentGCSDevice(bench))
@@ -167,13 +171,13 @@ def test_fast_alignment_results_are_the_true_position_on_the_calibrated_machine(
 
 
 @pytest.mark.slow
-def test_recipe_on_the_as_built_machine_over_10_placements(platform):
+def test_recipe_on_the_as_built_machine_over_10_placements(platform, calibrated):
     """(a) and (b) over placement seeds 0–9.  Measured: calibrated ≤ 2.0 nm, ≤ 0.0030 dB, read-back
     1.2–4.0 nm, residual tilt median 1.7 mrad; nominal ≤ 2.6 nm, ≤ 0.0038 dB, read-back 32–218 nm,
     residual tilt median 4.2 mrad; simulated time 2.1–2.8 s for both."""
     rows = {"nominal": [], "calibrated": []}
     for seed in range(10):
-        for name, believed in (("nominal", platform), ("calibrated", calibrated_machine())):
+        for name, believed in (("nominal", platform), ("calibrated", calibrated)):
             out, read_back_nm, _ = run_recipe(believed, seed)
             f = out["final"]
             rows[name].append(
