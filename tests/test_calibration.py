@@ -1,7 +1,8 @@
 """The honest calibration test: OpenSees large-deflection FEA of a seeded as-built platform is the machine.
 
 tests/data/calibration/ (scripts/make_calibration_data.py): the as-built platform
-``as_built(hou-6pss, 13)`` (joints ±20 µm, rails ±0.5 mrad, flexure diameters ±0.4 %), commanded
+``manufacturing.as_built_platform(hou-6pss, seed=13)`` (joints ±20 µm, rails ±0.5 mrad, flexure
+diameters ±0.4 %), commanded
 with the nominal model's IK at poses in ±5 mm / ±2.5°; OpenSees corotational beams on the 2×
 refined mesh (≤ 0.05 µm from the rod model) give the reached poses; 60 of them, with Gaussian
 noise (0.05 µm, 1 µrad), are the measurements, 20 others (noise-free) are held out.

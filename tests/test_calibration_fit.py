@@ -1,18 +1,24 @@
 """The fit's machinery with the rigid model (fast): identifiability, frame gauge, robust loss, plan.
 
-The as-built "machine" here is the rigid model of a seeded as-built platform, so the truth is
-known exactly; the honest FEA-generated test is tests/test_calibration.py.
+Known-answer tests of the optimiser, not evidence of accuracy on a machine: the as-built
+"machine" is the rigid model of a seeded as-built platform, the same model family the fit uses,
+so the truth is reachable by construction and only the fit's machinery (the structural null
+space, the frame gauge, the robust loss, the plan's D-optimality) can fail here.  The
+calibration's accuracy on a machine it does not model exactly is tests/test_calibration.py
+(OpenSees FEA truth); the paper's experiment is judged on OpenSees below.
 """
 
 import numpy as np
 import pytest
 
 import elastokin as ek
-from elastokin.calibration import as_built, calibration_poses, instrument_reading
+from elastokin import fea
+from elastokin.calibration import calibration_poses, instrument_reading
 from elastokin.calibration.parameters import Parametrisation
+from elastokin.manufacturing import as_built_platform
 
 NOMINAL = ek.load_platform("hou-6pss")
-TRUTH = as_built(NOMINAL, 7)
+TRUTH = as_built_platform(NOMINAL, seed=7)
 SIGMA_T, SIGMA_R = 5e-5, np.degrees(1e-6)  # 0.05 µm, 1 µrad
 
 
@@ -23,20 +29,6 @@ def _data(n, seed, frame=np.zeros(6)):
     reached = ek.RigidModel(TRUTH).forward(s)
     noise = rng.normal(size=(n, 6)) * np.r_[[SIGMA_T] * 3, [SIGMA_R] * 3]
     return s, reached, ek.Measurements(s, instrument_reading(reached, frame) + noise)
-
-
-def test_as_built_platform_is_straight_and_within_the_tolerances():
-    par = Parametrisation.of(NOMINAL, "geometry+stiffness")
-    # reading the as-built parameters back and rebuilding gives the same platform
-    values = Parametrisation.of(TRUTH, "geometry+stiffness").nominal
-    rebuilt = par.platform_of(values)
-    np.testing.assert_allclose(rebuilt.base_joints, TRUTH.base_joints, rtol=0, atol=1e-12)
-    d = TRUTH.base_joints - NOMINAL.base_joints
-    assert 0.01 < np.abs(d).max() <= 0.02 + 1e-12  # mm: ±20 µm
-    tilt = np.arccos(np.clip(np.sum(TRUTH.directions * NOMINAL.directions, axis=1), -1, 1))
-    assert 1e-4 < tilt.max() <= np.hypot(0.5e-3, 0.5e-3)  # rad: ±0.5 mrad about each axis
-    span = np.linalg.norm(TRUTH.upper_joints_home - TRUTH.base_joints, axis=1)
-    np.testing.assert_allclose(span, TRUTH.leg_lengths, rtol=0, atol=1e-12)  # straight at home
 
 
 def test_rigid_truth_is_recovered_and_the_rail_zero_is_held():
@@ -118,12 +110,47 @@ def test_plan_beats_random_poses_and_commands_nominal_inputs():
     assert plan.observability > random_index + 1.0  # ≥ 10× in the product of singular values
 
 
-@pytest.mark.slow
-def test_paper_experiment_before_and_after():
-    from elastokin.calibration.experiment import paper_experiment
+def test_paper_machine_misses_6mm_by_the_papers_error_on_opensees():
+    """The paper experiment's machine, checked by a second code: OpenSees corotational beams of the
+    scaled as-built platform at the nominal model's inputs for x = 6 mm.
 
-    r = paper_experiment(NOMINAL)
-    # the as-built errors are scaled to the paper's 19.8 µm at 6 mm (linear in the scale: 0.5 µm)
-    assert r.error_before[-1] == pytest.approx(19.8e-3, abs=0.5e-3)
+    The scale is fixed so that the rod model misses by 19.8 µm (a construction, not evidence); what
+    can fail is that the FEA of that platform agrees — that the experiment's machine is not an
+    artefact of the model that built it.  Tolerance 0.3 µm: the rod model's agreement with OpenSees
+    on the default mesh (≤ 0.22 µm over ±6 mm, README) plus margin, on a platform whose joints are
+    0.4 mm and rails 10 mrad off (tests/test_fea_general_rails.py: tilted rails 0.006 µm).
+    """
+    from elastokin.calibration.experiment import PAPER_ERROR_AT_6MM, paper_platform
+
+    if not fea.opensees.available():
+        pytest.skip("OpenSeesPy is not installed (the [fea] extra)")
+    truth, scale = paper_platform(NOMINAL)
+    s6 = ek.NonlinearModel(NOMINAL).inverse([6.0, 0, 0, 0, 0, 0])
+    rod = ek.NonlinearModel(truth).forward(s6)
+    # construction check: the one-trial scale assumes the miss linear in the errors (×SCALE); 0.5 µm
+    # (2.5 %) bounds the second-order terms the linear scaling ignores
+    assert abs(rod[0] - 6.0) == pytest.approx(PAPER_ERROR_AT_6MM, abs=0.5e-3)
+    assert 10 < scale < 30
+    truth_fea = fea.forward(truth, s6, solver="opensees", stresses=False).poses
+    assert 1e3 * abs(truth_fea[0] - rod[0]) < 0.3  # µm: the independent check
+    assert (
+        1e3 * abs(abs(truth_fea[0] - 6.0) - PAPER_ERROR_AT_6MM) < 0.5 + 0.3
+    )  # µm: so the FEA machine misses by 19.8 µm too
+
+
+@pytest.mark.slow
+def test_paper_experiment_before_and_after_on_opensees():
+    """The whole experiment with OpenSees as the machine: readings, before and after are FEA (≈ 140
+    solves); the calibrated rod model drives a machine it does not model exactly."""
+    from elastokin.calibration.experiment import PAPER_ERROR_AT_6MM, paper_experiment
+
+    if not fea.opensees.available():
+        pytest.skip("OpenSeesPy is not installed (the [fea] extra)")
+    r = paper_experiment(NOMINAL, machine="opensees")
+    # scale fixed on the FEA trial: the miss at 6 mm is 19.8 µm up to the linear scaling (as above)
+    assert r.error_before[-1] == pytest.approx(PAPER_ERROR_AT_6MM, abs=0.5e-3)
     assert r.calibration.converged
-    assert r.error_after.max() < r.error_before.max() / 10  # measured 0.15 µm vs 19.7 µm
+    # after: the calibrated model's inputs on the FEA machine; 0.5 µm = the rod-vs-OpenSees
+    # agreement on the default mesh (0.22 µm) plus the x-only calibration's own error
+    assert r.error_after.max() < 0.5e-3
+    assert r.error_after.max() < r.error_before.max() / 10

@@ -1,10 +1,16 @@
-"""Simulated sliders and the controller in simulated time (deterministic, fast)."""
+"""Simulated sliders and the controller in simulated time (deterministic, fast).
+
+The controller on an as-built machine is judged on OpenSees truths (tests/data/calibration),
+not on the simulator's own model.
+"""
+
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import elastokin as ek
-from elastokin.device import Axes, Controller, SimulatedPlatform, as_built_platform
+from elastokin.device import Axes, Controller, SimulatedPlatform
 from elastokin.device.simulated import evaluate_profile, trapezoid
 from elastokin.transforms import rotation_matrix
 
@@ -103,76 +109,120 @@ def test_stream_obeys_the_slider_speed(platform):
     np.testing.assert_allclose(ctl.position(), [6, 0, 0, 0, 0, 0], atol=5e-6)
 
 
-#: the as-built errors of the issue: joints ±20 µm, rails ±0.5 mrad, flexure diameters ±0.4 %
-AS_BUILT = dict(joint=0.020, rail=0.5e-3, diameter=0.004, seed=14)
+# -- the controller on an as-built machine whose truth is OpenSees --------------------------------
+#: tests/data/calibration (scripts/make_calibration_data.py): the seeded as-built platform
+#: (manufacturing.as_built_platform(hou-6pss, seed=13): joints ±20 µm, rails ±0.5 mrad, flexure
+#: diameters ±0.4 %), its OpenSees large-deflection forward analysis (corotational beams, mesh 2×)
+#: at 60 measured (noisy) and 20 held-out (noise-free) inputs.  The simulator's truth is the rod
+#: model of that platform; the FEA is the independent truth the misses are judged on.
+DATA = Path(__file__).parent / "data" / "calibration"
+HELD_OUT = 5  # held-out rows driven to (each a move of up to ≈ 5 mm / 2.5°)
 TOOL = np.array([0.0, 0.0, 100.0])  # mm above P: e.g. a fibre tip on the platform
-POSES = np.array([[6, 0, 0, 0, 0, 0], [0, 6, 0, 0, 0, 0], [4, 4, 0, 0, 0, 2], [0, 0, 0, 3, 0, 0]], float)
 
 
-def _misses(believed, as_built, poses):
-    """Commanded minus interferometer reading (x, y, z) after each move, µm; and the encoder pose."""
-    sim, ctl = _rig(believed, as_built)
-    laser = sim.interferometer(("x", "y", "z"), noise=1e-6)  # 1 nm rms
-    truth = sim.pose_sensor()
-    out, reported, tool = [], [], []
+@pytest.fixture(scope="module")
+def fea_machine():
+    """The as-built platform, and held-out rows: inputs ``s`` (mm) and the FEA-reached poses (mm, deg)."""
+    held = ek.read_measurements(DATA / "holdout.csv")
+    return ek.load_platform(DATA / "as_built.toml"), held.actuators[:HELD_OUT], held.poses[:HELD_OUT]
+
+
+def _drive(believed, truth, poses):
+    """Move a controller that believes ``believed`` to each pose on the simulated machine ``truth``.
+
+    Returns the true slider positions after each move (mm), the controller's reported poses and
+    the simulated interferometer's x, y, z (mm; the rod model of ``truth``, 1 nm noise).
+    """
+    sim, ctl = _rig(believed, truth)
+    laser = sim.interferometer(("x", "y", "z"), noise=1e-6)
+    sliders, reported, read = [], [], []
     for pose in poses:
         ctl.move(pose)
         assert ctl.wait(timeout=10.0)
-        out.append((laser.read() - pose[:3]) * 1e3)
+        sliders.append(sim.true_actuators())
         reported.append(ctl.position())
-        q = truth.read()  # a point TOOL mm from P on the platform, true minus commanded, µm
-        tool.append((q[:3] + rotation_matrix(q[3:]) @ TOOL - pose[:3] - rotation_matrix(pose[3:]) @ TOOL) * 1e3)
-    return np.array(out), np.array(reported), np.array(tool)
+        read.append(laser.read())
+    return np.array(sliders), np.array(reported), np.array(read)
 
 
-def test_interferometer_shows_the_nominal_controller_missing_the_as_built_platform(platform, tmp_path):
-    as_built = as_built_platform(platform, **AS_BUILT)
-    nominal_miss, reported, tool_miss = _misses(platform, as_built, POSES)
+def _fea_pose(truth, sliders, s_fea, q_fea):
+    """The machine's true pose at ``sliders`` near held-out inputs ``s_fea`` where OpenSees reached ``q_fea``.
+
+    ``q_fea + FK(sliders) − FK(s_fea)`` with the rod model of the true platform: only its
+    *sensitivity* enters, over |sliders − s_fea| ≤ 15 µm; it agrees with the FEA's to ≈ 1e-5
+    relative (the rod model reaches the FEA poses of the whole ±5 mm range to 0.02 µm), so this
+    adds < 1e-3 µm.
+    """
+    model = ek.NonlinearModel(truth)
+    return q_fea + model.forward(sliders) - model.forward(s_fea)
+
+
+def _tool_um(pose, commanded):
+    """|true − commanded| of the point TOOL mm from P on the platform, µm, per row."""
+    t = [q[:3] + rotation_matrix(q[3:]) @ TOOL for q in pose]
+    c = [q[:3] + rotation_matrix(q[3:]) @ TOOL for q in commanded]
+    return 1e3 * np.linalg.norm(np.subtract(t, c), axis=1)
+
+
+def test_nominal_controller_misses_the_fea_machine_as_the_fea_says(platform, fea_machine, tmp_path):
+    """The nominal controller on the as-built machine: its misses come from the OpenSees truth.
+
+    Commanded: ``FK_nominal(s_h)`` for held-out inputs ``s_h``, so the nominal controller drives
+    the sliders to ``s_h`` (to the encoder quantum) and the machine goes where OpenSees says.
+    """
+    truth, s_h, q_fea = fea_machine
+    commanded = ek.NonlinearModel(platform).forward(s_h)
+    sliders, reported, read = _drive(platform, truth, commanded)
     # half-closed loop: the controller believes it arrived (encoders through its own FK) ...
-    np.testing.assert_allclose(reported, POSES, atol=1e-5)
-    # ... but the platform is elsewhere: where the as-built platform's equilibrium puts it for the
-    # nominal setpoints, computed statically without the device (streaming, sliders, encoders add
-    # only the encoder quantum: 0.5 nm × FK gain < 3) ...
-    nl_nominal, nl_built = ek.NonlinearModel(platform), ek.NonlinearModel(as_built)
-    static = (nl_built.forward(nl_nominal.inverse(POSES))[:, :3] - POSES[:, :3]) * 1e3
-    np.testing.assert_allclose(nominal_miss, static, atol=0.01)
-    # ... and, to first order in the errors, as the linear model of both predicts (its second-order
-    # terms are ≈ 25 % of a few-µm miss here: 1 µm)
-    lin_nominal, lin_built = ek.LinearModel(platform), ek.LinearModel(as_built)
-    predicted = (lin_built.forward(lin_nominal.inverse(POSES))[:, :3] - POSES[:, :3]) * 1e3
-    np.testing.assert_allclose(nominal_miss, predicted, atol=1.0)
-    assert np.linalg.norm(nominal_miss, axis=1).max() > 2.0  # µm at P: far above the 1 nm instrument noise
-    assert np.linalg.norm(tool_miss, axis=1).max() > 10.0  # µm at the tool point: the ≈0.2 mrad tilt error
+    np.testing.assert_allclose(reported, commanded, atol=1e-5)
+    np.testing.assert_allclose(sliders, s_h, rtol=0, atol=1e-6)  # mm: the encoder quantum
+    # ... but the machine is where the FEA puts it: µm away at P, tens of µm at the tool point
+    true = _fea_pose(truth, sliders, s_h, q_fea)
+    miss_um = 1e3 * (true[:, :3] - commanded[:, :3])
+    assert np.linalg.norm(miss_um, axis=1).max() > 2.0  # µm: far above the 1 nm instrument noise
+    assert _tool_um(true, commanded).max() > 10.0  # µm: the ≈ 0.2 mrad tilt error, 100 mm out
+    # the simulator's interferometer (the rod model of the true platform) reads the FEA's miss:
+    # 0.05 µm = the data's FEA-vs-rod bound (2× mesh, docs/calibration.md; measured 0.017 µm) + noise
+    np.testing.assert_allclose(1e3 * (read - commanded[:, :3]), miss_um, rtol=0, atol=0.05)
+    # to first order the linear model of both predicts it (its second-order terms: ≈ 25 % of a few µm)
+    lin_nominal, lin_built = ek.LinearModel(platform), ek.LinearModel(truth)
+    predicted = 1e3 * (lin_built.forward(lin_nominal.inverse(commanded))[:, :3] - commanded[:, :3])
+    np.testing.assert_allclose(miss_um, predicted, rtol=0, atol=1.0)
 
-    # the controller that knows the as-built platform exactly misses only by the encoder quantum
-    # through the FK: 0.5 nm × gain < 3, plus 1 nm noise.  Its platform file is used as is.
+    # the controller that knows the as-built platform (its file, used as is) misses the FEA machine
+    # by the FEA-vs-rod floor only: 0.05 µm as above, and 0.5 µm at the tool point (≈ 2 µrad × 100 mm
+    # of FEA-vs-rod tilt, docs/calibration.md: 0.58 µrad measured)
     path = tmp_path / "as-built.toml"
-    path.write_text(as_built.to_toml())
-    exact_miss, _, exact_tool = _misses(ek.load_platform(path), as_built, POSES)
-    assert np.abs(exact_miss).max() < 0.01 and np.abs(exact_tool).max() < 0.01  # µm
+    path.write_text(truth.to_toml())
+    sliders, _, _ = _drive(ek.load_platform(path), truth, commanded)
+    true = _fea_pose(truth, sliders, s_h, q_fea)
+    assert 1e3 * np.abs(true[:, :3] - commanded[:, :3]).max() < 0.05
+    assert _tool_um(true, commanded).max() < 0.5
 
 
-def test_calibrated_controller_misses_by_its_calibration_error(platform, tmp_path):
-    """The controller with the platform ek.calibrate identified from 40 noisy full-pose readings
-    of the machine (0.05 µm, 1 µrad): its miss is the calibration's error, far below the nominal's."""
-    as_built = as_built_platform(platform, **AS_BUILT)
-    plan = ek.calibration_poses(platform, 40, within=(6.0, 3.0), seed=2)
-    rng = np.random.default_rng(2)
-    sigma = np.array([5e-5] * 3 + [np.degrees(1e-6)] * 3)
-    readings = ek.NonlinearModel(as_built).forward(plan.actuators) + rng.normal(0.0, 1.0, (40, 6)) * sigma
+def test_calibrated_controller_misses_the_fea_machine_by_its_calibration_error(platform, fea_machine, tmp_path):
+    """The controller with the platform ek.calibrate identified from 40 of the stored OpenSees
+    readings (0.05 µm, 1 µrad noise), driven to held-out poses the FEA machine really reached:
+    its miss is the calibration's error on a machine it does not model exactly."""
+    truth, s_h, q_fea = fea_machine
+    data = ek.read_measurements(DATA / "measurements.csv")
     cal = ek.calibrate(
         platform,
-        ek.Measurements(plan.actuators, readings),
+        ek.Measurements(data.actuators[:40], data.poses[:40]),
         parameters="geometry+stiffness",
         sigma_translation=5e-5,
         sigma_rotation=np.degrees(1e-6),
     )
     path = tmp_path / "calibrated.toml"
     path.write_text(cal.platform.to_toml())
-    calibrated_miss, _, calibrated_tool = _misses(ek.load_platform(path), as_built, POSES)
-    nominal_miss, _, _ = _misses(platform, as_built, POSES)
-    assert np.linalg.norm(calibrated_miss, axis=1).max() < 0.5  # µm, the calibration's error
-    assert np.linalg.norm(calibrated_miss, axis=1).max() * 10 < np.linalg.norm(nominal_miss, axis=1).max()
+    errors = {}
+    for name, believed in (("calibrated", ek.load_platform(path)), ("nominal", platform)):
+        sliders, _, _ = _drive(believed, truth, q_fea)
+        errors[name] = 1e3 * np.linalg.norm(_fea_pose(truth, sliders, s_h, q_fea)[:, :3] - q_fea[:, :3], axis=1)
+    # 0.3 µm: the held-out IK error of the 60-row calibration (docs/calibration.md) with margin
+    # for 40 rows and the FEA-vs-rod floor; the nominal controller misses by µm
+    assert errors["calibrated"].max() < 0.3
+    assert errors["calibrated"].max() * 10 < errors["nominal"].max()
 
 
 def test_streamed_circle_is_followed_and_stops_where_stopped(platform):

@@ -1,34 +1,38 @@
 """Calibration with shear-deformable legs: ``ek.calibrate(..., model_options={"shear": True})``, ``--shear``.
 
-The machine is the seeded as-built platform ``as_built(hou-6pss, 13)`` (joints ±20 µm, rails
-±0.5 mrad, flexure diameters ±0.4 %) simulated by ``NonlinearModel(shear=True)`` — the
-shear-deformable rod that tests/test_shear_exudyn.py checks against Exudyn to 4e-6 µm — at the
-nominal model's inputs of 30 random poses within ±5 mm / ±2.5° (the first 30 within the
-stroke).  The truth (the as-built
-parameters) is known, so the fit is judged on the parameters as well as on its residuals.
+The machine is OpenSees, not the model being fitted: tests/data/calibration/shear.csv
+(scripts/make_calibration_data.py) holds the poses that OpenSees force-based Timoshenko beams
+(``shear=True``, shear areas κA, corotational, mesh refined 2×) of the seeded as-built platform
+``tests/data/calibration/as_built.toml`` (``manufacturing.as_built_platform(hou-6pss, seed=13)``:
+joints ±20 µm, rails ±0.5 mrad, flexure diameters ±0.4 %) reach at 30 inputs — the nominal
+model's equilibrium IK of poses within ±5 mm / ±2.5° — noise-free; the instrument's noise is
+added here.  The truth (the as-built parameters) is known, so the fit is judged on the
+parameters as well as on its residuals; what it is compared with is an independent code.
 """
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import elastokin as ek
-from elastokin.calibration import as_built
 from elastokin.cli import main
 
+DATA = Path(__file__).parent / "data" / "calibration"
 SIGMA_T, SIGMA_R = 0.05e-3, np.degrees(1e-6)  # the instrument's noise: 0.05 µm, 1 µrad (mm, deg)
+#: Noise-free fits of the OpenSees data with the shear model: RMS residual (µm, µrad) and leg
+#: length error (µm) bounds, set from the measured floor (module docstring of the test below).
+RESIDUAL_FLOOR_UM, RESIDUAL_FLOOR_URAD, LENGTH_FLOOR_UM = 0.01, 0.5, 1.0
 
 
 @pytest.fixture(scope="module")
-def bench(platform):
-    truth = as_built(platform, 13)
+def bench():
+    truth = ek.load_platform(DATA / "as_built.toml")
+    sheared = ek.read_measurements(DATA / "shear.csv")
+    actuators, exact = sheared.actuators, sheared.poses
+    assert actuators.shape == (30, 6) and not np.isnan(exact).any()
     rng = np.random.default_rng(19)
-    poses = np.hstack([rng.uniform(-5.0, 5.0, (40, 3)), rng.uniform(-2.5, 2.5, (40, 3))])
-    ik = ek.NonlinearModel(platform).solve_inverse(poses)
-    actuators = ik.actuators[ik.status == "ok"][:30]  # within the stroke
-    assert len(actuators) == 30
-    exact = ek.NonlinearModel(truth, shear=True).forward(actuators)
     noisy = exact + rng.normal(size=exact.shape) * np.r_[[SIGMA_T] * 3, [SIGMA_R] * 3]
     return truth, actuators, exact, noisy
 
@@ -49,7 +53,8 @@ def test_shear_fit_of_shear_measurements_reaches_the_noise_level(platform, bench
     truth, actuators, _, noisy = bench
     res = _fit(platform, actuators, noisy, model_options={"shear": True})
     assert res.converged and res.model_options == {"shear": True}
-    # residual at the noise level: RMS within 1.5 σ (180 components, 66 parameters, model = machine)
+    # residual at the noise level: RMS within 1.5 σ (180 components, 66 parameters; the shear model
+    # is within a few nm of the FEA machine, far below the noise)
     for comp in ("x", "y", "z"):
         assert res.residuals_after.rms[comp] < 1.5 * SIGMA_T
     for comp in ("rx", "ry", "rz"):
@@ -66,9 +71,9 @@ def test_shear_fit_of_shear_measurements_reaches_the_noise_level(platform, bench
 
 
 def test_shear_free_fit_absorbs_shear_into_the_leg_lengths(platform, bench):
-    """Noise-free shear measurements, every direction the data see fitted (min_singular_value 1e-3):
-    the shear model recovers the machine exactly; a shear-free model absorbs shear into the leg
-    lengths (≈ +9 µm each) and leaves a residual below the instrument's noise."""
+    """Noise-free OpenSees Timoshenko poses, every direction the data see fitted
+    (min_singular_value 1e-3): the shear model finds the true leg lengths; a shear-free model
+    absorbs shear into them (several µm each) and leaves a residual below the instrument's noise."""
     truth, actuators, exact, _ = bench
     free = _fit(platform, actuators, exact, min_singular_value=1e-3)
     sheared = _fit(platform, actuators, exact, model_options={"shear": True}, min_singular_value=1e-3)
@@ -78,19 +83,23 @@ def test_shear_free_fit_absorbs_shear_into_the_leg_lengths(platform, bench):
         after = res.residuals_after.rms
         return 1e3 * np.array([after[c] for c in "xyz"]), 1e6 * np.radians([after[c] for c in ("rx", "ry", "rz")])
 
-    # measured (2026-12-20): shear model 4e-11 µm, 2e-9 µrad RMS, lengths to 1.4e-8 µm: the fit's
-    # own convergence (xtol 1e-10 of the parameters' scales); bound 1e-6 µm
+    # the shear model of the true platform is within the FEA's discretisation error (2× mesh:
+    # ≤ 0.005 µm in the inputs, tests/test_shear_fea.py) of the data, so its fit's lengths are
+    # the truth's to LENGTH_FLOOR_UM and its residual is at that floor
     um, urad = rms(sheared)
-    assert um.max() < 1e-6 and urad.max() < 1e-4
-    assert np.abs(_length_errors_um(sheared, truth)).max() < 1e-6
-    # shear-free: 0.0053-0.0085 µm, 0.22-0.25 µrad RMS (a real misfit: 1e8 x the shear model's), below
-    # the 0.05 µm / 1 µrad noise of the instrument — invisible in a noisy fit's residual
-    um, urad = rms(free)
-    assert (um > 2e-3).all() and (um < 0.5e3 * SIGMA_T).all()
-    assert (urad > 0.1).all() and (urad < 0.5).all()
-    # absorbed: every leg length +6.0 to +10.9 µm (the noisy shear fit finds them within 3 σ ≈ 4 µm)
+    assert um.max() < RESIDUAL_FLOOR_UM and urad.max() < RESIDUAL_FLOOR_URAD
+    shear_bias = _length_errors_um(sheared, truth)
+    assert np.abs(shear_bias).max() < LENGTH_FLOOR_UM
+    # shear-free: a real misfit, above the shear model's, but below the 0.05 µm / 1 µrad noise of
+    # the instrument — invisible in a noisy fit's residual
+    um_free, urad_free = rms(free)
+    assert um_free.max() > um.max() and um_free.max() < 0.5e3 * SIGMA_T
+    assert urad_free.max() < 1e6 * np.radians(SIGMA_R)
+    # absorbed: every leg length several µm long (the noisy shear fit's 3 σ is ≈ 4 µm), far beyond
+    # the shear fit's error
     bias = _length_errors_um(free, truth)
     assert (bias > 4.0).all() and (bias < 15.0).all()
+    assert bias.min() > 10 * np.abs(shear_bias).max()
 
 
 def test_bad_model_options_are_config_errors(platform, bench):

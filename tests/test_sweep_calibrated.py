@@ -1,6 +1,15 @@
-"""Calibrated tolerance sweeps (each variant homed and calibrated), rotational errors and their ranking."""
+"""Calibrated tolerance sweeps (each variant homed and calibrated), rotational errors and their ranking.
+
+In a sweep each variant is simulated by the sweep's own model and calibrated with that model: the
+variant is in the fit's family once homed, so the in-sweep tests below are regression tests of
+the pipeline (homing, plan, fit, commands), not evidence that a calibrated machine is accurate.
+The numbers are judged against OpenSees (a second code) in the ``*_opensees`` tests: the
+uncalibrated error of a variant in the default suite (3 solves), the whole homing + calibration
+with the FEA as the machine under ``slow``.
+"""
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -8,8 +17,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import elastokin as ek
+from elastokin import fea
 from elastokin.calibration import Measurements, calibrate, calibration_poses
 from elastokin.sweep import CalibrationSettings, Tolerances, tolerance
+from elastokin.sweep.calibrated import calibrate_variant, noise_rng, plan
 from elastokin.sweep.tolerance import rotation_error
 from elastokin.sweep.variants import draw, variant_seeds
 
@@ -17,7 +28,9 @@ POSES = np.array([[0, 0, 0, 0, 0, 0], [4, -2, 1, 0, 0, 0], [0, 3, -2, 1.5, -1, 2
 
 
 def test_calibration_reduces_the_planted_errors_nonlinear(platform, tmp_path):
-    # Default tolerances (joints 10 µm, rails 0.02°, rods 10 µm, diameters 0.4 %): ≈ 25 µm RMS before.
+    # Regression test of the pipeline (the variant is simulated by the model that fits it, so after
+    # homing the fit can reach the noise by construction; the FEA version is
+    # test_calibrated_variant_on_opensees).  Default tolerances (joints 10 µm, rails 0.02°, rods 10 µm, diameters 0.4 %): ≈ 25 µm RMS before.
     # After homing and a geometry fit from 12 six-DOF poses with 0.1 µm / 1e-4° noise the error is at
     # the noise level (measured 0.15 µm RMS): at least 20× smaller leaves margin for other seeds.
     r = tolerance(
@@ -141,3 +154,60 @@ def test_calibrated_numbers_on_a_local_cluster(platform):
     assert b.engine == "dask.distributed"
     np.testing.assert_array_equal(a.error, b.error)
     np.testing.assert_allclose(b.error_calibrated[..., :3], a.error_calibrated[..., :3], rtol=0, atol=1e-9)
+
+
+def _need_opensees():
+    if not fea.opensees.available():
+        pytest.skip("OpenSeesPy is not installed (the [fea] extra)")
+
+
+def test_sweep_error_of_a_variant_is_what_opensees_says(platform):
+    """The sweep's (uncalibrated) error of one variant against OpenSees corotational beams of the
+    variant at the same readings (slider offset included).  0.3 µm, 3 µrad: the rod model's
+    agreement with OpenSees on the default mesh (≤ 0.22 µm over ±6 mm, README) with margin; the
+    error itself is ≈ 25 µm."""
+    _need_opensees()
+    r = tolerance(platform, Tolerances(), POSES, samples=1, model="nonlinear", seed=1, cluster=None)
+    variant, offset, _ = draw(platform, Tolerances(), variant_seeds(1, 1)[0])
+    s = ek.NonlinearModel(platform).inverse(POSES)
+    reached = fea.forward(variant, s + offset, solver="opensees", stresses=False).poses
+    truth = reached - POSES
+    assert 1e3 * np.linalg.norm(truth[:, :3], axis=1).min() > 5.0  # µm: the variant misses every pose
+    assert 1e3 * np.abs(r.error[0, :, :3] - truth[:, :3]).max() < 0.3  # µm
+    assert 1e6 * np.radians(np.abs(r.error[0, :, 3:] - truth[:, 3:])).max() < 3.0  # µrad
+
+
+class _FEAVariant:
+    """The sweep's ``machine(readings) -> FKResult``-like, played by OpenSees (default mesh)."""
+
+    def __init__(self, variant, offset):
+        self.variant, self.offset = variant, offset
+
+    def __call__(self, readings):
+        readings = np.atleast_2d(readings)
+        poses = fea.forward(self.variant, readings + self.offset, solver="opensees", stresses=False).poses
+        n = len(readings)
+        return SimpleNamespace(poses=np.asarray(poses), status=np.full(n, "ok", object), reason=np.full(n, "", object))
+
+
+@pytest.mark.slow  # ≈ 20 OpenSees solves: homing, 12 measurements, 3 commanded poses
+def test_calibrated_variant_on_opensees(platform):
+    """Homing and calibration of one sweep variant with OpenSees as the machine: the calibrated rod
+    model commands a machine it does not model exactly.  1 µm: the in-sweep result (0.15 µm RMS)
+    plus the rod-vs-OpenSees difference on the default mesh (≤ 0.22 µm) the fit cannot absorb, with
+    margin; and ≥ 10× better than before."""
+    _need_opensees()
+    settings = CalibrationSettings()
+    seed = variant_seeds(1, 1)[0]
+    variant, offset, _ = draw(platform, Tolerances(), seed)
+    machine = _FEAVariant(variant, offset)
+    out = calibrate_variant(
+        platform, machine, plan(platform, settings, "nonlinear"), POSES, "nonlinear", {}, settings, noise_rng(seed)
+    )
+    assert out["reason"] == "" and (out["status"] == "ok").all()
+    before = 1e3 * np.linalg.norm(
+        machine(ek.NonlinearModel(platform).inverse(POSES)).poses[:, :3] - POSES[:, :3], axis=1
+    )
+    after = 1e3 * np.linalg.norm(out["poses"][:, :3] - POSES[:, :3], axis=1)
+    assert out["home_um"] < 1.0  # µm: homed to the instrument (0.1 µm noise)
+    assert after.max() < 1.0 and after.max() * 10 < before.max()

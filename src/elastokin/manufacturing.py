@@ -1,9 +1,20 @@
 """As-built platforms: a design with seeded manufacturing errors, legs straight at home.
 
-What a machine built to a drawing may be — joints displaced, rails tilted, flexure diameters
-and rod lengths off — for the simulated machine (:mod:`elastokin.device`), the tolerance
-sweeps (:mod:`elastokin.sweep`) and the calibration tests (:mod:`elastokin.calibration`).
-Units: mm, rad, relative (diameters).
+The one as-built generator of the project: what a machine built to a drawing may be — joints
+displaced, rails tilted, flexure diameters and rod lengths off — for the simulated machine
+(:mod:`elastokin.device`), the tolerance sweeps (:mod:`elastokin.sweep`), the calibration data,
+tests and experiment (:mod:`elastokin.calibration`, ``scripts/make_calibration_data.py``) and
+the report.
+
+Units and names (one set throughout): joint offsets in **mm**, rail tilts in **rad**, flexure
+diameter errors **relative** (0.004 = 0.4 %), rod length errors in **mm**; the keyword of each
+bound is singular (``joint``, ``rail``, ``diameter``, ``length``).
+
+Rail tilt convention: the tilt ``(u, v)`` of leg i turns its rail direction ``d`` towards the
+x and y axes ``(a, b)`` of ``frame_along(d)`` (:func:`elastokin.transforms.frame_along`):
+``d' = normalise(d + tan(u)·a + tan(v)·b)`` — the convention of the calibration's ``rail_u``,
+``rail_v`` (:mod:`elastokin.calibration.parameters`, in degrees there), so that a drawn tilt
+of ``u`` rad is identified as ``rail_u = degrees(u)``.
 """
 
 from __future__ import annotations
@@ -15,6 +26,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .platform import Platform
+from .transforms import frame_along
 
 __all__ = ["as_built_platform", "manufacturing_errors", "apply_manufacturing_errors"]
 
@@ -30,18 +42,19 @@ def as_built_platform(platform: Platform, *, joint=0.020, rail=0.5e-3, diameter=
         Every coordinate of every base and platform joint is off by a uniform error in
         ``±joint``, mm (default 0.020 mm = ±20 µm); one bound for all legs or one per leg.
     rail : float or array_like, shape (6,)
-        Every slider rail is tilted by uniform errors in ``±rail`` rad about two axes
-        perpendicular to it (default ±0.5 mrad).
+        Every slider rail is tilted by uniform errors in ``±rail`` rad towards the x and y axes
+        of ``frame_along(direction)`` (module docstring; default ±0.5 mrad).
     diameter : float or array_like, shape (6,)
         Every flexure diameter is scaled by ``1 + e``, ``e`` uniform in ``±diameter``
         (default ±0.4 %).
     seed : int, numpy.random.SeedSequence or None
+        Seeds ``numpy.random.default_rng`` (the stream of :func:`manufacturing_errors`).
 
     Returns
     -------
     Platform
         Same home position; each rod's length makes its leg straight (unstressed) at home
-        between the displaced joints.
+        between the displaced joints (the flexure lengths stay nominal).
 
     See Also
     --------
@@ -63,8 +76,9 @@ def manufacturing_errors(
     Returns
     -------
     dict of str -> ndarray
-        ``base_joint`` (6, 3) and ``platform_joint`` (6, 3) joint offsets, mm; ``rail`` (6, 2)
-        tilts about the two axes perpendicular to each rail, rad; ``diameter`` (6, 2) relative
+        ``base_joint`` (6, 3) and ``platform_joint`` (6, 3) joint offsets, mm (base frame and
+        platform frame); ``rail`` (6, 2) tilts towards the x and y axes of
+        ``frame_along(direction)``, rad; ``diameter`` (6, 2) relative
         diameter errors of the lower and upper flexure; ``length`` (6,) rod length errors, mm.
     """
     bounds = {
@@ -107,11 +121,10 @@ def apply_manufacturing_errors(platform: Platform, errors: dict, *, label: str =
     for i, leg in enumerate(platform.legs):
         base = np.array(leg.base_joint) + errors["base_joint"][i]
         top = np.array(leg.platform_joint) + errors["platform_joint"][i]
-        d = np.array(leg.direction)
-        e1 = np.cross(d, [0.0, 0.0, 1.0] if abs(d[2]) < 0.9 else [1.0, 0.0, 0.0])
-        e1 /= np.linalg.norm(e1)
-        e2 = np.cross(d, e1)
-        d = d + errors["rail"][i][0] * e1 + errors["rail"][i][1] * e2
+        d = np.array(leg.direction, dtype=float)
+        tilt_axes = frame_along(d)  # columns: the two tilt axes, the rail
+        tan_u, tan_v = np.tan(errors["rail"][i])
+        d = d / np.linalg.norm(d) + tan_u * tilt_axes[:, 0] + tan_v * tilt_axes[:, 1]
         d /= np.linalg.norm(d)
         lower, upper = (
             dataclasses.replace(f, diameter=float(f.diameter * (1 + e)))
@@ -146,7 +159,10 @@ def apply_manufacturing_errors(platform: Platform, errors: dict, *, label: str =
 
 
 def _bound6(value, name) -> np.ndarray:
-    a = np.broadcast_to(np.asarray(value, dtype=float), (6,))
+    try:
+        a = np.broadcast_to(np.asarray(value, dtype=float), (6,))
+    except (TypeError, ValueError):
+        a = np.full(6, np.nan)
     if not (np.all(a >= 0) and np.isfinite(a).all()):
         raise ConfigError(f"{name} must be a number >= 0 or 6 of them (one per leg), got {value!r}")
     return a

@@ -6,11 +6,13 @@
     data = ek.read_measurements("measurements.csv")            # s1..s6 + any of x..rz
     cal = ek.calibrate(ek.load_platform("hou-6pss"), data, parameters="geometry+stiffness")
     cal.residuals_after.rms, cal.unidentifiable, cal.platform.to_toml()
+
+Seeded as-built platforms (the simulated machines of the tests and the experiment) come from the
+project's one generator, :func:`elastokin.manufacturing.as_built_platform`.
 """
 
 import importlib
 
-from .asbuilt import as_built
 from .measurements import Measurements, read_measurements
 from .poses import CalibrationPlan, calibration_poses
 from .parameters import PARAMETER_SETS, Parametrisation, instrument_reading
@@ -25,7 +27,6 @@ __all__ = [
     "Residuals",
     "calibration_poses",
     "CalibrationPlan",
-    "as_built",
     "Parametrisation",
     "instrument_reading",
     "LOSSES",

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..manufacturing import as_built_platform
 from ..platform import Platform
-from .asbuilt import as_built
 from .fit import calibrate
 from .measurements import Measurements
 from .poses import calibration_poses
@@ -22,6 +22,15 @@ from .result import CalibrationResult
 
 #: The paper's measured x error at 6 mm (Section V), mm.
 PAPER_ERROR_AT_6MM = 19.8e-3
+
+#: Seed of the experiment's as-built platform.  Seed 3's errors miss x = 6 mm by +2.0 µm at the
+#: generator's tolerances, linear in their scale to 0.1 % up to ×10 (the miss of the calibration
+#: data's seed 13 is +0.28 µm there: a cancellation, so scaled ×70 its second-order terms rule).
+PAPER_SEED = 3
+
+#: The as-built tolerances the experiment scales (:func:`elastokin.manufacturing.as_built_platform`'s
+#: defaults): joint coordinates ±0.020 mm, rails ±0.5e-3 rad, flexure diameters ±0.004 (relative).
+TOLERANCES = {"joint": 0.020, "rail": 0.5e-3, "diameter": 0.004}
 
 
 @dataclass(frozen=True)
@@ -52,7 +61,7 @@ class PaperExperiment:
 
 
 def paper_experiment(
-    platform: Platform, *, seed: int = 13, measurements: int = 120, machine: str = "nonlinear", noise: float = 0.05e-3
+    platform: Platform, *, seed: int = PAPER_SEED, measurements: int = 120, machine: str = "nonlinear", noise: float = 0.05e-3
 ) -> PaperExperiment:
     """Simulate the paper's x-axis interferometer experiment before and after calibration.
 
@@ -61,7 +70,7 @@ def paper_experiment(
     platform : Platform
         The drawing.
     seed : int
-        Of the as-built errors and the noise.
+        Of the as-built errors (:data:`PAPER_SEED`) and the noise.
     measurements : int
         x-only interferometer readings used for the calibration.
     machine : {"nonlinear", "opensees"}
@@ -70,22 +79,14 @@ def paper_experiment(
     noise : float
         Interferometer σ, mm.
     """
-    from .. import fea
     from ..models import NonlinearModel
 
-    def reach(truth, s):
-        if machine == "opensees":
-            return np.asarray(fea.forward(truth, s, solver="opensees", stresses=False, timeout=3600.0).poses)
-        return NonlinearModel(truth).forward(s)
-
+    reach = _machine(machine)
     nominal = NonlinearModel(platform)
     path = np.zeros((7, 6))
     path[:, 0] = np.arange(7.0)
     s_nominal = nominal.inverse(path)
-    # errors grow linearly with the tolerances: one trial fixes the scale
-    trial = as_built(platform, seed)
-    scale = PAPER_ERROR_AT_6MM / abs(reach(trial, s_nominal[-1:])[0, 0] - 6.0)
-    truth = as_built(platform, seed, joints=0.02 * scale, rails=0.5 * scale, diameters=0.4 * scale)
+    truth, scale = paper_platform(platform, seed=seed, machine=machine)
     plan = calibration_poses(platform, measurements, measured="x", within=(6.0, 3.0), seed=seed)
     rng = np.random.default_rng(seed)
     read = np.full((measurements, 6), np.nan)
@@ -96,6 +97,53 @@ def paper_experiment(
     before = np.abs(reach(truth, s_nominal)[:, 0] - path[:, 0])
     after = np.abs(reach(truth, NonlinearModel(cal.platform).inverse(path))[:, 0] - path[:, 0])
     return PaperExperiment(path[:, 0], before, after, float(scale), cal, machine)
+
+
+def paper_platform(platform: Platform, *, seed: int = PAPER_SEED, machine: str = "nonlinear") -> tuple[Platform, float]:
+    """The as-built platform of the experiment: the nominal model misses x = 6 mm by 19.8 µm on it.
+
+    The generator's tolerances (:data:`TOLERANCES`) are scaled by one factor, fixed from one
+    trial at scale 1 on the assumption that the miss grows linearly with the errors (the same
+    seed gives the same unit errors at every scale).  The miss at the scaled platform equals
+    :data:`PAPER_ERROR_AT_6MM` only as far as that linearity holds.
+
+    Parameters
+    ----------
+    platform : Platform
+        The drawing.
+    seed : int
+        Of :func:`elastokin.manufacturing.as_built_platform`.
+    machine : {"nonlinear", "opensees"}
+        What plays the machine in the trial (:func:`paper_experiment`).
+
+    Returns
+    -------
+    truth : Platform
+    scale : float
+        The factor on :data:`TOLERANCES`.
+    """
+    from ..models import NonlinearModel
+
+    s6 = NonlinearModel(platform).inverse([6.0, 0.0, 0.0, 0.0, 0.0, 0.0])[None]
+    trial = as_built_platform(platform, seed=seed, **TOLERANCES)
+    scale = PAPER_ERROR_AT_6MM / abs(_machine(machine)(trial, s6)[0, 0] - 6.0)
+    truth = as_built_platform(platform, seed=seed, **{k: v * scale for k, v in TOLERANCES.items()})
+    return truth, float(scale)
+
+
+def _machine(machine: str):
+    """``reach(platform, actuators (k, 6) mm) -> poses (k, 6)`` (mm, deg) of the stand-in machine."""
+    from .. import fea
+    from ..errors import ConfigError
+    from ..models import NonlinearModel
+
+    if machine == "opensees":
+        return lambda truth, s: np.asarray(
+            fea.forward(truth, s, solver="opensees", stresses=False, timeout=3600.0).poses
+        )
+    if machine == "nonlinear":
+        return lambda truth, s: NonlinearModel(truth).forward(s)
+    raise ConfigError(f"machine must be 'nonlinear' or 'opensees', got {machine!r}")
 
 
 def experiment_figure(result: PaperExperiment):
