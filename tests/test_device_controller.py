@@ -124,7 +124,13 @@ TOOL = np.array([0.0, 0.0, 100.0])  # mm above P: e.g. a fibre tip on the platfo
 def fea_machine():
     """The as-built platform, and held-out rows: inputs ``s`` (mm) and the FEA-reached poses (mm, deg)."""
     held = ek.read_measurements(DATA / "holdout.csv")
-    return ek.load_platform(DATA / "as_built.toml"), held.actuators[:HELD_OUT], held.poses[:HELD_OUT]
+    nominal = ek.load_platform("hou-6pss")
+    # the rows whose commanded poses (nominal FK of the inputs, and the FEA pose) the controller
+    # accepts: within the stroke and the flexures' stress limit
+    fine = ek.check(nominal, ek.NonlinearModel(nominal).forward(held.actuators)).ok & ek.check(nominal, held.poses).ok
+    rows = np.flatnonzero(fine)[:HELD_OUT]
+    assert len(rows) == HELD_OUT
+    return ek.load_platform(DATA / "as_built.toml"), held.actuators[rows], held.poses[rows]
 
 
 def _drive(believed, truth, poses):
@@ -182,22 +188,23 @@ def test_nominal_controller_misses_the_fea_machine_as_the_fea_says(platform, fea
     assert np.linalg.norm(miss_um, axis=1).max() > 2.0  # µm: far above the 1 nm instrument noise
     assert _tool_um(true, commanded).max() > 10.0  # µm: the ≈ 0.2 mrad tilt error, 100 mm out
     # the simulator's interferometer (the rod model of the true platform) reads the FEA's miss:
-    # 0.05 µm = the data's FEA-vs-rod bound (2× mesh, docs/calibration.md; measured 0.017 µm) + noise
+    # 0.05 µm = the data's FEA-vs-rod bound (2× mesh: ≤ 0.05 µm, docs/fea.md; measured 0.007 µm)
     np.testing.assert_allclose(1e3 * (read - commanded[:, :3]), miss_um, rtol=0, atol=0.05)
-    # to first order the linear model of both predicts it (its second-order terms: ≈ 25 % of a few µm)
+    # to first order the linear model of both predicts it (its second-order terms: ≈ 15 % of a few µm,
+    # measured 0.44 µm)
     lin_nominal, lin_built = ek.LinearModel(platform), ek.LinearModel(truth)
     predicted = 1e3 * (lin_built.forward(lin_nominal.inverse(commanded))[:, :3] - commanded[:, :3])
     np.testing.assert_allclose(miss_um, predicted, rtol=0, atol=1.0)
 
     # the controller that knows the as-built platform (its file, used as is) misses the FEA machine
-    # by the FEA-vs-rod floor only: 0.05 µm as above, and 0.5 µm at the tool point (≈ 2 µrad × 100 mm
-    # of FEA-vs-rod tilt, docs/calibration.md: 0.58 µrad measured)
+    # by the FEA-vs-rod floor only: 0.05 µm as above (measured 0.007 µm), and 0.1 µm at the tool
+    # point (1 µrad × 100 mm of FEA-vs-rod tilt; measured 0.022 µm)
     path = tmp_path / "as-built.toml"
     path.write_text(truth.to_toml())
     sliders, _, _ = _drive(ek.load_platform(path), truth, commanded)
     true = _fea_pose(truth, sliders, s_h, q_fea)
     assert 1e3 * np.abs(true[:, :3] - commanded[:, :3]).max() < 0.05
-    assert _tool_um(true, commanded).max() < 0.5
+    assert _tool_um(true, commanded).max() < 0.1
 
 
 def test_calibrated_controller_misses_the_fea_machine_by_its_calibration_error(platform, fea_machine, tmp_path):
@@ -219,9 +226,9 @@ def test_calibrated_controller_misses_the_fea_machine_by_its_calibration_error(p
     for name, believed in (("calibrated", ek.load_platform(path)), ("nominal", platform)):
         sliders, _, _ = _drive(believed, truth, q_fea)
         errors[name] = 1e3 * np.linalg.norm(_fea_pose(truth, sliders, s_h, q_fea)[:, :3] - q_fea[:, :3], axis=1)
-    # 0.3 µm: the held-out IK error of the 60-row calibration (docs/calibration.md) with margin
-    # for 40 rows and the FEA-vs-rod floor; the nominal controller misses by µm
-    assert errors["calibrated"].max() < 0.3
+    # 0.2 µm: issue 27's target for a calibrated machine (measured 0.058 µm: the data's FEA truth is
+    # in the fit's family of errors); the nominal controller misses by µm (measured 4.1 µm)
+    assert errors["calibrated"].max() < 0.2
     assert errors["calibrated"].max() * 10 < errors["nominal"].max()
 
 

@@ -61,7 +61,12 @@ class PaperExperiment:
 
 
 def paper_experiment(
-    platform: Platform, *, seed: int = PAPER_SEED, measurements: int = 120, machine: str = "nonlinear", noise: float = 0.05e-3
+    platform: Platform,
+    *,
+    seed: int = PAPER_SEED,
+    measurements: int = 120,
+    machine: str = "nonlinear",
+    noise: float = 0.05e-3,
 ) -> PaperExperiment:
     """Simulate the paper's x-axis interferometer experiment before and after calibration.
 
