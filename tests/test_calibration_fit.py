@@ -132,7 +132,7 @@ def test_paper_machine_misses_6mm_by_the_papers_error_on_opensees():
     assert abs(rod[0] - 6.0) == pytest.approx(PAPER_ERROR_AT_6MM, abs=0.5e-3)
     assert 10 < scale < 30
     truth_fea = fea.forward(truth, s6, solver="opensees", stresses=False).poses
-    assert 1e3 * abs(truth_fea[0] - rod[0]) < 0.3  # µm: the independent check
+    assert 1e3 * abs(truth_fea[0] - rod[0]) < 0.3  # µm: the independent check (measured 0.038 µm)
     assert (
         1e3 * abs(abs(truth_fea[0] - 6.0) - PAPER_ERROR_AT_6MM) < 0.5 + 0.3
     )  # µm: so the FEA machine misses by 19.8 µm too
@@ -147,10 +147,11 @@ def test_paper_experiment_before_and_after_on_opensees():
     if not fea.opensees.available():
         pytest.skip("OpenSeesPy is not installed (the [fea] extra)")
     r = paper_experiment(NOMINAL, machine="opensees")
-    # scale fixed on the FEA trial: the miss at 6 mm is 19.8 µm up to the linear scaling (as above)
+    # scale fixed on the FEA trial: the miss at 6 mm is 19.8 µm up to the linear scaling (as above;
+    # measured 20.14 µm: the FEA's 0.038 µm offset from the rod model does not scale with the errors)
     assert r.error_before[-1] == pytest.approx(PAPER_ERROR_AT_6MM, abs=0.5e-3)
     assert r.calibration.converged
-    # after: the calibrated model's inputs on the FEA machine; 0.5 µm = the rod-vs-OpenSees
-    # agreement on the default mesh (0.22 µm) plus the x-only calibration's own error
-    assert r.error_after.max() < 0.5e-3
+    # after: the calibrated model's inputs on the FEA machine (measured ≤ 0.056 µm; with the rod
+    # model as the machine ≤ 0.054 µm); 0.2 µm: issue 27's target for a calibrated machine
+    assert r.error_after.max() < 0.2e-3
     assert r.error_after.max() < r.error_before.max() / 10

@@ -163,9 +163,9 @@ def _need_opensees():
 
 def test_sweep_error_of_a_variant_is_what_opensees_says(platform):
     """The sweep's (uncalibrated) error of one variant against OpenSees corotational beams of the
-    variant at the same readings (slider offset included).  0.3 µm, 3 µrad: the rod model's
-    agreement with OpenSees on the default mesh (≤ 0.22 µm over ±6 mm, README) with margin; the
-    error itself is ≈ 25 µm."""
+    variant at the same readings (slider offset included).  Measured 0.023 µm / 0.95 µrad apart
+    (the errors themselves 18-22 µm); bounds 0.1 µm (4×, below the rod model's ≤ 0.22 µm from
+    OpenSees over ±6 mm on the default mesh, README) and 3 µrad (3×)."""
     _need_opensees()
     r = tolerance(platform, Tolerances(), POSES, samples=1, model="nonlinear", seed=1, cluster=None)
     variant, offset, _ = draw(platform, Tolerances(), variant_seeds(1, 1)[0])
@@ -173,7 +173,7 @@ def test_sweep_error_of_a_variant_is_what_opensees_says(platform):
     reached = fea.forward(variant, s + offset, solver="opensees", stresses=False).poses
     truth = reached - POSES
     assert 1e3 * np.linalg.norm(truth[:, :3], axis=1).min() > 5.0  # µm: the variant misses every pose
-    assert 1e3 * np.abs(r.error[0, :, :3] - truth[:, :3]).max() < 0.3  # µm
+    assert 1e3 * np.abs(r.error[0, :, :3] - truth[:, :3]).max() < 0.1  # µm
     assert 1e6 * np.radians(np.abs(r.error[0, :, 3:] - truth[:, 3:])).max() < 3.0  # µrad
 
 
@@ -193,9 +193,10 @@ class _FEAVariant:
 @pytest.mark.slow  # ≈ 20 OpenSees solves: homing, 12 measurements, 3 commanded poses
 def test_calibrated_variant_on_opensees(platform):
     """Homing and calibration of one sweep variant with OpenSees as the machine: the calibrated rod
-    model commands a machine it does not model exactly.  1 µm: the in-sweep result (0.15 µm RMS)
-    plus the rod-vs-OpenSees difference on the default mesh (≤ 0.22 µm) the fit cannot absorb, with
-    margin; and ≥ 10× better than before."""
+    model commands a machine it does not model exactly.  Measured: 18-22 µm before, 0.08-0.14 µm
+    after (in-sweep, the rod model as the machine: 0.08-0.14 µm too), home 0.08 µm.  Bound 0.5 µm:
+    the 0.1 µm instrument noise through 12 poses and the rod-vs-OpenSees difference (0.02 µm
+    here), ≈ 4× the measured; and ≥ 10× better than before."""
     _need_opensees()
     settings = CalibrationSettings()
     seed = variant_seeds(1, 1)[0]
@@ -210,4 +211,4 @@ def test_calibrated_variant_on_opensees(platform):
     )
     after = 1e3 * np.linalg.norm(out["poses"][:, :3] - POSES[:, :3], axis=1)
     assert out["home_um"] < 1.0  # µm: homed to the instrument (0.1 µm noise)
-    assert after.max() < 1.0 and after.max() * 10 < before.max()
+    assert after.max() < 0.5 and after.max() * 10 < before.max()

@@ -37,8 +37,9 @@ class Tolerances:
     joint : float or tuple of 6 float
         σ of each coordinate of each base and platform joint, mm (default 0.010).
     rail : float or tuple of 6 float
-        σ of each of the two tilts of a slider rail about the axes perpendicular to it,
-        degrees (default 0.02° ≈ 0.35 mrad).
+        σ of each of the two tilts of a slider rail towards the x and y axes of
+        ``frame_along(direction)`` (:mod:`elastokin.manufacturing`'s convention), degrees
+        (default 0.02° ≈ 0.35 mrad).
     length : float or tuple of 6 float
         σ of each rod's length error, mm (default 0.010).
     diameter : float or tuple of 6 float
