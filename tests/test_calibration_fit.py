@@ -110,6 +110,7 @@ def test_plan_beats_random_poses_and_commands_nominal_inputs():
     assert plan.observability > random_index + 1.0  # ≥ 10× in the product of singular values
 
 
+@pytest.mark.fea
 def test_paper_machine_misses_6mm_by_the_papers_error_on_opensees():
     """The paper experiment's machine, checked by a second code: OpenSees corotational beams of the
     scaled as-built platform at the nominal model's inputs for x = 6 mm.
@@ -138,6 +139,7 @@ def test_paper_machine_misses_6mm_by_the_papers_error_on_opensees():
     )  # µm: so the FEA machine misses by 19.8 µm too
 
 
+@pytest.mark.fea
 @pytest.mark.slow
 def test_paper_experiment_before_and_after_on_opensees():
     """The whole experiment with OpenSees as the machine: readings, before and after are FEA (≈ 140

@@ -30,7 +30,8 @@ POSES = np.array([[0, 0, 0, 0, 0, 0], [4, -2, 1, 0, 0, 0], [0, 3, -2, 1.5, -1, 2
 def test_calibration_reduces_the_planted_errors_nonlinear(platform, tmp_path):
     # Regression test of the pipeline (the variant is simulated by the model that fits it, so after
     # homing the fit can reach the noise by construction; the FEA version is
-    # test_calibrated_variant_on_opensees).  Default tolerances (joints 10 µm, rails 0.02°, rods 10 µm, diameters 0.4 %): ≈ 25 µm RMS before.
+    # test_calibrated_variant_on_opensees).  Default tolerances (joints 10 µm, rails 0.02°, rods
+    # 10 µm, diameters 0.4 %): ≈ 25 µm RMS before.
     # After homing and a geometry fit from 12 six-DOF poses with 0.1 µm / 1e-4° noise the error is at
     # the noise level (measured 0.15 µm RMS): at least 20× smaller leaves margin for other seeds.
     r = tolerance(
@@ -161,6 +162,7 @@ def _need_opensees():
         pytest.skip("OpenSeesPy is not installed (the [fea] extra)")
 
 
+@pytest.mark.fea
 def test_sweep_error_of_a_variant_is_what_opensees_says(platform):
     """The sweep's (uncalibrated) error of one variant against OpenSees corotational beams of the
     variant at the same readings (slider offset included).  Measured 0.023 µm / 0.95 µrad apart
@@ -190,6 +192,7 @@ class _FEAVariant:
         return SimpleNamespace(poses=np.asarray(poses), status=np.full(n, "ok", object), reason=np.full(n, "", object))
 
 
+@pytest.mark.fea
 @pytest.mark.slow  # ≈ 20 OpenSees solves: homing, 12 measurements, 3 commanded poses
 def test_calibrated_variant_on_opensees(platform):
     """Homing and calibration of one sweep variant with OpenSees as the machine: the calibrated rod
