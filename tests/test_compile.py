@@ -247,6 +247,27 @@ def test_a_cold_cache_is_announced_and_a_warm_one_is_not(tmp_path):
     assert json.loads(warm.stdout.splitlines()[-1]) == {"eq": [], "fk": []}
 
 
+def test_the_rigid_models_first_compile_is_announced_once(tmp_path):
+    """Rigid forward kinematics from an empty cache: one line on stderr before the compile,
+    none in the next process (the kernel is cached) — and none for an inverse kernel that the
+    forward run did not use until it is used (it compiles then, and says so)."""
+    fk = ["fk", "--actuators", "6", "0.288", "6", "6", "-0.288", "6", "--model", "rigid"]
+    ik = ["ik", "--pose", "1", "0", "0", "0", "0", "0", "--model", "rigid"]
+    code = "import sys; from elastokin.cli import main; sys.exit(main(sys.argv[1:]))"
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+
+    def notices(argv):
+        proc = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, env=env)
+        assert proc.returncode == 0, proc.stderr
+        return [line for line in proc.stderr.splitlines() if "compiling" in line]
+
+    line = "elastokin: compiling the rigid model's kernels: once, then cached (about 5 s); `elastokin compile` does it ahead, as `make setup` does"
+    assert notices(fk) == [line]
+    assert notices(fk) == []
+    assert notices(ik) == [line]
+    assert notices(ik) == []
+
+
 def test_copy_into_copies_and_refuses_what_it_cannot_copy():
     """The ``memcpy`` intrinsic: the same bytes as a slice assignment; a non-contiguous array or a
     dtype mismatch is a typing error naming it, different sizes a ``ValueError``."""

@@ -77,3 +77,9 @@ def clear_stale(dispatchers) -> int:
         except OSError:
             continue
     return removed
+
+
+def compile_pending(dispatchers) -> bool:
+    """Whether the first call of one of these ``@njit(cache=True)`` kernels compiles: none of its
+    signatures compiled in this process, and no index of it in numba's on-disk cache."""
+    return any(not d.overloads and not Path(d._cache._cache_file._index_path).exists() for d in dispatchers)

@@ -13,12 +13,14 @@ vectorised and are the reference the kernels are tested against.
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 from numba import njit
 
 from ..platform import Platform
 from ..transforms import euler_rate_matrix, rotation_matrix
+from ._cache import compile_pending
 from ._kernels import lu_factor, lu_solve, rotation_from_angles
 from ._parallel import run_chunks
 from ._status import SINGULAR, SINGULAR_PIVOT_RIGID, status_from_codes
@@ -90,6 +92,8 @@ class RigidModel(KinematicModel):
         flat = np.ascontiguousarray(a.reshape(-1, 6))
         s = np.empty_like(flat)
         disc = np.empty_like(flat)
+        if not _inverse_kernel.overloads:
+            _notice_first_compile(_inverse_kernel)
         _inverse_kernel(flat, *self._geometry, self._branch, s, disc)
         lo, hi = self.platform.strokes[:, 0], self.platform.strokes[:, 1]
         fine = (s >= lo) & (s <= hi) if check_limits else np.isfinite(s)
@@ -102,6 +106,8 @@ class RigidModel(KinematicModel):
         poses = np.ascontiguousarray(poses)
         s = np.empty_like(poses)
         disc = np.empty_like(poses)
+        if not _inverse_kernel.overloads:
+            _notice_first_compile(_inverse_kernel)
         _inverse_kernel(poses, *self._geometry, self._branch, s, disc)
         reachable = disc >= 0.0
         n = poses.shape[0]
@@ -124,6 +130,8 @@ class RigidModel(KinematicModel):
         iterations = np.empty(n, dtype=np.int64)
         residual = np.empty(n)
         settings = (*self._geometry, self._start, self.tolerance, self.max_iterations, SINGULAR_PIVOT)
+        if not _forward_kernel.overloads:
+            _notice_first_compile(_forward_kernel)
         if n <= FORWARD_CHUNK:  # one call: no thread hand-off for a single pose
             _forward_kernel(actuators, *settings, q, code, iterations, residual)
         else:
@@ -184,6 +192,18 @@ class RigidModel(KinematicModel):
         E = euler_rate_matrix(poses[:, 3:])
         rot = np.einsum("nia,nab->nib", np.cross(arm, nhat), E)
         return np.concatenate([nhat, rot], axis=2)
+
+
+def _notice_first_compile(kernel) -> None:
+    """Before ``kernel``'s first call in this process (no signature loaded yet): one line on
+    stderr when numba's on-disk cache does not hold it, so that the call compiles."""
+    if compile_pending((kernel,)):
+        print(
+            "elastokin: compiling the rigid model's kernels: once, then cached (about 5 s); "
+            "`elastokin compile` does it ahead, as `make setup` does",
+            file=sys.stderr,
+            flush=True,
+        )
 
 
 # -------------------------------------------------------------------------------------------
