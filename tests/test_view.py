@@ -200,6 +200,32 @@ def test_workspace_csv_from_the_cli_is_read_as_written(platform, model, ws_csv):
     np.testing.assert_allclose(W["points"], poses[:, :3] + platform.home_position, atol=1e-4)
     assert W["counts"]["reachable"] == int(reach.sum())
     assert [W["categories"][k] for k in W["limiting"]] == [v or "reachable" for v in lim]
+    # The camera frames the slice: aimed at its centre, every point inside the field of view.
+    points = np.array(W["points"])
+    np.testing.assert_allclose(sc["camera"]["target"], (points.min(axis=0) + points.max(axis=0)) / 2)
+    assert in_view(sc["camera"], points).all()
+
+
+def in_view(camera, points, aspect=1.6) -> np.ndarray:
+    """Whether points (mm) lie inside the camera's pyramid of vision (vertical field of view, aspect)."""
+    eye, target = np.array(camera["position"]), np.array(camera["target"])
+    back = (eye - target) / np.linalg.norm(eye - target)
+    right = np.cross(camera["up"], back)
+    right /= np.linalg.norm(right)
+    v = (np.asarray(points) - eye) @ np.stack([right, np.cross(back, right), back]).T
+    t = np.tan(np.radians(camera["fov_deg"]) / 2)
+    return (-v[:, 2] > 0) & (np.abs(v[:, 1]) < t * -v[:, 2]) & (np.abs(v[:, 0]) < aspect * t * -v[:, 2])
+
+
+def test_x6_camera_is_data_and_sees_the_whole_platform(platform, x6):
+    cam = x6["camera"]
+    assert cam["fov_deg"] == 35.0 and cam["up"] == [0.0, 0.0, 1.0]
+    rails = np.concatenate([platform.base_joints + platform.strokes[:, k, None] * platform.directions for k in (0, 1)])
+    T = np.array(x6["states"]["T_base_platform"][0])
+    joints = T[9:] + platform.platform_joints @ T[:9].reshape(3, 3).T
+    assert in_view(cam, np.concatenate([rails, joints, np.array(x6["states"]["legs"][0]).reshape(-1, 3)])).all()
+    # The page's landscape window (1.6) and a square one both hold it; a field of view 3x narrower does not.
+    assert in_view(cam, rails, aspect=1.0).all() and not in_view({**cam, "fov_deg": 35.0 / 3}, rails).all()
 
 
 # -- CLI ---------------------------------------------------------------------------------------

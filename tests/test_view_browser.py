@@ -1,9 +1,11 @@
 """The viewer page in a real browser: headless Chromium (Debian package) driven by Playwright.
 
-Each page is opened from disk; the tests read the WebGL canvas's pixels and the page's own
-projection of base-frame points (``window.elastokinView.project``) to know where the platform
-and the legs must be.  Screenshots go to ``out/`` (CI artefact).  The file-size test needs no
-browser.
+Each page is opened from disk and the WebGL canvas's pixels are read.  Where the platform, the
+rods and the flexures must appear is computed here, in Python, with a standard pinhole
+projection (:func:`pinhole`) from the camera's numbers — the scene JSON's ``camera`` (position,
+target, up, vertical field of view) and the canvas's size, which the test sets — never with the
+page's own projection; so a page that projects wrongly fails.  Screenshots go to ``out/`` (CI
+artefact).  The file-size test needs no browser.
 """
 
 import base64
@@ -83,13 +85,9 @@ class Page:
         }""")
         return np.frombuffer(base64.b64decode(b64), np.uint8).reshape(h, w, 4)[..., :3]
 
-    def project(self, points) -> np.ndarray:
-        """Canvas pixel (x, y) of base-frame points (mm), shape (n, 2)."""
-        scale = self.page.evaluate(
-            "() => { const c = document.getElementById('view'); return c.width / c.clientWidth; }"
-        )
-        xy = self.page.evaluate("(pts) => pts.map((p) => window.elastokinView.project(p))", np.asarray(points).tolist())
-        return np.asarray(xy) * scale
+    def camera_now(self) -> dict:
+        """The camera's state after any orbit/zoom (position, target, up, ...), as the page reports it."""
+        return self.page.evaluate("() => window.elastokinView.camera()")
 
     def screenshot(self, name):
         OUT.mkdir(exist_ok=True)
@@ -104,6 +102,123 @@ class Page:
 
 
 BACKGROUND = np.array([0xEE, 0xF0, 0xF3])
+
+
+def pinhole(points, camera, width=VIEWPORT["width"], height=VIEWPORT["height"]) -> np.ndarray:
+    """Canvas pixel coordinates (x right, y down, from the top-left corner) of base-frame points.
+
+    A standard perspective pinhole, written out here independently of the page: the camera at
+    ``position`` looks at ``target`` with ``up`` up (view axes: back = position − target
+    normalised, right = up × back normalised, up' = back × right; the camera looks along −back);
+    the focal length in pixels is ``f = (height / 2) / tan(fov / 2)`` for the *vertical* field
+    of view ``fov_deg`` (square pixels, so the aspect ratio is width / height); a point at view
+    coordinates (x, y, −d) lands at ``(width / 2 + f x / d, height / 2 − f y / d)``.  Pixel
+    (i, j) covers [i, i + 1) × [j, j + 1).
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 3)
+        Base frame, mm.
+    camera : dict
+        ``position``, ``target``, ``up`` (base frame, mm) and ``fov_deg`` (degrees).
+    width, height : int
+        Canvas size, pixels.
+
+    Returns
+    -------
+    ndarray, shape (n, 2), pixels
+    """
+    eye, target, up = (np.asarray(camera[k], dtype=float) for k in ("position", "target", "up"))
+    back = (eye - target) / np.linalg.norm(eye - target)
+    right = np.cross(up, back)
+    right /= np.linalg.norm(right)
+    R_view_base = np.stack([right, np.cross(back, right), back])
+    v = (np.asarray(points, dtype=float).reshape(-1, 3) - eye) @ R_view_base.T
+    depth = -v[:, 2]
+    assert (depth > 0).all(), "a point behind the camera"
+    f = (height / 2) / np.tan(np.radians(camera["fov_deg"]) / 2)
+    return np.stack([width / 2 + f * v[:, 0] / depth, height / 2 - f * v[:, 1] / depth], axis=-1)
+
+
+def map_colour(u) -> np.ndarray:
+    """RGB (0–255) of the colour map at ``u`` (0..1), linear between the stops (COLORMAP)."""
+    stops = np.array(COLORMAP, float)
+    x = np.clip(u, 0, 1) * (len(stops) - 1)
+    return np.array([np.interp(x, np.arange(len(stops)), stops[:, j]) for j in range(3)])
+
+
+# A flexure is drawn unlit in its stress colour: the canvas holds that RGB to within the 8-bit
+# sRGB -> linear -> sRGB round trip of three.js's colour management (<= 2 levels a channel).
+COLOUR_TOL = 6.0  # RGB distance, of 441
+# How far from the Python-projected centreline point the flexure's colour must appear, pixels.
+# The tube (radius 1.2 mm) reaches 3.1-4.2 px either side of its axis at the x = 6 mm view's
+# distances, so a point on the axis lies well inside its image: the nearest pixel centre is
+# within 0.71 px, the 10-sided, 27-segment tube strays <= 0.2 px from the spline through the
+# points, and antialiasing blends only the outer pixel of the tube's image.  1.5 px covers these
+# with margin; a projection wrong by a 3 mm aim, a 3° field of view or 3 % of the distance puts
+# the points 2-30 px away.
+PIXEL_TOL = 1.5
+
+
+def flexure_miss(px, scene, project) -> np.ndarray:
+    """For every flexure centreline point: the distance (px) from where ``project`` (points ->
+    pixel coordinates) puts it to the nearest pixel of that flexure's stress colour, shape
+    (6 legs, 2 flexures: lower, upper, m points)."""
+    legs = np.array(scene["states"]["legs"][0])  # (6, 3 segments, m, 3), mm
+    stress = np.array(scene["states"]["flexure_stress"][0])  # (6, 2), MPa
+    scale = scene["stress"]
+    miss = np.full((6, 2, legs.shape[2]), np.inf)
+    for i in range(6):
+        for k, segment in enumerate((0, 2)):
+            rgb = map_colour((stress[i, k] - scale["min"]) / (scale["max"] - scale["min"]))
+            yx = np.argwhere(np.linalg.norm(px.astype(float) - rgb, axis=-1) <= COLOUR_TOL) + 0.5  # pixel centres
+            if len(yx):
+                uv = project(legs[i, segment])
+                miss[i, k] = np.hypot(uv[:, None, 0] - yx[None, :, 1], uv[:, None, 1] - yx[None, :, 0]).min(axis=1)
+    return miss
+
+
+def flexures_where_projected(miss) -> bool:
+    """The picture agrees with a projection: the lowest third of every lower flexure (its slider
+    below, its rod above: nothing stands in front of it in these views) shows the flexure's
+    colour within PIXEL_TOL of it, and so do at least half of all flexure points (the others
+    lie behind rods or the plate)."""
+    bottoms = miss[:, 0, : miss.shape[-1] // 3]
+    return bool((bottoms <= PIXEL_TOL).all() and (miss <= PIXEL_TOL).mean() >= 0.5)
+
+
+def wrong_projections(camera, width=VIEWPORT["width"], height=VIEWPORT["height"]) -> dict:
+    """Plausible mistakes a page's projection could make; none may fit the picture."""
+    eye, target = np.asarray(camera["position"], float), np.asarray(camera["target"], float)
+    half = np.radians(camera["fov_deg"]) / 2
+    cameras = {
+        "field of view 3° wider": {**camera, "fov_deg": camera["fov_deg"] + 3},
+        "field of view taken as horizontal": {
+            **camera,
+            "fov_deg": np.degrees(2 * np.arctan(np.tan(half) * height / width)),
+        },
+        "aimed 3 mm off along x": {**camera, "target": target + [3, 0, 0]},
+        "aimed 3 mm off along z": {**camera, "target": target + [0, 0, 3]},
+        "3 % further away": {**camera, "position": target + 1.03 * (eye - target)},
+    }
+    out = {name: (lambda p, c=c: pinhole(p, c, width, height)) for name, c in cameras.items()}
+    out["rows counted from the bottom"] = lambda p: pinhole(p, camera, width, height) * [1, -1] + [0, height]
+    return out
+
+
+def assert_pixels_follow(px, scene, camera, what) -> np.ndarray:
+    """The picture agrees with the pinhole projection of ``camera``, and with no wrong one."""
+    h, w = px.shape[:2]
+    miss = flexure_miss(px, scene, lambda p: pinhole(p, camera, w, h))
+    assert flexures_where_projected(miss), (
+        f"{what}: flexure colours not where the pinhole projection puts them; distance (px) per leg, "
+        f"flexure (lower, upper), point:\n{np.round(miss, 1)}"
+    )
+    for name, wrong in wrong_projections(camera, w, h).items():
+        assert not flexures_where_projected(flexure_miss(px, scene, wrong)), (
+            f"{what}: a wrong projection ({name}) fits the picture too: the check cannot tell"
+        )
+    return miss
 
 
 def heat_of(px) -> tuple[np.ndarray, np.ndarray]:
@@ -137,6 +252,26 @@ def test_x6_opens_from_disk_without_errors_or_network(x6_page):
     assert "allowable" in x6_page.page.inner_text("#colorbar")
 
 
+def test_x6_page_uses_the_scenes_camera(x6_page):
+    sc = x6_page.page.evaluate("() => window.elastokinView.data")
+    cam, now = sc["camera"], x6_page.camera_now()
+    assert (now["width"], now["height"]) == (VIEWPORT["width"], VIEWPORT["height"])  # canvas = viewport, DPR 1
+    for key in ("position", "target", "up"):
+        np.testing.assert_allclose(now[key], cam[key], atol=1e-9)
+    assert now["fov_deg"] == cam["fov_deg"] and now["zoom"] == 1
+    assert now["aspect"] == pytest.approx(VIEWPORT["width"] / VIEWPORT["height"])
+
+
+def test_x6_flexure_colours_are_where_a_pinhole_projection_puts_them(x6_page):
+    """Each flexure's stress colour at the pixels a Python pinhole projection of its centreline
+    gives (PIXEL_TOL), from the scene's camera, and at no wrong projection's."""
+    sc = x6_page.page.evaluate("() => window.elastokinView.data")
+    miss = assert_pixels_follow(x6_page.pixels(), sc, sc["camera"], "x = 6 mm")
+    # Legs 2 and 5 carry ≈ 418 MPa, a colour nothing else in the picture has: their lower
+    # flexures show it along their lowest third, leg 5's upper one along half of it or more.
+    assert (miss[[1, 4], 0, :3] <= PIXEL_TOL).all() and (miss[4, 1] <= PIXEL_TOL).mean() >= 0.5
+
+
 def test_x6_canvas_shows_platform_and_legs(x6_page, platform):
     px = x6_page.pixels()
     h, w = px.shape[:2]
@@ -148,8 +283,8 @@ def test_x6_canvas_shows_platform_and_legs(x6_page, platform):
     centre = T[9:] + np.array([0, 0, -3.0])  # inside the plate
     where = {"platform": [centre]} | {f"rod {i + 1}": [legs[i, 1, len(legs[0, 1]) // 2]] for i in range(6)}
     for name, pts in where.items():
-        x, y = np.round(x6_page.project(pts)[0]).astype(int)
-        assert 0 <= x < w and 0 <= y < h, name
+        x, y = np.floor(pinhole(pts, sc["camera"], w, h)[0]).astype(int)
+        assert 3 <= x < w - 3 and 3 <= y < h - 3, name
         patch = px[y - 3 : y + 4, x - 3 : x + 4].astype(int)
         assert (np.abs(patch - BACKGROUND).sum(axis=-1) > 12).all(), f"nothing drawn where the {name} is"
 
@@ -168,8 +303,8 @@ def test_x6_two_most_loaded_legs_are_the_hottest_in_the_picture(x6_page, model):
     near_leg = np.full((6, h, w), False)
     for i in range(6):
         for seg in (0, 2):  # lower and upper flexure
-            for x, y in x6_page.project(legs[i, seg]):
-                near_leg[i] |= (xx - x) ** 2 + (yy - y) ** 2 <= 5**2
+            for x, y in pinhole(legs[i, seg], sc["camera"], w, h):
+                near_leg[i] |= (xx + 0.5 - x) ** 2 + (yy + 0.5 - y) ** 2 <= 5**2
     leg_heat = np.array([heat[near_leg[i] & on_map].max(initial=0.0) for i in range(6)])
     assert set(np.argsort(leg_heat)[-2:]) == loaded
     # The colour read back is the model's stress on the bar's scale (to one bar step, ~2 %).
@@ -182,6 +317,7 @@ def test_x6_two_most_loaded_legs_are_the_hottest_in_the_picture(x6_page, model):
 
 
 def test_orbit_then_reset_view_restores_the_picture(x6_page):
+    sc = x6_page.page.evaluate("() => window.elastokinView.data")
     before = x6_page.pixels()
     mouse = x6_page.page.mouse
     mouse.move(640, 600)
@@ -194,7 +330,15 @@ def test_orbit_then_reset_view_restores_the_picture(x6_page):
     def changed(after):
         return (np.abs(after.astype(int) - before).sum(axis=-1) > 30).mean()
 
-    assert changed(x6_page.pixels()) > 0.05
+    orbited, cam = x6_page.pixels(), x6_page.camera_now()
+    assert changed(orbited) > 0.05
+    assert np.linalg.norm(np.subtract(cam["position"], sc["camera"]["position"])) > 10  # the camera moved
+    # The picture follows the camera the page now reports (orbit keeps z up), projected here ...
+    h, w = orbited.shape[:2]
+    miss = flexure_miss(orbited, sc, lambda p: pinhole(p, cam, w, h))
+    assert (miss <= PIXEL_TOL).mean() >= 0.5, np.round(miss, 1)
+    # ... and no longer the initial camera's projection.
+    assert not flexures_where_projected(flexure_miss(orbited, sc, lambda p: pinhole(p, sc["camera"], w, h)))
     x6_page.page.click("#reset")
     x6_page.page.wait_for_timeout(200)
     # The same camera again; round-off in the camera's rebuilt orientation may flip a few edge pixels.

@@ -27,7 +27,16 @@ from ..motion.limits import CONSTRAINTS, DEFAULT_SAFETY_FACTOR
 from ..platform import Platform
 from ..transforms import rotation_matrix
 
-__all__ = ["FORMAT", "COLORMAP", "LIMIT_COLORS", "magnify_bending", "pose_scene", "trajectory_scene", "workspace_scene"]
+__all__ = [
+    "FORMAT",
+    "COLORMAP",
+    "camera",
+    "LIMIT_COLORS",
+    "magnify_bending",
+    "pose_scene",
+    "trajectory_scene",
+    "workspace_scene",
+]
 
 #: Identifies the JSON layout the template reads.
 FORMAT = "elastokin-view/1"
@@ -55,6 +64,39 @@ LIMIT_COLORS = {
 POINTS_PER_SEGMENT = 9
 #: Coordinates in the JSON are rounded to this many decimals of a mm (0.1 µm).
 DECIMALS = 4
+#: Vertical field of view of the viewer's perspective camera, degrees.
+FIELD_OF_VIEW = 35.0
+
+
+def camera(platform: Platform, points=None) -> dict:
+    """The viewer's initial camera (base frame, mm): a perspective pinhole looking at ``target``.
+
+    The whole platform is in view; a workspace slice (``points``, shape (n, 3), mm) is framed
+    instead, as it is small next to the legs.  ``fov_deg`` is the *vertical* field of view; the
+    page takes the aspect ratio from its canvas (width / height) and keeps ``up`` (z) up while
+    orbiting.  The page reads these numbers; nothing about the camera is decided in JavaScript.
+    """
+    base = np.asarray(platform.base_joints, dtype=float)
+    reach = float(np.max(np.hypot(base[:, 0], base[:, 1]))) + 20.0
+    z_home = float(platform.home_position[2])
+    if points is None:
+        target = np.array([0.0, 0.0, 0.3 * z_home])
+        position = np.array([1.7 * reach, -2.6 * reach, z_home + 1.5 * reach])
+    else:
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        target = (lo + hi) / 2
+        size = max(float(np.linalg.norm(hi - lo)), 10.0)
+        direction = np.array([1.7, -2.6, 2.2]) / np.linalg.norm([1.7, -2.6, 2.2])
+        position = target + direction * (2.6 * size + 40.0)
+    return {
+        "position": np.round(position, DECIMALS).tolist(),
+        "target": np.round(target, DECIMALS).tolist(),
+        "up": [0.0, 0.0, 1.0],
+        "fov_deg": FIELD_OF_VIEW,
+        "near": 1.0,
+        "far": 5000.0,
+    }
 
 
 def magnify_bending(curves, factor: float) -> np.ndarray:
@@ -190,7 +232,7 @@ def _states(platform, mdl, user_poses, frames, magnify, allowable, safety_factor
     return states, _stress_scale(result, stress), notes
 
 
-def _scene(mode, platform, mdl, frames, magnify, title, states, scale, notes, **extra) -> dict:
+def _scene(mode, platform, mdl, frames, magnify, title, states, scale, notes, view=None, **extra) -> dict:
     return {
         "format": FORMAT,
         "mode": mode,
@@ -200,6 +242,7 @@ def _scene(mode, platform, mdl, frames, magnify, title, states, scale, notes, **
         "units": {"length": "mm", "angle": "deg", "stress": "MPa", "time": "s"},
         "points_per_segment": len(states["legs"][0][0][0]),
         "platform": _static(platform, frames),
+        "camera": view or camera(platform),
         "stress": scale,
         "states": states,
         "notes": notes,
@@ -416,6 +459,7 @@ def workspace_scene(
         states,
         scale,
         notes,
+        view=camera(platform, np.round(points_xyz, DECIMALS)),
         workspace={
             "axes": varied,
             "points": np.round(points_xyz, DECIMALS).tolist(),
