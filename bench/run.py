@@ -429,17 +429,25 @@ def _warm_sweep_worker(platform, poses):
 def sweep_numbers(samples=2048, poses=50, workers=2, chunk_size=64) -> dict:
     """Tolerance sweep throughput (variant x pose solves/s, nonlinear model): in-process, one thread
     (``NUMBA_NUM_THREADS=1``, as ``make bench`` sets it) vs a ``workers``-worker LocalCluster of one
-    thread each (``NUMBA_NUM_THREADS=1`` in every worker, Dask's housekeeping quieted as
-    ``cluster="local"`` does: :func:`elastokin.sweep.execution.local_cluster`), the same seed and chunks.
+    thread each, the same seed and chunks, twice:
 
-    Issue 16's figure is 10^4 variants x 50 poses (``--sweep-samples 10000``); the default, 2048 x 50
-    in chunks of 64 variants (the API's default chunk), has the same per-chunk cost and 32 chunks,
-    16 per worker.  Before any timing the in-process kernels and every worker are warmed
-    (:func:`_warm_sweep_worker`); the cluster's start is timed apart.  Dask overhead per chunk =
-    (workers x sweep wall time − Σ chunk compute time on the workers, from Dask's task stream)
-    / chunks: scheduling, (de)serialisation, idle workers, and the sweep's own fixed costs (nominal
-    inverse, statistics), all charged to Dask; its fraction is over the mean chunk compute time.
+    * **cold**, as ``elastokin sweep tolerance --cluster local`` runs it: ``tolerance(cluster="local")``
+      in this process's first cluster, its start included (the forkserver and workers start while
+      this process computes the first chunks: :func:`elastokin.sweep.execution.run_chunks`); timed
+      first, so that no forkserver runs yet.  CPU seconds per process (psutil: this process with
+      its scheduler and client threads, the forkserver, each worker) at the last result, and the
+      time to the first result.
+    * **warm**: on a running, warmed cluster (``scheduler=`` its address), the start timed apart.
+      Dask overhead per chunk = (workers x sweep wall time − Σ chunk compute time on the workers,
+      from Dask's task stream) / chunks: scheduling, (de)serialisation, idle workers, and the
+      sweep's own fixed costs (nominal inverse, statistics), all charged to Dask; its fraction is
+      over the mean chunk compute time.
+
+    Issue 16's figure is 10^4 variants x 50 poses (``--sweep-samples 10000``); issue 28's is
+    4000 variants (``--sweep-samples 4000``).  Before any timing the in-process kernels are loaded
+    (:func:`_warm_sweep_worker`).
     """
+    import psutil
     from dask.distributed import Client, get_task_stream
 
     from elastokin.models._parallel import thread_count
@@ -450,9 +458,27 @@ def sweep_numbers(samples=2048, poses=50, workers=2, chunk_size=64) -> dict:
     q = poses_within(poses, trans=2.0, rot=1.0)
     sweep = dict(samples=samples, model="nonlinear", seed=0, chunk_size=chunk_size)
     _warm_sweep_worker(platform, q)
+    me = psutil.Process()
+    cpu0 = me.cpu_times()
     t0 = time.perf_counter()
     r_in = tolerance(platform, Tolerances(), q, cluster=None, **sweep)
     t_in = time.perf_counter() - t0
+    cpu_in = sum(me.cpu_times()[:2]) - sum(cpu0[:2])
+
+    seen = {}
+
+    def at(done, total):
+        if done == 1:
+            seen["first_s"] = time.perf_counter() - t0
+        if done == total:  # the workers still run: their CPU so far is all they spent
+            seen["children"] = {_process_name(c, me): sum(c.cpu_times()[:2]) for c in me.children(recursive=True)}
+            seen["client"] = sum(me.cpu_times()[:2]) - client0
+
+    client0 = sum(me.cpu_times()[:2])
+    t0 = time.perf_counter()
+    r_cold = tolerance(platform, Tolerances(), q, cluster="local", workers=workers, progress=at, **sweep)
+    t_cold = time.perf_counter() - t0
+
     t0 = time.perf_counter()
     with local_cluster(workers) as cluster, Client(cluster) as client:
         worker_threads = sorted(set(client.run(_warm_sweep_worker, platform, q).values()))
@@ -469,6 +495,7 @@ def sweep_numbers(samples=2048, poses=50, workers=2, chunk_size=64) -> dict:
     chunks = -(-samples // chunk_size)
     compute = float(sum(computes))
     overhead = (r_dask.workers * t_dask - compute) / chunks
+    children = seen.get("children", {})
     return {
         "samples": samples,
         "poses": poses,
@@ -478,6 +505,13 @@ def sweep_numbers(samples=2048, poses=50, workers=2, chunk_size=64) -> dict:
         "worker_numba_threads": worker_threads,
         "workers": r_dask.workers,
         "in_process_s": t_in,
+        "in_process_cpu_s": cpu_in,
+        "cold_s": t_cold,
+        "cold_speedup": t_in / t_cold,
+        "cold_first_result_s": seen.get("first_s"),
+        "cold_chunks_in_process": r_cold.chunks_in_process,
+        "cold_cpu_s": {"this process": seen.get("client"), **children},
+        "cold_cpu_total_s": (seen.get("client") or 0.0) + sum(children.values()),
         "dask_s": t_dask,
         "cluster_start_s": t_start,
         "speedup": t_in / t_dask,
@@ -485,7 +519,10 @@ def sweep_numbers(samples=2048, poses=50, workers=2, chunk_size=64) -> dict:
         "chunks_timed": len(computes),
         "overhead_per_chunk_s": overhead,
         "overhead_fraction": overhead / (compute / max(len(computes), 1)),
-        "identical": bool(np.array_equal(r_in.error, r_dask.error, equal_nan=True)),
+        "identical": bool(
+            np.array_equal(r_in.error, r_dask.error, equal_nan=True)
+            and np.array_equal(r_in.error, r_cold.error, equal_nan=True)
+        ),
         "load_average": os.getloadavg(),
     }
 
@@ -527,11 +564,34 @@ def sweep_lines(numbers: dict) -> list[str]:
         f"  {n / numbers['in_process_s']:10.1f} solves/s",
         f"  {numbers['workers']}-worker LocalCluster x 1 thread {numbers['dask_s']:8.2f} s"
         f"  {n / numbers['dask_s']:10.1f} solves/s  (+ {numbers['cluster_start_s']:.1f} s cluster start and warm-up)",
+        *cold_lines(numbers),
         f"  speed-up {numbers['speedup']:.2f}x (target >= 1.7x); Dask overhead per chunk "
         f"{1e3 * numbers['overhead_per_chunk_s']:.1f} ms = {100 * numbers['overhead_fraction']:.1f} % of a chunk's "
         f"{numbers['chunk_compute_s']:.3f} s compute (target <= 5 %); identical numbers: {numbers['identical']}",
         *warn,
         *calibrated_lines(numbers.get("calibrated")),
+    ]
+
+
+def _process_name(process, parent) -> str:
+    """ "forkserver", "resource tracker" or "worker" (forked from the forkserver, or spawned), and the pid."""
+    line = " ".join(process.cmdline())
+    if process.ppid() == parent.pid:
+        kind = "forkserver" if "forkserver" in line else "resource tracker" if "resource_tracker" in line else "worker"
+    else:
+        kind = "worker"
+    return f"{kind} {process.pid}"
+
+
+def cold_lines(numbers: dict) -> list[str]:
+    if "cold_s" not in numbers:
+        return []
+    cpu = ", ".join(f"{k} {v:.1f}" for k, v in numbers["cold_cpu_s"].items() if v is not None)
+    return [
+        f"  cold, as --cluster local runs it (start included) {numbers['cold_s']:8.2f} s: speed-up "
+        f"{numbers['cold_speedup']:.2f}x (target >= 1.7x); first result after {numbers['cold_first_result_s']:.2f} s, "
+        f"{numbers['cold_chunks_in_process']} chunks computed here while the cluster started",
+        f"    CPU s: {cpu}; total {numbers['cold_cpu_total_s']:.1f} vs {numbers['in_process_cpu_s']:.1f} in-process",
     ]
 
 

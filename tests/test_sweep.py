@@ -92,6 +92,9 @@ def test_local_cluster_and_a_killed_worker_give_the_in_process_numbers(platform)
     with local_cluster(2) as cluster, Client(cluster) as client:  # the cluster="local" configuration
         # Dask's housekeeping is quieted in the worker processes too (QUIET_DASK reaches them).
         assert set(client.run(_profiler_enabled).values()) == {False}
+        # Workers forked from the preloaded forkserver: kernels in memory, one numba and one BLAS
+        # thread each, as a spawned worker with the nanny's environment has.
+        assert set(client.run(_worker_setup).values()) == {(True, 1, "1", "1")}
 
         def kill_a_busy_worker(done, total):
             if done == 1:
@@ -111,6 +114,41 @@ def _profiler_enabled():
     import dask
 
     return dask.config.get("distributed.worker.profile.enabled")
+
+
+def _worker_setup():
+    import sys
+
+    import numba
+
+    return (
+        "elastokin.sweep._forkserver" in sys.modules,
+        numba.config.NUMBA_NUM_THREADS,
+        os.environ.get("OPENBLAS_NUM_THREADS"),
+        os.environ.get("OMP_NUM_THREADS"),
+    )
+
+
+def _slow_here(k, client_pid):
+    """Chunk ``k``: 0.5 s in the sweep's own process, 0.05 s on a worker; returns (k, pid)."""
+    import time
+
+    time.sleep(0.5 if os.getpid() == client_pid else 0.05)
+    return k, os.getpid()
+
+
+def test_local_cluster_computes_in_process_while_it_starts_then_hands_the_rest_over():
+    from elastokin.sweep.execution import run_chunks
+
+    got = {}
+    chunks = [(k, os.getpid()) for k in range(40)]
+    ex = run_chunks(_slow_here, chunks, cluster="local", workers=2, on_result=got.__setitem__)
+    assert sorted(got) == list(range(40)) and all(got[k][0] == k for k in got)  # every chunk once
+    here = [k for k, (_, pid) in got.items() if pid == os.getpid()]
+    # The first chunk starts before any worker can (a cluster takes >= 1 s to start); the rest went
+    # to the workers once they were up (0.5 s a chunk here: 40 of them would take 20 s).
+    assert ex.chunks_in_process == len(here) and 0 in here and here == list(range(len(here)))
+    assert 1 <= len(here) < 40 and ex.engine == "dask.distributed" and ex.workers == 2
 
 
 def test_a_failed_variant_is_recorded_not_averaged(platform, tmp_path):

@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 from ..errors import ConfigError
@@ -68,15 +71,26 @@ def check_workers(workers, max_workers=MAX_WORKERS):
 
 @dataclass(frozen=True)
 class Execution:
-    """How a sweep ran: ``engine`` is ``"dask.distributed"`` or ``"in-process"``."""
+    """How a sweep ran: ``engine`` is ``"dask.distributed"`` or ``"in-process"``; on a local
+    cluster ``chunks_in_process`` chunks ran in this process while the cluster started."""
 
     engine: str
     workers: int
     elapsed_s: float
+    chunks_in_process: int = 0
 
 
 def run_chunks(
-    func, chunks, *, cluster="local", scheduler=None, workers=None, warm=None, on_result, progress=False
+    func,
+    chunks,
+    *,
+    cluster="local",
+    scheduler=None,
+    workers=None,
+    warm=None,
+    on_result,
+    progress=False,
+    compute_while_starting=True,
 ) -> Execution:
     """Evaluate ``func(*chunk)`` for every chunk and hand each result to ``on_result``.
 
@@ -88,8 +102,10 @@ def run_chunks(
         Positional arguments of each call.
     cluster : {"local", None}
         ``"local"``: a ``dask.distributed.LocalCluster`` with ``workers`` worker processes
-        (default one per core) of one thread each, started and closed here.  ``None``:
-        in-process, one chunk after the other (tests, small runs).  Ignored with ``scheduler``.
+        (default one per core) of one thread each, started and closed here; while it starts,
+        this process computes chunks from the front itself (the rest go to the workers as soon
+        as they are up).  ``None``: in-process, one chunk after the other (tests, small runs).
+        Ignored with ``scheduler``.
     scheduler : str, optional
         Address of a running Dask scheduler, e.g. ``"tcp://host:8786"``.
     workers : int, optional
@@ -100,6 +116,10 @@ def run_chunks(
         ``on_result(index, value)`` for each chunk, in completion order.
     progress : bool or callable
         ``True``: a progress bar on stderr; a callable gets ``(done, total)`` after each chunk.
+    compute_while_starting : bool
+        With ``cluster="local"``: compute chunks here while the cluster starts.  ``False`` when a
+        chunk's numbers could depend on where it runs (BLAS sums that follow the thread count,
+        which Dask pins to one in its workers and this process may not).
     """
     if cluster not in CLUSTERS:
         raise ConfigError(f"cluster must be 'local' or None (in-process), got {cluster!r}")
@@ -115,48 +135,131 @@ def run_chunks(
         return Execution("in-process", 1, time.perf_counter() - start)
 
     try:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover - the sweep extra is missing
         raise ConfigError(
             "Dask sweeps need the 'sweep' extra: pip install 'elastokin[sweep]' (or run with cluster=None)"
         ) from exc
-    local = None
+    if scheduler is None:
+        return _run_local(func, chunks, workers, warm, on_result, report, start, compute_while_starting)
     try:
-        if scheduler is not None:
-            try:
-                client = Client(scheduler, timeout="10s")
-            except OSError as exc:
-                raise ConfigError(
-                    f"cannot reach the Dask scheduler at {scheduler!r} ({exc}); start it or check the address"
-                ) from exc
-        else:
-            local = local_cluster(workers)
-            client = Client(local)
-        with client:
-            if warm is not None:
-                client.run(warm)
-            n_workers = len(client.scheduler_info()["workers"])
-            futures = [client.submit(func, *chunk, pure=False) for chunk in chunks]
-            index = {f.key: k for k, f in enumerate(futures)}
-            for done, future in enumerate(as_completed(futures), start=1):
-                on_result(index[future.key], future.result())
-                future.release()
-                report(done)
-    finally:
-        if local is not None:
-            local.close()
+        client = Client(scheduler, timeout="10s")
+    except OSError as exc:
+        raise ConfigError(
+            f"cannot reach the Dask scheduler at {scheduler!r} ({exc}); start it or check the address"
+        ) from exc
+    with client:
+        if warm is not None:
+            client.run(warm)
+        futures = _submit(client, func, chunks, range(len(chunks)))
+        _collect(client, futures, on_result, report, 0)
+        n_workers = len(client.scheduler_info()["workers"])
     return Execution("dask.distributed", n_workers, time.perf_counter() - start)
+
+
+def _submit(client, func, chunks, indices) -> dict:
+    futures = [client.submit(func, *chunks[k], pure=False) for k in indices]
+    return {f.key: (k, f) for k, f in zip(indices, futures)}
+
+
+def _collect(client, futures, on_result, report, done) -> int:
+    from dask.distributed import as_completed
+
+    for future in as_completed([f for _, f in futures.values()]):
+        on_result(futures[future.key][0], future.result())
+        future.release()
+        done += 1
+        report(done)
+    return done
+
+
+class _Front:
+    """Chunk indices handed out from the front to this process until :meth:`close` gives the
+    rest to the cluster (thread-safe: the cluster starts in another thread)."""
+
+    def __init__(self, n):
+        self._n, self._next, self._closed, self._lock = n, 0, False, threading.Lock()
+
+    def take(self):
+        with self._lock:
+            if self._closed or self._next >= self._n:
+                return None
+            self._next += 1
+            return self._next - 1
+
+    def close(self) -> range:
+        with self._lock:
+            self._closed = True
+            return range(self._next, self._n)
+
+
+def _run_local(func, chunks, workers, warm, on_result, report, start, compute_while_starting) -> Execution:
+    """A local cluster, started in a background thread; until it is up (forkserver, workers,
+    warm-up) this process, whose kernels the sweep's nominal solve has already loaded, computes
+    chunks from the front, so the cores do not idle while the workers start (issue 28)."""
+    from dask.distributed import Client
+
+    front = _Front(len(chunks))
+    if not compute_while_starting:
+        front.close()
+
+    def connect():
+        try:
+            cluster = local_cluster(workers)
+            try:
+                client = Client(cluster)
+                if warm is not None:
+                    client.run(warm)
+                return cluster, client, _submit(client, func, chunks, front.close())
+            except BaseException:
+                cluster.close()
+                raise
+        finally:
+            front.close()  # whatever happened, this process takes no more chunks
+
+    done = 0
+    with ThreadPoolExecutor(1, thread_name_prefix="elastokin-cluster-start") as pool:
+        started = pool.submit(connect)
+        try:
+            if warm is not None and compute_while_starting:
+                warm()
+            while (k := front.take()) is not None:
+                on_result(k, func(*chunks[k]))
+                done += 1
+                report(done)
+        except BaseException:
+            front.close()
+            try:
+                cluster, client, _ = started.result()
+                client.close()
+                cluster.close()
+            except Exception:  # noqa: BLE001 - the chunk's error is the one to raise
+                pass
+            raise
+        cluster, client, futures = started.result()
+    in_process = done
+    try:
+        with client:
+            _collect(client, futures, on_result, report, done)
+            n_workers = len(client.scheduler_info()["workers"])
+    finally:
+        cluster.close()
+    return Execution("dask.distributed", n_workers, time.perf_counter() - start, chunks_in_process=in_process)
 
 
 def local_cluster(workers=None):
     """A ``LocalCluster`` of ``workers`` one-thread worker processes (default one per core), with
     ``NUMBA_NUM_THREADS=1`` in each and Dask's housekeeping made rare (:data:`QUIET_DASK`; the
-    workers inherit the configuration set while they start).  Close it (or use it in ``with``)."""
+    workers inherit the configuration set while they start).  The workers are forked from a
+    forkserver that has elastokin imported and the nonlinear kernels loaded (:func:`forkserver`),
+    so they start in ≈ 0.1 s instead of importing and loading them each.  Close it (or use it in
+    ``with``)."""
     import dask
     from dask.distributed import LocalCluster
 
     n = int(workers) if workers is not None else (os.cpu_count() or 1)
-    with dask.config.set(QUIET_DASK):
+    forkserver()
+    with dask.config.set({**QUIET_DASK, "distributed.worker.multiprocessing-method": "forkserver"}):
         return LocalCluster(
             n_workers=n,
             threads_per_worker=1,
@@ -164,6 +267,49 @@ def local_cluster(workers=None):
             dashboard_address=None,
             env={"NUMBA_NUM_THREADS": "1"},
         )
+
+
+#: Modules the forkserver imports: Dask's worker, and elastokin with its kernels loaded.
+FORKSERVER_PRELOAD = ("distributed", "elastokin.sweep._forkserver")
+
+
+def forkserver():
+    """Start, once per process, the multiprocessing forkserver that :func:`local_cluster` forks
+    its workers from, with :data:`FORKSERVER_PRELOAD` imported (:mod:`elastokin.sweep._forkserver`
+    loads the nonlinear kernels from their cache).  It is started with the environment a Dask
+    nanny gives a spawned worker (``distributed.nanny.pre-spawn-environ``: one OpenMP/BLAS thread,
+    malloc trimming) and ``NUMBA_NUM_THREADS=1``: a forked worker inherits the server's
+    environment and its already loaded libraries, not the nanny's.  Returns at once when the
+    server runs already (later clusters of this process start in ≈ 0.1 s)."""
+    import multiprocessing
+    from multiprocessing import forkserver as mp_forkserver
+
+    import dask
+    import distributed  # noqa: F401 - registers the pre-spawn environment in dask.config
+
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(list(FORKSERVER_PRELOAD))
+    env = {k: str(v) for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()}
+    with _environ({**env, "NUMBA_NUM_THREADS": "1"}):
+        mp_forkserver.ensure_running()
+
+
+_ENVIRON_LOCK = threading.Lock()
+
+
+@contextmanager
+def _environ(values):
+    with _ENVIRON_LOCK:
+        saved = {k: os.environ.get(k) for k in values}
+        os.environ.update(values)
+        try:
+            yield
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
 
 
 class OrderedSink:

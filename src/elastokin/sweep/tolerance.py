@@ -86,6 +86,9 @@ class ToleranceResult:
         The translational ranking of the errors after calibration.  The error left is mostly the
         instrument's noise: read it only with many more variants than the 66 coordinates (a
         regression over n variants explains ≈ 66/(n − 1) of pure noise).
+    chunks_in_process : int
+        With ``cluster="local"``: chunks this process computed while the cluster started
+        (:func:`~elastokin.sweep.execution.run_chunks`); 0 otherwise.
     """
 
     poses: np.ndarray
@@ -113,6 +116,7 @@ class ToleranceResult:
     calibration_home_um: np.ndarray | None = None
     calibration_settings: dict | None = None
     sensitivity_calibrated: list | None = None
+    chunks_in_process: int = 0
 
     @property
     def samples(self) -> int:
@@ -126,6 +130,7 @@ class ToleranceResult:
             "samples": self.samples,
             "poses": int(self.poses.shape[0]),
             "elapsed_s": self.elapsed_s,
+            "chunks_in_process": self.chunks_in_process,
             "error_um": self.error_um,
             "sensitivity": self.sensitivity,
             "failed": self.failed,
@@ -196,8 +201,8 @@ def tolerance(
     cluster, scheduler, workers :
         Where the chunks run (:func:`~elastokin.sweep.execution.run_chunks`).
     chunk_size : int
-        Variants per chunk (does not change any number).  64 (≈ 0.6 s of nonlinear work at 50 poses)
-        keeps Dask's per-chunk cost near 5 %; 8 spent 14 % (bench, 2 workers).
+        Variants per chunk (does not change any number).  64 (≈ 0.6 s of nonlinear work at 50 poses,
+        ≈ 0.33 s at the CLI's 13) keeps Dask's per-chunk cost near 5 %; 8 spent 14 % (bench, 2 workers).
     output : path, optional
         Parquet file: one row per variant × pose (columns in :func:`row_columns`), the sweep's
         parameters in its metadata.
@@ -283,6 +288,10 @@ def tolerance(
             warm=_Warm(platform, model, options, actuators[:1]),
             on_result=OrderedSink(write),
             progress=progress,
+            # A calibration's SVDs add in an order that follows the BLAS thread count (one in a
+            # Dask worker, maybe more here): its chunks all go to the workers, so that which chunk
+            # ran where never shows in the numbers (docs/sweep.md, "Calibrated sweeps").
+            compute_while_starting=not calibrated,
         )
     joined = {key: np.concatenate([p[key] for p in parts]) for key in parts[0] if key != "first"}
     error, status, deviations = joined["error"], joined["status"], joined["deviations"]
@@ -327,6 +336,7 @@ def tolerance(
         error_urad=_stats(1e6 * np.linalg.norm(rotation, axis=-1)[ok]),
         sensitivity_rotation=sensitivity_rotation,
         calibrated=bool(calibrated),
+        chunks_in_process=execution.chunks_in_process,
         **after,
     )
 
