@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 import elastokin as ek
 from elastokin.cli import main
@@ -160,21 +161,34 @@ COLOUR_TOL = 6.0  # RGB distance, of 441
 PIXEL_TOL = 1.5
 
 
-def flexure_miss(px, scene, project) -> np.ndarray:
-    """For every flexure centreline point: the distance (px) from where ``project`` (points ->
-    pixel coordinates) puts it to the nearest pixel of that flexure's stress colour, shape
-    (6 legs, 2 flexures: lower, upper, m points)."""
-    legs = np.array(scene["states"]["legs"][0])  # (6, 3 segments, m, 3), mm
+def flexure_pixels(px, scene) -> list:
+    """Where each flexure's stress colour is in the picture: per leg and flexure (lower, upper),
+    a KD-tree of the centres (x, y) of the pixels within COLOUR_TOL of it (None if there are none)."""
     stress = np.array(scene["states"]["flexure_stress"][0])  # (6, 2), MPa
     scale = scene["stress"]
+    flat = px.reshape(-1, 3).astype(float)
+    trees = []
+    for i in range(6):
+        row = []
+        for k in range(2):
+            rgb = map_colour((stress[i, k] - scale["min"]) / (scale["max"] - scale["min"]))
+            j = np.flatnonzero(np.linalg.norm(flat - rgb, axis=-1) <= COLOUR_TOL)
+            xy = np.stack([j % px.shape[1], j // px.shape[1]], axis=-1) + 0.5
+            row.append(cKDTree(xy) if len(j) else None)
+        trees.append(row)
+    return trees
+
+
+def flexure_miss(trees, scene, project) -> np.ndarray:
+    """For every flexure centreline point: the distance (px) from where ``project`` (points ->
+    pixel coordinates) puts it to the nearest pixel of that flexure's stress colour
+    (:func:`flexure_pixels`), shape (6 legs, 2 flexures: lower, upper, m points)."""
+    legs = np.array(scene["states"]["legs"][0])  # (6, 3 segments, m, 3), mm
     miss = np.full((6, 2, legs.shape[2]), np.inf)
     for i in range(6):
         for k, segment in enumerate((0, 2)):
-            rgb = map_colour((stress[i, k] - scale["min"]) / (scale["max"] - scale["min"]))
-            yx = np.argwhere(np.linalg.norm(px.astype(float) - rgb, axis=-1) <= COLOUR_TOL) + 0.5  # pixel centres
-            if len(yx):
-                uv = project(legs[i, segment])
-                miss[i, k] = np.hypot(uv[:, None, 0] - yx[None, :, 1], uv[:, None, 1] - yx[None, :, 0]).min(axis=1)
+            if trees[i][k] is not None:
+                miss[i, k] = trees[i][k].query(project(legs[i, segment]))[0]
     return miss
 
 
@@ -209,13 +223,14 @@ def wrong_projections(camera, width=VIEWPORT["width"], height=VIEWPORT["height"]
 def assert_pixels_follow(px, scene, camera, what) -> np.ndarray:
     """The picture agrees with the pinhole projection of ``camera``, and with no wrong one."""
     h, w = px.shape[:2]
-    miss = flexure_miss(px, scene, lambda p: pinhole(p, camera, w, h))
+    trees = flexure_pixels(px, scene)
+    miss = flexure_miss(trees, scene, lambda p: pinhole(p, camera, w, h))
     assert flexures_where_projected(miss), (
         f"{what}: flexure colours not where the pinhole projection puts them; distance (px) per leg, "
         f"flexure (lower, upper), point:\n{np.round(miss, 1)}"
     )
     for name, wrong in wrong_projections(camera, w, h).items():
-        assert not flexures_where_projected(flexure_miss(px, scene, wrong)), (
+        assert not flexures_where_projected(flexure_miss(trees, scene, wrong)), (
             f"{what}: a wrong projection ({name}) fits the picture too: the check cannot tell"
         )
     return miss
@@ -335,10 +350,11 @@ def test_orbit_then_reset_view_restores_the_picture(x6_page):
     assert np.linalg.norm(np.subtract(cam["position"], sc["camera"]["position"])) > 10  # the camera moved
     # The picture follows the camera the page now reports (orbit keeps z up), projected here ...
     h, w = orbited.shape[:2]
-    miss = flexure_miss(orbited, sc, lambda p: pinhole(p, cam, w, h))
+    trees = flexure_pixels(orbited, sc)
+    miss = flexure_miss(trees, sc, lambda p: pinhole(p, cam, w, h))
     assert (miss <= PIXEL_TOL).mean() >= 0.5, np.round(miss, 1)
     # ... and no longer the initial camera's projection.
-    assert not flexures_where_projected(flexure_miss(orbited, sc, lambda p: pinhole(p, sc["camera"], w, h)))
+    assert not flexures_where_projected(flexure_miss(trees, sc, lambda p: pinhole(p, sc["camera"], w, h)))
     x6_page.page.click("#reset")
     x6_page.page.wait_for_timeout(200)
     # The same camera again; round-off in the camera's rebuilt orientation may flip a few edge pixels.

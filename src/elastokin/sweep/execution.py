@@ -258,8 +258,8 @@ def local_cluster(workers=None):
     from dask.distributed import LocalCluster
 
     n = int(workers) if workers is not None else (os.cpu_count() or 1)
-    forkserver()
-    with dask.config.set({**QUIET_DASK, "distributed.worker.multiprocessing-method": "forkserver"}):
+    method = "forkserver" if forkserver() else "spawn"
+    with dask.config.set({**QUIET_DASK, "distributed.worker.multiprocessing-method": method}):
         return LocalCluster(
             n_workers=n,
             threads_per_worker=1,
@@ -273,25 +273,29 @@ def local_cluster(workers=None):
 FORKSERVER_PRELOAD = ("distributed", "elastokin.sweep._forkserver")
 
 
-def forkserver():
+def forkserver() -> bool:
     """Start, once per process, the multiprocessing forkserver that :func:`local_cluster` forks
     its workers from, with :data:`FORKSERVER_PRELOAD` imported (:mod:`elastokin.sweep._forkserver`
     loads the nonlinear kernels from their cache).  It is started with the environment a Dask
     nanny gives a spawned worker (``distributed.nanny.pre-spawn-environ``: one OpenMP/BLAS thread,
     malloc trimming) and ``NUMBA_NUM_THREADS=1``: a forked worker inherits the server's
     environment and its already loaded libraries, not the nanny's.  Returns at once when the
-    server runs already (later clusters of this process start in ≈ 0.1 s)."""
+    server runs already (later clusters of this process start in ≈ 0.1 s).  False where the
+    platform has no forkserver (Windows): the workers are then spawned, as Dask does by default."""
     import multiprocessing
     from multiprocessing import forkserver as mp_forkserver
 
     import dask
     import distributed  # noqa: F401 - registers the pre-spawn environment in dask.config
 
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(list(FORKSERVER_PRELOAD))
     env = {k: str(v) for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()}
     with _environ({**env, "NUMBA_NUM_THREADS": "1"}):
         mp_forkserver.ensure_running()
+    return True
 
 
 _ENVIRON_LOCK = threading.Lock()
