@@ -137,6 +137,26 @@ def _slow_here(k, client_pid):
     return k, os.getpid()
 
 
+def _fail_here(k, client_pid):
+    if os.getpid() == client_pid:
+        raise ValueError(f"chunk {k} failed")
+    return k
+
+
+def test_a_chunk_failing_while_the_cluster_starts_raises_and_closes_the_cluster():
+    import psutil
+
+    from elastokin.sweep.execution import run_chunks
+
+    with pytest.raises(ValueError, match="chunk 0 failed"):
+        run_chunks(_fail_here, [(k, os.getpid()) for k in range(4)], cluster="local", workers=2, on_result=print)
+    # The cluster was closed: no worker (a child of the forkserver, which stays for the next cluster) is left.
+    servers = [p for p in psutil.Process().children() if "forkserver" in " ".join(p.cmdline())]
+    assert len(servers) == 1
+    _, alive = psutil.wait_procs(servers[0].children(), timeout=10)
+    assert alive == []
+
+
 def test_local_cluster_computes_in_process_while_it_starts_then_hands_the_rest_over():
     from elastokin.sweep.execution import run_chunks
 
