@@ -220,6 +220,28 @@ def wrong_projections(camera, width=VIEWPORT["width"], height=VIEWPORT["height"]
     return out
 
 
+# A workspace point (a 5 px square here) seen through the plate (opacity 0.35) is its colour moved
+# a third of the way to the lit plate's, <= 0.35 x 189 = 66 for the farthest (stroke orange).
+GRID_COLOUR_TOL = 70.0  # RGB distance, of 441
+
+
+def grid_point_hits(px, scene, project) -> dict:
+    """Per limiting constraint: the fraction of the workspace slice's points whose pixel at
+    ``project(point)`` has that constraint's colour (GRID_COLOUR_TOL; P's dot and the rods hide a few)."""
+    W = scene["workspace"]
+    codes, ij = np.array(W["limiting"]), np.floor(project(np.array(W["points"]))).astype(int)
+    inside = (ij[:, 0] >= 0) & (ij[:, 0] < px.shape[1]) & (ij[:, 1] >= 0) & (ij[:, 1] < px.shape[0])
+    seen = np.zeros((len(ij), 3))
+    seen[inside] = px[ij[inside, 1], ij[inside, 0]]
+    hits = {}
+    for code in np.unique(codes):
+        rgb = np.array([int(W["colors"][code][k : k + 2], 16) for k in (1, 3, 5)])
+        hits[W["categories"][code]] = float(
+            (np.linalg.norm(seen[codes == code] - rgb, axis=1) <= GRID_COLOUR_TOL).mean()
+        )
+    return hits
+
+
 def assert_pixels_follow(px, scene, camera, what) -> np.ndarray:
     """The picture agrees with the pinhole projection of ``camera``, and with no wrong one."""
     h, w = px.shape[:2]
@@ -407,5 +429,12 @@ def test_workspace_slice_points_coloured_by_limit(browser, model, tmp_path):
         for name in ("reachable", "stress"):
             rgb = np.array([int(LIMIT_COLORS["" if name == "reachable" else name][k : k + 2], 16) for k in (1, 3, 5)])
             assert (np.abs(px - rgb).sum(axis=-1) < 30).sum() > 10, f"no {name} points drawn"
+        # Each grid pose's point shows its constraint's colour where a pinhole projection of the
+        # scene's camera puts it, and not where a wrong projection does.
+        h, w = px.shape[:2]
+        hits = grid_point_hits(px, sc, lambda p: pinhole(p, sc["camera"], w, h))
+        assert min(hits.values()) >= 0.8, hits
+        for name, wrong in wrong_projections(sc["camera"], w, h).items():
+            assert min(grid_point_hits(px, sc, wrong).values()) < 0.8, f"a wrong projection ({name}) fits too"
     finally:
         page.page.close()
