@@ -151,18 +151,19 @@ def run_chunks(
     with client:
         if warm is not None:
             client.run(warm)
-        futures = _submit(client, func, chunks, range(len(chunks)))
-        _collect(client, futures, on_result, report, 0)
         n_workers = len(client.scheduler_info()["workers"])
+        _collect(_submit(client, func, chunks, range(len(chunks))), on_result, report, 0)
     return Execution("dask.distributed", n_workers, time.perf_counter() - start)
 
 
 def _submit(client, func, chunks, indices) -> dict:
+    """Submit the chunks ``indices``: key -> (chunk index, future)."""
     futures = [client.submit(func, *chunks[k], pure=False) for k in indices]
     return {f.key: (k, f) for k, f in zip(indices, futures)}
 
 
-def _collect(client, futures, on_result, report, done) -> int:
+def _collect(futures, on_result, report, done):
+    """Hand each finished future's result on (``futures``: key -> (chunk index, future))."""
     from dask.distributed import as_completed
 
     for future in as_completed([f for _, f in futures.values()]):
@@ -170,7 +171,6 @@ def _collect(client, futures, on_result, report, done) -> int:
         future.release()
         done += 1
         report(done)
-    return done
 
 
 class _Front:
@@ -240,8 +240,8 @@ def _run_local(func, chunks, workers, warm, on_result, report, start, compute_wh
     in_process = done
     try:
         with client:
-            _collect(client, futures, on_result, report, done)
             n_workers = len(client.scheduler_info()["workers"])
+            _collect(futures, on_result, report, done)
     finally:
         cluster.close()
     return Execution("dask.distributed", n_workers, time.perf_counter() - start, chunks_in_process=in_process)
@@ -292,7 +292,7 @@ def forkserver() -> bool:
         return False
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(list(FORKSERVER_PRELOAD))
-    env = {k: str(v) for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()}
+    env = {k: str(v) for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items() if v is not None}
     with _environ({**env, "NUMBA_NUM_THREADS": "1"}):
         mp_forkserver.ensure_running()
     return True
