@@ -574,7 +574,8 @@ def sweep_lines(numbers: dict) -> list[str]:
 
 
 def _process_name(process, parent) -> str:
-    """ "forkserver", "resource tracker" or "worker" (forked from the forkserver, or spawned), and the pid."""
+    """The kind of a child process (forkserver, resource tracker, or a worker: forked from the
+    forkserver, or spawned) and its pid."""
     line = " ".join(process.cmdline())
     if process.ppid() == parent.pid:
         kind = "forkserver" if "forkserver" in line else "resource tracker" if "resource_tracker" in line else "worker"
