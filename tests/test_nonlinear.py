@@ -284,17 +284,17 @@ def test_rigid_limit(platform):
     assert 0.9 < rate < 1.1  # first order in the flexure length: the effective pivot is inside the flexure
 
 
-def test_chain_tangent_matches_finite_differences(eq):
-    """∂(chain wrench)/∂(upper-joint pose, s) analytic vs central differences."""
-    res = eq.solve_inverse([3.0, -2.0, 4.0, 1.0, 2.0, -1.5])
-    s = res.actuators
-    pose = np.array([3.0, -2.0, 4.0, 1.0, 2.0, -1.5])
+def chain_tangent_error(eq, pose, leg=1, h=1e-5):
+    """Largest difference, per column's largest entry, between the chain's analytic tangent
+    ``∂(wrench)/∂(upper-joint δP, δφ, s)`` at the pose's inputs and central differences (step h)."""
+    from scipy.spatial.transform import Rotation
+
+    pose = np.asarray(pose, dtype=float)
+    s = eq.inverse(pose)
     R = rotation_matrix(pose[3:])
     platform = eq.platform
-    leg = 1
     P = platform.home_position + pose[:3] + R @ platform.platform_joints[leg]
     sol = eq.solve_chain(leg, s[leg], P, R)
-    h = 1e-5
     fd = np.zeros((6, 7))
     for k in range(7):
         w = []
@@ -303,18 +303,19 @@ def test_chain_tangent_matches_finite_differences(eq):
             if k < 3:
                 dP[k] += sign * h
             elif k < 6:
-                phi = np.zeros(3)
-                phi[k - 3] = sign * h
-                from scipy.spatial.transform import Rotation
-
-                R2 = Rotation.from_rotvec(phi).as_matrix() @ R
+                R2 = Rotation.from_rotvec(sign * h * np.eye(3)[k - 3]).as_matrix() @ R
             else:
                 s2 = s[leg] + sign * h
-            w.append(eq.solve_chain(leg, s2, dP, R2).wrench)
+            w.append(eq.solve_chain(leg, s2, dP, R2, initial=sol.base_wrench).wrench)
         fd[:, k] = (w[0] - w[1]) / (2 * h)
     analytic = np.c_[sol.tangent, sol.d_wrench_ds]
     scale = np.abs(analytic).max(axis=0)
-    np.testing.assert_allclose(analytic / scale, fd / scale, atol=1e-6)
+    return float(np.abs((analytic - fd) / scale).max())
+
+
+def test_chain_tangent_matches_finite_differences(eq):
+    """∂(chain wrench)/∂(upper-joint pose, s) analytic vs central differences."""
+    assert chain_tangent_error(eq, [3.0, -2.0, 4.0, 1.0, 2.0, -1.5]) <= 1e-6
 
 
 def test_newton_converges_quadratically_from_home(platform, eq):

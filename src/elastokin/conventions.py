@@ -35,6 +35,10 @@ TRAJECTORY_HEADER = (TIME,) + POSE_AXES + ACTUATORS
 #: the same shape and unit, in every model.
 QUANTITIES = {
     "flexure_stress": ("MPa", "max von Mises stress per leg (lower, upper flexure), shape (..., 6, 2)"),
+    "segment_stress": (
+        "MPa",
+        "max von Mises stress per leg and segment (base upwards; NaN: rigid or beyond the chain), shape (..., 6, segments)",
+    ),
     "rail_force": (
         "N",
         "force of each chain on its slider along the rail, positive along the rail direction, shape (..., 6)",

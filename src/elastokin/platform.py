@@ -2,8 +2,9 @@
 
 A platform is six PSS legs between a fixed base and a rigid moving platform.
 Leg *i* has a slider on the base moving along ``direction`` by ``s_i`` (mm,
-from home), a lower flexure, a rigid rod and an upper flexure, in a straight
-line at home from ``base_joint`` (base frame, slider at 0) to
+from home) and a chain of segments (:mod:`elastokin.legs`: the paper's lower
+flexure, rod and upper flexure, or 1 to 8 segments of any section kind), in a
+straight line at home from ``base_joint`` (base frame, slider at 0) to
 ``home + platform_joint`` (``platform_joint`` in the platform frame, origin P).
 
 See ``docs/platform-config.md`` for every key, and ``load_platform`` for the
@@ -13,7 +14,6 @@ entry point.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -26,109 +26,27 @@ import numpy as np
 
 from ._text import read_text
 from .errors import ConfigError
-from .sections import CircularSection, cantilever_compliance
+from ._config import _check_keys, _require, _toml_string, _vec, _vector, _number, _positive, _num
+from .legs import MAX_SEGMENTS, SEGMENT_NAMES, Leg, Material, Segment, chain_toml, check_segments, leg_segments
+
+__all__ = [
+    "Platform",
+    "Leg",
+    "Segment",
+    "Material",
+    "MAX_SEGMENTS",
+    "load_platform",
+    "builtin_platforms",
+    "platform_from_dict",
+    "DEFAULT_PLATFORM",
+    "STRAIGHTNESS_TOLERANCE",
+    "N_LEGS",
+]
 
 #: Leg lengths at home must close to within this, mm.
 STRAIGHTNESS_TOLERANCE = 1e-5
 
 N_LEGS = 6
-
-
-@dataclass(frozen=True)
-class Material:
-    """Isotropic linear-elastic material.
-
-    Parameters
-    ----------
-    name : str
-    youngs_modulus : float
-        E, MPa.
-    poisson_ratio : float
-        ν, dimensionless, in (-1, 0.5).
-    density : float
-        kg/m³.
-    yield_strength, fatigue_strength : float or None
-        MPa; optional allowables for the stress checks.
-    """
-
-    name: str
-    youngs_modulus: float
-    poisson_ratio: float
-    density: float
-    yield_strength: float | None = None
-    fatigue_strength: float | None = None
-
-    @property
-    def shear_modulus(self) -> float:
-        """G = E / (2 (1 + ν)), MPa."""
-        return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
-
-
-@dataclass(frozen=True)
-class Segment:
-    """One straight body of a leg (a flexure or the rod), solid circular section.
-
-    Parameters
-    ----------
-    length, diameter : float
-        mm.
-    material : Material
-    """
-
-    length: float
-    diameter: float
-    material: Material
-
-    @property
-    def section(self) -> CircularSection:
-        return CircularSection(self.diameter)
-
-    def compliance(self) -> np.ndarray:
-        """Cantilever tip compliance, eq. (2), in the body frame (z along the body).
-
-        Returns
-        -------
-        ndarray, shape (6, 6) — mm/N, 1/N, rad/(N·mm)
-        """
-        m = self.material
-        return cantilever_compliance(self.length, self.section, m.youngs_modulus, m.shear_modulus)
-
-
-@dataclass(frozen=True)
-class Leg:
-    """One PSS chain: slider, lower flexure, rod, upper flexure.
-
-    Parameters
-    ----------
-    base_joint : tuple of 3 float
-        Lower joint (bottom of the lower flexure) with the slider at 0, base frame, mm.
-    direction : tuple of 3 float
-        Unit vector of the slider's travel, base frame; ``s > 0`` moves along it.
-    platform_joint : tuple of 3 float
-        Upper joint (top of the upper flexure), platform frame (origin P), mm.
-    stroke : tuple of 2 float
-        Allowed slider travel ``(min, max)`` from home, mm.
-    lower_flexure, rod, upper_flexure : Segment
-        From the base upwards.
-    """
-
-    base_joint: tuple[float, float, float]
-    direction: tuple[float, float, float]
-    platform_joint: tuple[float, float, float]
-    stroke: tuple[float, float]
-    lower_flexure: Segment
-    rod: Segment
-    upper_flexure: Segment
-
-    @property
-    def segments(self) -> tuple[Segment, Segment, Segment]:
-        """The three bodies from the base upwards."""
-        return (self.lower_flexure, self.rod, self.upper_flexure)
-
-    @property
-    def length(self) -> float:
-        """Total leg length, mm."""
-        return sum(s.length for s in self.segments)
 
 
 @dataclass(frozen=True)
@@ -229,9 +147,7 @@ def _frozen(x) -> np.ndarray:
 _TOP_KEYS = {"name", "description", "home", "materials", "leg", "legs"}
 _HOME_KEYS = {"position"}
 _MATERIAL_KEYS = {"youngs_modulus", "poisson_ratio", "density", "yield_strength", "fatigue_strength"}
-_SEGMENT_NAMES = ("lower_flexure", "rod", "upper_flexure")
-_SEGMENT_KEYS = {"length", "diameter", "material"}
-_SHARED_LEG_KEYS = set(_SEGMENT_NAMES) | {"stroke"}
+_SHARED_LEG_KEYS = set(SEGMENT_NAMES) | {"stroke", "segments"}
 _LEG_KEYS = _SHARED_LEG_KEYS | {"base_joint", "direction", "platform_joint"}
 
 
@@ -349,11 +265,7 @@ def _leg(number, entry, shared, materials, where) -> Leg:
         raise ConfigError(f"{where}: {ctx} must be a table")
     _check_keys(entry, _LEG_KEYS, ctx, where)
     merged = {**shared, **entry}
-    segments = {}
-    for seg in _SEGMENT_NAMES:
-        if seg not in merged:
-            raise ConfigError(f"{where}: {ctx} has no '{seg}'; define it in [leg] or in the entry")
-        segments[seg] = _segment(merged[seg], f"{ctx} {seg}", materials, where)
+    segments = leg_segments(number, entry, shared, materials, where)
     base = _vector(_require(merged, "base_joint", ctx, where), 3, f"{ctx} base_joint", where)
     direction = np.array(_vector(_require(merged, "direction", ctx, where), 3, f"{ctx} direction", where))
     scale = float(np.abs(direction).max())  # the norm without overflow: a direction of 1e300 is valid
@@ -375,36 +287,8 @@ def _leg(number, entry, shared, materials, where) -> Leg:
         direction=tuple(float(c) for c in direction),
         platform_joint=upper,
         stroke=stroke,
-        **segments,
+        segments=segments,
     )
-
-
-def _segment(value, ctx, materials, where) -> Segment:
-    if not isinstance(value, Mapping):
-        raise ConfigError(f"{where}: {ctx} must be a table {{ length, diameter, material }}")
-    _check_keys(value, _SEGMENT_KEYS, ctx, where)
-    length = _positive(_require(value, "length", ctx, where), f"{ctx} length (mm)", where)
-    diameter = _positive(_require(value, "diameter", ctx, where), f"{ctx} diameter (mm)", where)
-    mat = _require(value, "material", ctx, where)
-    if mat not in materials:
-        raise ConfigError(
-            f"{where}: {ctx} material {mat!r} is not defined; add a [materials.{mat}] table "
-            f"or use one of: {', '.join(materials)}"
-        )
-    segment = Segment(length, diameter, materials[mat])
-    try:
-        with np.errstate(all="ignore"):
-            C = segment.compliance()
-        representable = bool(np.isfinite(C).all() and (np.diag(C) > 0).all())
-    except (ZeroDivisionError, OverflowError):  # e.g. diameter 1e-300: r⁴ underflows to 0
-        representable = False
-    if not representable:
-        raise ConfigError(
-            f"{where}: {ctx} (length {length:g} mm, diameter {diameter:g} mm, E "
-            f"{segment.material.youngs_modulus:g} MPa) has a compliance outside the floating-point range; "
-            "give physical dimensions and moduli"
-        )
-    return segment
 
 
 def _home_from_leg_lengths(legs, where) -> tuple[float, float, float]:
@@ -436,10 +320,11 @@ def _check_platform(p: Platform) -> None:
         if not abs(span - leg.length) <= STRAIGHTNESS_TOLERANCE:  # NaN-safe
             raise ConfigError(
                 f"{where}: leg {i} is not straight at home: |home + platform_joint - base_joint| = "
-                f"{span:.6f} mm but its flexures and rod add up to {leg.length:.6f} mm; "
+                f"{span:.6f} mm but its segments add up to {leg.length:.6f} mm; "
                 "fix [home] position or the joint coordinates"
             )
         axis = (home + leg.platform_joint - np.asarray(leg.base_joint)) / span
+        check_segments(where, i, leg, axis)
         if abs(float(axis @ leg.direction)) < 1e-6:
             raise ConfigError(
                 f"{where}: leg {i} is perpendicular to its slider at home, so the slider cannot move it; "
@@ -447,51 +332,8 @@ def _check_platform(p: Platform) -> None:
             )
 
 
-def _check_keys(table, allowed, ctx, where):
-    unknown = sorted(set(table) - allowed)
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown key {unknown[0]!r} in {ctx}; allowed keys are: {', '.join(sorted(allowed))}"
-        )
-
-
-def _require(table, key, ctx, where):
-    if key not in table:
-        raise ConfigError(f"{where}: missing key {key!r} in {ctx}")
-    return table[key]
-
-
-def _number(value, ctx, where) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ConfigError(f"{where}: {ctx} must be a finite number, got {value!r}")
-    return float(value)
-
-
-def _positive(value, ctx, where) -> float:
-    x = _number(value, ctx, where)
-    if not x > 0:
-        raise ConfigError(f"{where}: {ctx} must be positive, got {x}")
-    return x
-
-
-def _vector(value, n, ctx, where) -> tuple[float, ...]:
-    if not isinstance(value, list) or len(value) != n:
-        raise ConfigError(f"{where}: {ctx} must be a list of {n} numbers, got {value!r}")
-    return tuple(_number(v, ctx, where) for v in value)
-
-
 def _to_toml(p: Platform) -> str:
-    def num(x):  # repr of a Python float reads back bit-identical (a NumPy scalar's repr is not TOML)
-        return repr(float(x))
-
-    def vec(v):
-        return "[" + ", ".join(num(x) for x in v) + "]"
-
-    def seg(s: Segment):
-        return (
-            f"{{ length = {num(s.length)}, diameter = {num(s.diameter)}, material = {_toml_string(s.material.name)} }}"
-        )
-
+    num, vec = _num, _vec
     lines = [
         f"name = {_toml_string(p.name)}",
         f"description = {_toml_string(p.description)}",
@@ -521,11 +363,6 @@ def _to_toml(p: Platform) -> str:
             f"platform_joint = {vec(leg.platform_joint)}",
             f"stroke = {vec(leg.stroke)}",
         ]
-        lines += [f"{name} = {seg(s)}" for name, s in zip(_SEGMENT_NAMES, leg.segments)]
+        lines += chain_toml(leg)
         lines.append("")
     return "\n".join(lines)
-
-
-def _toml_string(text: str) -> str:
-    """A TOML basic string (JSON string escapes are valid TOML)."""
-    return json.dumps(text, ensure_ascii=False)

@@ -14,6 +14,11 @@ from numba import njit, types
 from numba.core import cgutils, errors
 from numba.extending import intrinsic
 
+#: Floating-point contract of the kernels: fused multiply-add, reassociation (so the loops over
+#: the chains vectorise) and reciprocals; NaN and infinity keep their IEEE meaning (the
+#: solvers test for them).
+FASTMATH = {"contract", "reassoc", "arcp", "nsz"}
+
 _DEG = math.pi / 180.0
 
 

@@ -58,21 +58,46 @@ Layout of the state ``Y`` (shape ``(N_STATE, N_CHAINS)``, column c = chain c): `
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from numba import carray, cfunc, njit, types
 
-from ._kernels import kernel_only, variant
+from ._closure import OFF_DR, OFF_DT, closure  # noqa: F401  (closure: the solvers read it as _rod.closure)
+from ._kernels import FASTMATH, kernel_only, variant
+from ._sections import (  # noqa: F401  (the table's layout, read as _rod.SEG_* by the solvers)
+    MAX_SEGMENTS,
+    N_SEG_PROPS,
+    ROW_Y,
+    SEG_AREA,
+    SEG_CB11,
+    SEG_CB12,
+    SEG_CB22,
+    SEG_COS,
+    SEG_EA,
+    SEG_EI,
+    SEG_G11,
+    SEG_G12,
+    SEG_G22,
+    SEG_GA,
+    SEG_GJ,
+    SEG_LENGTH,
+    SEG_RADIUS,
+    SEG_ROUND,
+    SEG_SIN,
+    SEG_TAU_AREA,
+    SEG_W,
+    SEG_W1,
+    SEG_W2,
+    SEG_WT,
+    _section_forces,
+    _track_stress,
+    _von_mises,
+    _von_mises_principal,
+    _von_mises_shear,
+)
 
 
-#: Columns of the per-segment property table ``seg[c, j]`` (SEG_GA: the shear stiffness κGA, N,
-#: read by the shear variant only).
-SEG_LENGTH, SEG_EA, SEG_EI, SEG_GJ, SEG_RADIUS, SEG_GA = 0, 1, 2, 3, 4, 5
-N_SEG_PROPS = 6
 N_STATE = 48
-OFF_DR = 12
-OFF_DT = 30
 #: Chains integrated together (the lanes of every kernel array).
 N_CHAINS = 6
 #: ``ncol`` of :func:`integrate_chains`: the state only, or the state and its variations w.r.t.
@@ -81,65 +106,6 @@ N_CHAINS = 6
 STATE_ONLY, WITH_TANGENT = np.int64(0), np.int64(6)
 #: ``want_stress`` of :func:`integrate_chains` (numpy booleans: run-time values, as above).
 NO_STRESS, STRESS = np.False_, np.True_
-#: Floating-point contract of the kernels: fused multiply-add, reassociation (so the loops over
-#: the chains vectorise) and reciprocals; NaN and infinity keep their IEEE meaning (the
-#: solvers test for them).
-FASTMATH = {"contract", "reassoc", "arcp", "nsz"}
-
-
-@njit(inline="always", fastmath=FASTMATH)
-def _section_forces(Y, c, lam, r0):
-    """Section forces of chain ``c`` at the state ``Y``: axial force ``N`` (N), torque ``T``,
-    bending moment ``|M_b|`` (N·mm) and transverse shear force ``V = |n − N d3|`` (N).
-
-    ``m = m0 + n × (r − r0)`` about ``r`` (module docstring), ``d3`` the section normal.
-    """
-    ex = Y[0, c] - r0[0, c]
-    ey = Y[1, c] - r0[1, c]
-    ez = Y[2, c] - r0[2, c]
-    n0, n1, n2 = lam[0, c], lam[1, c], lam[2, c]
-    mx = lam[3, c] + n1 * ez - n2 * ey
-    my = lam[4, c] + n2 * ex - n0 * ez
-    mz = lam[5, c] + n0 * ey - n1 * ex
-    d0, d1, d2 = Y[5, c], Y[8, c], Y[11, c]
-    N = n0 * d0 + n1 * d1 + n2 * d2
-    T = mx * d0 + my * d1 + mz * d2
-    bx = mx - T * d0
-    by = my - T * d1
-    bz = mz - T * d2
-    vx = n0 - N * d0
-    vy = n1 - N * d1
-    vz = n2 - N * d2
-    return N, T, math.sqrt(bx * bx + by * by + bz * bz), math.sqrt(vx * vx + vy * vy + vz * vz)
-
-
-@njit(cache=True, fastmath=FASTMATH, no_cfunc_wrapper=True)
-def _von_mises(Y, c, lam, r0, area, section_modulus):
-    """Max von Mises stress on the section surface of chain ``c`` at the state ``Y``, MPa.
-
-    Axial ``N/A`` plus bending ``|M_b|/W`` at the outer fibre where they add, torsion
-    ``τ = T/(2W)`` (``W_p = J/r = 2W`` for a solid circle): ``σ_vM = √(σ² + 3τ²)``.
-    """
-    N, T, Mb, _ = _section_forces(Y, c, lam, r0)
-    sigma = abs(N) / area + Mb / section_modulus
-    tau = abs(T) / (2.0 * section_modulus)
-    return math.sqrt(sigma * sigma + 3.0 * tau * tau)
-
-
-@njit(cache=True, fastmath=FASTMATH, no_cfunc_wrapper=True)
-def _von_mises_shear(Y, c, lam, r0, area, section_modulus):
-    """Von Mises stress at the surface points of the bending neutral axis, with transverse shear, MPa.
-
-    There the bending stress is zero and the transverse shear is largest: axial ``N/A``, and the
-    shear of torsion ``T/(2W)`` plus the transverse shear ``4V/(3A)`` (``V = |n − N d3|``; the
-    elementary (Jourawski) maximum for a solid circle) taken as adding — they are collinear at
-    the surface point on the neutral axis when the shear force is normal to the bending moment
-    (a cantilever), an upper bound otherwise: ``σ_vM = √((N/A)² + 3 (τ_T + τ_V)²)``.
-    """
-    N, T, _, V = _section_forces(Y, c, lam, r0)
-    tau = abs(T) / (2.0 * section_modulus) + 4.0 * V / (3.0 * area)
-    sigma = abs(N) / area
-    return math.sqrt(sigma * sigma + 3.0 * tau * tau)
 
 
 #: Explicit Runge–Kutta tableaux ``(A, b)`` (the ODE is autonomous, so ``c`` is not needed).
@@ -178,7 +144,7 @@ ORDERS = {"rk4": 4, "rk6": 6}
 # pointer, constant distances; no negative-index wrap-around) and vectorise every loop over
 # the lanes: 2.3× (state) and 1.9× (state and tangent) faster than the same arithmetic on
 # separate 2-D arrays, which it left scalar.  Rows of ``W``:
-_ROW_Y = 0  # state (N_STATE rows)
+_ROW_Y = ROW_Y  # state (N_STATE rows)
 _ROW_K = N_STATE  # Runge–Kutta stages 0..6 (N_STATE rows each)
 _ROW_YT = 8 * N_STATE  # the stage argument
 _ROW_LAM = 9 * N_STATE  # λ = (n, m0), 6 rows
@@ -186,7 +152,9 @@ _ROW_P0 = _ROW_LAM + 6  # lower clamp positions, 3 rows
 _ROW_IEA, _ROW_CB, _ROW_CT = _ROW_P0 + 3, _ROW_P0 + 4, _ROW_P0 + 5  # 1/EA, 1/EI, 1/GJ per segment
 _ROW_HH = _ROW_P0 + 6  # the step size of each lane, repeated on N_STATE rows (flat stage loops)
 _ROW_IGA = _ROW_HH + N_STATE  # 1/κGA per segment (the shear variant only)
-_ROWS = _ROW_IGA + 1
+# the anisotropic variant's compliance blocks in (d1, d2): bending C12, C22 (C11 in _ROW_CB), shear G11, G12, G22
+_ROW_C12, _ROW_C22, _ROW_G11, _ROW_G12, _ROW_G22 = (_ROW_IGA + k for k in range(1, 6))
+_ROWS = _ROW_G22 + 1
 
 
 def _make_integrator(lanes):
@@ -199,6 +167,7 @@ def _make_integrator(lanes):
 
     LAM, P0, IEA, CB, CT = row(_ROW_LAM), row(_ROW_P0), row(_ROW_IEA), row(_ROW_CB), row(_ROW_CT)
     YT, HH, IGA = row(_ROW_YT), row(_ROW_HH), row(_ROW_IGA)
+    C12, C22, G11, G12, G22 = row(_ROW_C12), row(_ROW_C22), row(_ROW_G11), row(_ROW_G12), row(_ROW_G22)
     Y0 = row(_ROW_Y)
     K0, K1, K2, K3, K4, K5, K6 = (row(_ROW_K + j * N_STATE) for j in range(7))
     DR, DT = U(OFF_DR * lanes), U(OFF_DT * lanes)
@@ -247,119 +216,193 @@ def _make_integrator(lanes):
             W[CT + c],
         )
 
-    @kernel_only(cache=False, forceinline=True, fastmath=FASTMATH)
-    def rhs(W, src, dst, nst):
-        """Right-hand side of the rod ODE (and, for ``nst`` = N_STATE rows, of its variations)
-        at rows ``src`` into rows ``dst`` (constant offsets at every call site), every lane.
+    def make_rhs(aniso):
+        """The right-hand sides of one section variant: ``aniso = 0`` round sections (one
+        bending compliance, ``C = diag(EI, EI, GJ)``), ``1`` a bending and a shear compliance
+        block in (d1, d2) (a rectangle: its principal axes at an angle to d1, d2)."""
 
-        Compiled once by numba and inlined by LLVM (``forceinline``: the ``alwaysinline``
-        attribute) at each call site, where the offsets become constants and the lane loops
-        vectorise."""
-        for c in range(UL):
-            (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22, f, ie, cb, ct) = (
-                lane_state(W, src + c, c)
-            )
-            # κ = C⁻¹ Rᵀ m, R' = R [κ]×
-            k0 = (R00 * mx + R10 * my + R20 * mz) * cb
-            k1 = (R01 * mx + R11 * my + R21 * mz) * cb
-            k2 = (R02 * mx + R12 * my + R22 * mz) * ct
-            d = dst + c
-            W[d] = f * R02
-            W[d + UL] = f * R12
-            W[d + S2] = f * R22
-            W[d + S3] = R01 * k2 - R02 * k1
-            W[d + S4] = R02 * k0 - R00 * k2
-            W[d + S5] = R00 * k1 - R01 * k0
-            W[d + S6] = R11 * k2 - R12 * k1
-            W[d + S7] = R12 * k0 - R10 * k2
-            W[d + S8] = R10 * k1 - R11 * k0
-            W[d + S9] = R21 * k2 - R22 * k1
-            W[d + S10] = R22 * k0 - R20 * k2
-            W[d + S11] = R20 * k1 - R21 * k0
-        if nst == 12:
-            return
-        for c in range(UL):  # a second loop: a branch inside the first would stop vectorisation
-            y = src + c
-            d = dst + c
-            (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22, f, ie, cb, ct) = (
-                lane_state(W, y, c)
-            )
-            for k in range(6):
-                # column k: δλ = unit vector k; u = δn, w = δm0 (0/1 selectors)
-                u0 = 1.0 if k == 0 else 0.0
-                u1 = 1.0 if k == 1 else 0.0
-                u2 = 1.0 if k == 2 else 0.0
-                w0 = 1.0 if k == 3 else 0.0
-                w1 = 1.0 if k == 4 else 0.0
-                w2 = 1.0 if k == 5 else 0.0
-                a = y + DR + U(3 * k) * UL
-                b = y + DT + U(3 * k) * UL
-                drx, dry, drz = W[a], W[a + UL], W[a + S2]
-                dtx, dty, dtz = W[b], W[b + UL], W[b + S2]
-                # δm = δm0 + δn × (r − r0) + n × δr
-                dmx = w0 + u1 * ez - u2 * ey + n1 * drz - n2 * dry
-                dmy = w1 + u2 * ex - u0 * ez + n2 * drx - n0 * drz
-                dmz = w2 + u0 * ey - u1 * ex + n0 * dry - n1 * drx
-                # δd3 = δθ × d3
-                q0 = dty * R22 - dtz * R12
-                q1 = dtz * R02 - dtx * R22
-                q2 = dtx * R12 - dty * R02
-                g = (u0 * R02 + u1 * R12 + u2 * R22 + n0 * q0 + n1 * q1 + n2 * q2) * ie
-                a = d + DR + U(3 * k) * UL
-                W[a] = g * R02 + f * q0
-                W[a + UL] = g * R12 + f * q1
-                W[a + S2] = g * R22 + f * q2
-                # δθ' = R C⁻¹ Rᵀ (δm + m × δθ)
-                v0 = dmx + my * dtz - mz * dty
-                v1 = dmy + mz * dtx - mx * dtz
-                v2 = dmz + mx * dty - my * dtx
-                s0 = (R00 * v0 + R10 * v1 + R20 * v2) * cb
-                s1 = (R01 * v0 + R11 * v1 + R21 * v2) * cb
-                s2 = (R02 * v0 + R12 * v1 + R22 * v2) * ct
-                b = d + DT + U(3 * k) * UL
-                W[b] = R00 * s0 + R01 * s1 + R02 * s2
-                W[b + UL] = R10 * s0 + R11 * s1 + R12 * s2
-                W[b + S2] = R20 * s0 + R21 * s1 + R22 * s2
+        @kernel_only(cache=False, forceinline=True, fastmath=FASTMATH)
+        @variant("aniso" if aniso else "iso")
+        def rhs(W, src, dst, nst):
+            """Right-hand side of the rod ODE (and, for ``nst`` = N_STATE rows, of its variations)
+            at rows ``src`` into rows ``dst`` (constant offsets at every call site), every lane.
 
-    @kernel_only(cache=False, forceinline=True, fastmath=FASTMATH)
-    def rhs_shear(W, src, dst, nst):
-        """:func:`rhs` plus the Simo–Reissner shear terms (the ``shear`` variant, docs/nonlinear.md):
-        ``r' += R diag(1/κGA, 1/κGA, 0) Rᵀ n = (n − N d3)/κGA`` and its variation
-        ``(δn − δN d3 − N δd3)/κGA`` (``N = n·d3``, ``δN = δn·d3 + n·δd3``, ``δd3 = δθ × d3``)."""
-        rhs(W, src, dst, nst)
-        for c in range(UL):
-            y = src + c
-            d = dst + c
-            n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + S2 + c]
-            R02, R12, R22 = W[y + S5], W[y + S8], W[y + S11]
-            ig = W[IGA + c]
-            N = n0 * R02 + n1 * R12 + n2 * R22
-            W[d] += ig * (n0 - N * R02)
-            W[d + UL] += ig * (n1 - N * R12)
-            W[d + S2] += ig * (n2 - N * R22)
-        if nst == 12:
-            return
-        for c in range(UL):
-            y = src + c
-            d = dst + c
-            n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + S2 + c]
-            R02, R12, R22 = W[y + S5], W[y + S8], W[y + S11]
-            ig = W[IGA + c]
-            N = n0 * R02 + n1 * R12 + n2 * R22
-            for k in range(6):
-                u0 = 1.0 if k == 0 else 0.0
-                u1 = 1.0 if k == 1 else 0.0
-                u2 = 1.0 if k == 2 else 0.0
-                b = y + DT + U(3 * k) * UL
-                dtx, dty, dtz = W[b], W[b + UL], W[b + S2]
-                q0 = dty * R22 - dtz * R12
-                q1 = dtz * R02 - dtx * R22
-                q2 = dtx * R12 - dty * R02
-                dN = u0 * R02 + u1 * R12 + u2 * R22 + n0 * q0 + n1 * q1 + n2 * q2
-                a = d + DR + U(3 * k) * UL
-                W[a] += ig * (u0 - dN * R02 - N * q0)
-                W[a + UL] += ig * (u1 - dN * R12 - N * q1)
-                W[a + S2] += ig * (u2 - dN * R22 - N * q2)
+            Compiled once by numba and inlined by LLVM (``forceinline``: the ``alwaysinline``
+            attribute) at each call site, where the offsets become constants and the lane loops
+            vectorise."""
+            for c in range(UL):
+                (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22, f, ie, cb, ct) = (
+                    lane_state(W, src + c, c)
+                )
+                # κ = C⁻¹ Rᵀ m, R' = R [κ]×
+                if aniso == 1:  # a closure constant: the other branch is not compiled
+                    b1 = R00 * mx + R10 * my + R20 * mz
+                    b2 = R01 * mx + R11 * my + R21 * mz
+                    k0 = b1 * cb + b2 * W[C12 + c]
+                    k1 = b1 * W[C12 + c] + b2 * W[C22 + c]
+                else:
+                    k0 = (R00 * mx + R10 * my + R20 * mz) * cb
+                    k1 = (R01 * mx + R11 * my + R21 * mz) * cb
+                k2 = (R02 * mx + R12 * my + R22 * mz) * ct
+                d = dst + c
+                W[d] = f * R02
+                W[d + UL] = f * R12
+                W[d + S2] = f * R22
+                W[d + S3] = R01 * k2 - R02 * k1
+                W[d + S4] = R02 * k0 - R00 * k2
+                W[d + S5] = R00 * k1 - R01 * k0
+                W[d + S6] = R11 * k2 - R12 * k1
+                W[d + S7] = R12 * k0 - R10 * k2
+                W[d + S8] = R10 * k1 - R11 * k0
+                W[d + S9] = R21 * k2 - R22 * k1
+                W[d + S10] = R22 * k0 - R20 * k2
+                W[d + S11] = R20 * k1 - R21 * k0
+            if nst == 12:
+                return
+            for c in range(UL):  # a second loop: a branch inside the first would stop vectorisation
+                y = src + c
+                d = dst + c
+                (ex, ey, ez, n0, n1, n2, mx, my, mz, R00, R01, R02, R10, R11, R12, R20, R21, R22, f, ie, cb, ct) = (
+                    lane_state(W, y, c)
+                )
+                for k in range(6):
+                    # column k: δλ = unit vector k; u = δn, w = δm0 (0/1 selectors)
+                    u0 = 1.0 if k == 0 else 0.0
+                    u1 = 1.0 if k == 1 else 0.0
+                    u2 = 1.0 if k == 2 else 0.0
+                    w0 = 1.0 if k == 3 else 0.0
+                    w1 = 1.0 if k == 4 else 0.0
+                    w2 = 1.0 if k == 5 else 0.0
+                    a = y + DR + U(3 * k) * UL
+                    b = y + DT + U(3 * k) * UL
+                    drx, dry, drz = W[a], W[a + UL], W[a + S2]
+                    dtx, dty, dtz = W[b], W[b + UL], W[b + S2]
+                    # δm = δm0 + δn × (r − r0) + n × δr
+                    dmx = w0 + u1 * ez - u2 * ey + n1 * drz - n2 * dry
+                    dmy = w1 + u2 * ex - u0 * ez + n2 * drx - n0 * drz
+                    dmz = w2 + u0 * ey - u1 * ex + n0 * dry - n1 * drx
+                    # δd3 = δθ × d3
+                    q0 = dty * R22 - dtz * R12
+                    q1 = dtz * R02 - dtx * R22
+                    q2 = dtx * R12 - dty * R02
+                    g = (u0 * R02 + u1 * R12 + u2 * R22 + n0 * q0 + n1 * q1 + n2 * q2) * ie
+                    a = d + DR + U(3 * k) * UL
+                    W[a] = g * R02 + f * q0
+                    W[a + UL] = g * R12 + f * q1
+                    W[a + S2] = g * R22 + f * q2
+                    # δθ' = R C⁻¹ Rᵀ (δm + m × δθ)
+                    v0 = dmx + my * dtz - mz * dty
+                    v1 = dmy + mz * dtx - mx * dtz
+                    v2 = dmz + mx * dty - my * dtx
+                    if aniso == 1:
+                        b1 = R00 * v0 + R10 * v1 + R20 * v2
+                        b2 = R01 * v0 + R11 * v1 + R21 * v2
+                        s0 = b1 * cb + b2 * W[C12 + c]
+                        s1 = b1 * W[C12 + c] + b2 * W[C22 + c]
+                    else:
+                        s0 = (R00 * v0 + R10 * v1 + R20 * v2) * cb
+                        s1 = (R01 * v0 + R11 * v1 + R21 * v2) * cb
+                    s2 = (R02 * v0 + R12 * v1 + R22 * v2) * ct
+                    b = d + DT + U(3 * k) * UL
+                    W[b] = R00 * s0 + R01 * s1 + R02 * s2
+                    W[b + UL] = R10 * s0 + R11 * s1 + R12 * s2
+                    W[b + S2] = R20 * s0 + R21 * s1 + R22 * s2
+
+        @kernel_only(cache=False, forceinline=True, fastmath=FASTMATH)
+        @variant("iso")
+        def rhs_shear(W, src, dst, nst):
+            """:func:`rhs` plus the Simo–Reissner shear terms (the ``shear`` variant, docs/nonlinear.md):
+            ``r' += R diag(1/κGA, 1/κGA, 0) Rᵀ n = (n − N d3)/κGA`` and its variation
+            ``(δn − δN d3 − N δd3)/κGA`` (``N = n·d3``, ``δN = δn·d3 + n·δd3``, ``δd3 = δθ × d3``)."""
+            rhs(W, src, dst, nst)
+            for c in range(UL):
+                y = src + c
+                d = dst + c
+                n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + S2 + c]
+                R02, R12, R22 = W[y + S5], W[y + S8], W[y + S11]
+                ig = W[IGA + c]
+                N = n0 * R02 + n1 * R12 + n2 * R22
+                W[d] += ig * (n0 - N * R02)
+                W[d + UL] += ig * (n1 - N * R12)
+                W[d + S2] += ig * (n2 - N * R22)
+            if nst == 12:
+                return
+            for c in range(UL):
+                y = src + c
+                d = dst + c
+                n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + S2 + c]
+                R02, R12, R22 = W[y + S5], W[y + S8], W[y + S11]
+                ig = W[IGA + c]
+                N = n0 * R02 + n1 * R12 + n2 * R22
+                for k in range(6):
+                    u0 = 1.0 if k == 0 else 0.0
+                    u1 = 1.0 if k == 1 else 0.0
+                    u2 = 1.0 if k == 2 else 0.0
+                    b = y + DT + U(3 * k) * UL
+                    dtx, dty, dtz = W[b], W[b + UL], W[b + S2]
+                    q0 = dty * R22 - dtz * R12
+                    q1 = dtz * R02 - dtx * R22
+                    q2 = dtx * R12 - dty * R02
+                    dN = u0 * R02 + u1 * R12 + u2 * R22 + n0 * q0 + n1 * q1 + n2 * q2
+                    a = d + DR + U(3 * k) * UL
+                    W[a] += ig * (u0 - dN * R02 - N * q0)
+                    W[a + UL] += ig * (u1 - dN * R12 - N * q1)
+                    W[a + S2] += ig * (u2 - dN * R22 - N * q2)
+
+        @kernel_only(cache=False, forceinline=True, fastmath=FASTMATH)
+        @variant("aniso")
+        def rhs_shear_aniso(W, src, dst, nst):
+            """:func:`rhs` (anisotropic) plus the Simo–Reissner shear terms of a section with a
+            shear compliance block ``G`` in (d1, d2) (``G11, G12, G22`` rows):
+            ``r' += R G Rᵀ n = γ1 d1 + γ2 d2``, ``γ = G (n·d1, n·d2)``, and its variation
+            ``δθ × (γ1 d1 + γ2 d2) + R G Rᵀ (δn − δθ × n)``."""
+            rhs(W, src, dst, nst)
+            for c in range(UL):
+                y = src + c
+                d = dst + c
+                n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + S2 + c]
+                R00, R01, R10, R11, R20, R21 = W[y + S3], W[y + S4], W[y + S6], W[y + S7], W[y + S9], W[y + S10]
+                p1 = n0 * R00 + n1 * R10 + n2 * R20
+                p2 = n0 * R01 + n1 * R11 + n2 * R21
+                g1 = W[G11 + c] * p1 + W[G12 + c] * p2
+                g2 = W[G12 + c] * p1 + W[G22 + c] * p2
+                W[d] += g1 * R00 + g2 * R01
+                W[d + UL] += g1 * R10 + g2 * R11
+                W[d + S2] += g1 * R20 + g2 * R21
+            if nst == 12:
+                return
+            for c in range(UL):
+                y = src + c
+                d = dst + c
+                n0, n1, n2 = W[LAM + c], W[LAM + UL + c], W[LAM + S2 + c]
+                R00, R01, R10, R11, R20, R21 = W[y + S3], W[y + S4], W[y + S6], W[y + S7], W[y + S9], W[y + S10]
+                p1 = n0 * R00 + n1 * R10 + n2 * R20
+                p2 = n0 * R01 + n1 * R11 + n2 * R21
+                g1 = W[G11 + c] * p1 + W[G12 + c] * p2
+                g2 = W[G12 + c] * p1 + W[G22 + c] * p2
+                sx = g1 * R00 + g2 * R01
+                sy = g1 * R10 + g2 * R11
+                sz = g1 * R20 + g2 * R21
+                for k in range(6):
+                    u0 = 1.0 if k == 0 else 0.0
+                    u1 = 1.0 if k == 1 else 0.0
+                    u2 = 1.0 if k == 2 else 0.0
+                    b = y + DT + U(3 * k) * UL
+                    dtx, dty, dtz = W[b], W[b + UL], W[b + S2]
+                    # v = δn − δθ × n
+                    v0 = u0 - (dty * n2 - dtz * n1)
+                    v1 = u1 - (dtz * n0 - dtx * n2)
+                    v2 = u2 - (dtx * n1 - dty * n0)
+                    q1 = v0 * R00 + v1 * R10 + v2 * R20
+                    q2 = v0 * R01 + v1 * R11 + v2 * R21
+                    h1 = W[G11 + c] * q1 + W[G12 + c] * q2
+                    h2 = W[G12 + c] * q1 + W[G22 + c] * q2
+                    a = d + DR + U(3 * k) * UL
+                    W[a] += dty * sz - dtz * sy + h1 * R00 + h2 * R01
+                    W[a + UL] += dtz * sx - dtx * sz + h1 * R10 + h2 * R11
+                    W[a + S2] += dtx * sy - dty * sx + h1 * R20 + h2 * R21
+
+        return rhs, (rhs_shear_aniso if aniso else rhs_shear)
 
     def make_steps(rhs, theory):
         """The Runge–Kutta steps on a right-hand side: :func:`rhs` (no shear) or :func:`rhs_shear`."""
@@ -425,14 +468,18 @@ def _make_integrator(lanes):
 
         return step_rk6, step_rk4
 
+    rhs, rhs_shear = make_rhs(0)
+    rhs_aniso, rhs_shear_aniso = make_rhs(1)
     step_rk6, step_rk4 = make_steps(rhs, "kirchhoff")
     step_rk6_shear, step_rk4_shear = make_steps(rhs_shear, "shear")
+    step_rk6_aniso, step_rk4_aniso = make_steps(rhs_aniso, "kirchhoff_aniso")
+    step_rk6_shear_aniso, step_rk4_shear_aniso = make_steps(rhs_shear_aniso, "shear_aniso")
 
     def make_work():
         """Scratch of :func:`integrate_chains`: the flat buffer, λ and r0 as (component, lane)."""
         return np.zeros(_ROWS * lanes), np.zeros((6, lanes)), np.zeros((3, lanes))
 
-    def entry(integrator, shear, compile=True):
+    def entry(integrator, shear, aniso=False, compile=True):
         """The chain integrator of one method (``"rk6"``, ``"rk4"``) and rod theory (``shear``) as a
         C callback (``numba.cfunc``, cached) on the arrays' data pointers, reached through
         :func:`integrate_chains`.  Only that method's step (of that rod theory) is compiled:
@@ -443,10 +490,12 @@ def _make_integrator(lanes):
         dispatcher pickles with a per-process id — a closure holding one would miss the cache in
         every new process (tested: a second process compiles nothing).  ``compile=False``: the
         Python function, not compiled (:mod:`elastokin.models.nonlinear.prepare` asks the cache)."""
-        method = ("rk6", "rk4").index(integrator) + (2 if shear else 0)
+        method = ("rk6", "rk4").index(integrator) + (2 if shear else 0) + (4 if aniso else 0)
         sheared = (True,) if shear else ()
+        anisotropic = (True,) if aniso else ()
+        name = (f"{integrator}_shear" if shear else integrator) + ("_aniso" if aniso else "")
 
-        @variant(f"{integrator}_shear" if shear else integrator)  # one symbol per variant (_kernels.variant)
+        @variant(name)  # one symbol per variant (_kernels.variant)
         def integrate_lanes(r0p, R0p, lamp, segp, stepsp, Yp, Wp, L2p, P2p, stressp, ncol, want_stress):
             """Integrate every chain from its lower clamp to its upper end (all chains in lock-step).
 
@@ -458,18 +507,18 @@ def _make_integrator(lanes):
                 Lower clamp section frames (``d3`` along the home leg axis).
             lam : (lanes, 6)
                 Per chain ``(n, m0)``: force (N) and moment at the lower clamp (N·mm), base frame.
-            seg : (lanes, 3, N_SEG_PROPS)
-                Per chain and segment: length (mm), EA (N), EI (N·mm²), GJ (N·mm²), radius (mm),
-                κGA (N, the shear variant only).
-            steps : (3,) int64
-                Runge–Kutta steps per segment (equal steps; a step always ends at a segment end).
+            seg : (lanes, MAX_SEGMENTS, N_SEG_PROPS)
+                Per chain and segment: the property table (``SEG_*`` columns).
+            steps : (MAX_SEGMENTS,) int64
+                Runge–Kutta steps per segment (equal steps; a step always ends at a segment end;
+                0: no such segment).
             Y : (N_STATE, lanes)
                 Output: states at the upper ends (see module docstring).
             W, L2, P2
                 Scratch from ``make_work``.
-            stress : (lanes, 2)
+            stress : (lanes, MAX_SEGMENTS)
                 Output (when ``want_stress``): max von Mises stress (MPa) over the step nodes of
-                the lower and upper flexures.
+                each segment.
             ncol : int64
                 ``STATE_ONLY`` (0) or ``WITH_TANGENT`` (6: state and the variations w.r.t. ``(n, m0)``).
             want_stress : int64
@@ -478,13 +527,13 @@ def _make_integrator(lanes):
             r0 = carray(r0p, (lanes, 3), np.float64)
             R0 = carray(R0p, (lanes, 3, 3), np.float64)
             lam = carray(lamp, (lanes, 6), np.float64)
-            seg = carray(segp, (lanes, 3, N_SEG_PROPS), np.float64)
-            steps = carray(stepsp, (3,), np.int64)
+            seg = carray(segp, (lanes, MAX_SEGMENTS, N_SEG_PROPS), np.float64)
+            steps = carray(stepsp, (MAX_SEGMENTS,), np.int64)
             Y = carray(Yp, (N_STATE, lanes), np.float64)
             W = carray(Wp, (_ROWS * lanes,), np.float64)
             L2 = carray(L2p, (6, lanes), np.float64)
             P2 = carray(P2p, (3, lanes), np.float64)
-            stress = carray(stressp, (lanes, 2), np.float64)
+            stress = carray(stressp, (lanes, MAX_SEGMENTS), np.float64)
             nst = 12 + 6 * ncol  # rows integrated
             for c in range(UL):
                 for a in range(U(6)):
@@ -498,21 +547,30 @@ def _make_integrator(lanes):
                         W[Y0 + (U(3) + U(3) * a + b) * UL + c] = R0[c, a, b]
             for i in range(U(12) * UL, U(N_STATE) * UL):
                 W[Y0 + i] = 0.0
-            for j in range(3):
+            for j in range(MAX_SEGMENTS):
                 nsteps = steps[j]
+                if nsteps == 0:
+                    continue
                 for c in range(UL):
                     h = seg[c, j, SEG_LENGTH] / nsteps
                     for a in range(U(N_STATE)):
                         W[HH + a * UL + c] = h
                     W[IEA + c] = 1.0 / seg[c, j, SEG_EA]
-                    W[CB + c] = 1.0 / seg[c, j, SEG_EI]
+                    if aniso:
+                        W[CB + c] = seg[c, j, SEG_CB11]
+                        W[C12 + c] = seg[c, j, SEG_CB12]
+                        W[C22 + c] = seg[c, j, SEG_CB22]
+                        W[G11 + c] = seg[c, j, SEG_G11]
+                        W[G12 + c] = seg[c, j, SEG_G12]
+                        W[G22 + c] = seg[c, j, SEG_G22]
+                    else:
+                        W[CB + c] = 1.0 / seg[c, j, SEG_EI]
                     W[CT + c] = 1.0 / seg[c, j, SEG_GJ]
                     if shear:
                         W[IGA + c] = 1.0 / seg[c, j, SEG_GA]
-                sidx = 0 if j == 0 else (1 if j == 2 else -1)
-                track = want_stress != 0 and sidx >= 0
+                track = want_stress != 0
                 if track:
-                    _track_stress(W, Y, L2, P2, seg, j, stress, sidx, np.True_, sheared)  # run-time bools
+                    _track_stress(W, Y, L2, P2, seg, j, stress, np.True_, sheared, anisotropic)  # run-time bools
                 for _ in range(nsteps):
                     if method == 0:  # closure constants: one branch compiled
                         _STEP_RK6(W, nst)
@@ -520,10 +578,18 @@ def _make_integrator(lanes):
                         _STEP_RK4(W, nst)
                     elif method == 2:
                         _STEP_RK6_SHEAR(W, nst)
-                    else:
+                    elif method == 3:
                         _STEP_RK4_SHEAR(W, nst)
+                    elif method == 4:
+                        _STEP_RK6_ANISO(W, nst)
+                    elif method == 5:
+                        _STEP_RK4_ANISO(W, nst)
+                    elif method == 6:
+                        _STEP_RK6_SHEAR_ANISO(W, nst)
+                    else:
+                        _STEP_RK4_SHEAR_ANISO(W, nst)
                     if track:
-                        _track_stress(W, Y, L2, P2, seg, j, stress, sidx, np.False_, sheared)
+                        _track_stress(W, Y, L2, P2, seg, j, stress, np.False_, sheared, anisotropic)
             for a in range(U(N_STATE)):
                 for c in range(UL):
                     Y[a, c] = W[Y0 + a * UL + c]
@@ -532,24 +598,9 @@ def _make_integrator(lanes):
             return integrate_lanes
         return cfunc(_ENTRY_SIGNATURE, cache=True, fastmath=FASTMATH)(integrate_lanes)
 
-    return entry, make_work, (step_rk6, step_rk4, step_rk6_shear, step_rk4_shear)
-
-
-@kernel_only()
-def _track_stress(W, Y, L, P0, seg, j, stress, sidx, first, shear):
-    """Fold the von Mises stress of the state in ``W`` (copied to ``Y``) into ``stress``
-    (with ``shear = (True,)`` the larger of the outer-fibre value and :func:`_von_mises_shear`'s)."""
-    lanes = Y.shape[1]
-    for a in range(12):
-        for c in range(lanes):
-            Y[a, c] = W[(_ROW_Y + a) * lanes + c]
-    for c in range(lanes):
-        rad = seg[c, j, SEG_RADIUS]
-        vm = _von_mises(Y, c, L, P0, math.pi * rad * rad, math.pi * rad * rad * rad / 4.0)
-        if len(shear) == 1:
-            vm = max(vm, _von_mises_shear(Y, c, L, P0, math.pi * rad * rad, math.pi * rad * rad * rad / 4.0))
-        if first or vm > stress[c, sidx]:
-            stress[c, sidx] = vm
+    steps = (step_rk6, step_rk4, step_rk6_shear, step_rk4_shear)
+    steps += (step_rk6_aniso, step_rk4_aniso, step_rk6_shear_aniso, step_rk4_shear_aniso)
+    return entry, make_work, steps
 
 
 #: C signature of the integrator's entry point: the data pointers of r0, R0, λ, seg, steps, Y,
@@ -559,60 +610,5 @@ _ENTRY_SIGNATURE = types.void(*([types.voidptr] * 10), types.int64, types.int64)
 #: The six chains of one platform (the solvers' own path).
 integrator_entry, make_work, _STEPS = _make_integrator(N_CHAINS)
 #: The six-lane Runge–Kutta steps (globals of the entry points, see ``entry``).
-_STEP_RK6, _STEP_RK4, _STEP_RK6_SHEAR, _STEP_RK4_SHEAR = _STEPS
-
-
-@kernel_only(forceinline=True)
-def closure(Y, c, P_target, R_target, ncol, g, J, MAt, A):
-    """Closure residual of chain ``c`` at its upper end, and its derivatives.
-
-    ``g = [r_tip − P_target ; vee(skew(R_tip R_targetᵀ))]`` (mm, rad).  With ``ncol = 6``
-    also ``J = ∂g/∂(n, m0)`` (6×6) and ``MAt = ½(tr A·I − Aᵀ)`` (3×3, ``A = R_tip R_targetᵀ``),
-    the derivative of the rotation residual w.r.t. a spatial rotation ``δφ`` of the target
-    (``∂g_rot/∂φ = −MAt``).
-
-    ``A`` (3×3) is scratch.  ``ncol``: ``STATE_ONLY`` or ``WITH_TANGENT`` (run-time values).
-    Compiled once, inlined by LLVM at each call site (``forceinline``; numba's own
-    ``inline="always"`` re-typed and re-lowered it at every call site: seconds of first-call
-    compile time for no run time).
-
-    Returns
-    -------
-    float
-        ``max |g|``.
-    """
-    for a in range(3):
-        for b in range(3):
-            s = 0.0
-            for k in range(3):
-                s += Y[3 + 3 * a + k, c] * R_target[b, k]
-            A[a, b] = s
-    g[0] = Y[0, c] - P_target[0]
-    g[1] = Y[1, c] - P_target[1]
-    g[2] = Y[2, c] - P_target[2]
-    g[3] = 0.5 * (A[2, 1] - A[1, 2])
-    g[4] = 0.5 * (A[0, 2] - A[2, 0])
-    g[5] = 0.5 * (A[1, 0] - A[0, 1])
-    gmax = 0.0
-    for a in range(6):
-        if not (abs(g[a]) <= gmax):  # NaN-safe: a NaN residual makes gmax NaN
-            gmax = abs(g[a])
-    if ncol == 0:
-        return gmax
-    tr = A[0, 0] + A[1, 1] + A[2, 2]
-    for a in range(3):
-        for b in range(3):
-            MAt[a, b] = -0.5 * A[b, a]
-        MAt[a, a] += 0.5 * tr
-    for k in range(6):
-        for a in range(3):
-            J[a, k] = Y[OFF_DR + 3 * k + a, c]
-        # d g_rot = ½(tr A I − A) dθ_tip
-        t0 = Y[OFF_DT + 3 * k, c]
-        t1 = Y[OFF_DT + 3 * k + 1, c]
-        t2 = Y[OFF_DT + 3 * k + 2, c]
-        for a in range(3):
-            J[3 + a, k] = 0.5 * (tr * (t0 if a == 0 else (t1 if a == 1 else t2))) - 0.5 * (
-                A[a, 0] * t0 + A[a, 1] * t1 + A[a, 2] * t2
-            )
-    return gmax
+_STEP_RK6, _STEP_RK4, _STEP_RK6_SHEAR, _STEP_RK4_SHEAR = _STEPS[:4]
+_STEP_RK6_ANISO, _STEP_RK4_ANISO, _STEP_RK6_SHEAR_ANISO, _STEP_RK4_SHEAR_ANISO = _STEPS[4:]

@@ -63,6 +63,10 @@ class PlatformStiffness:
 def chain_compliance(platform: Platform) -> np.ndarray:
     """Compliance of each flexible chain at its upper joint P_i, eq. (19) without the slider.
 
+    Each segment's cantilever compliance (eq. 2, both bending axes) is taken in its section's
+    principal frame at home (a rectangle's width direction projected normal to the leg) and
+    carried to P_i; rigid segments add nothing.
+
     Returns
     -------
     ndarray, shape (6, 6, 6)
@@ -71,13 +75,14 @@ def chain_compliance(platform: Platform) -> np.ndarray:
     C = np.zeros((6, 6, 6))
     for i, leg in enumerate(platform.legs):
         axis = platform.leg_axes[i]
-        R_body = frame_along(axis)
         upper = platform.upper_joints_home[i]
         top = 0.0  # distance of the current body's upper end above the base joint
         for segment in leg.segments:
             top += segment.length
+            if segment.rigid:
+                continue  # zero compliance: the limit E → ∞
             end = platform.base_joints[i] + top * axis
-            Ad = adjoint(R_body, end - upper)
+            Ad = adjoint(segment.principal_frame(axis), end - upper)  # its principal frame (round: frame_along)
             C[i] += Ad @ segment.compliance() @ Ad.T
     return C
 
@@ -208,10 +213,12 @@ class LinearModel(KinematicModel):
     def _loads(self, poses, actuators) -> dict:
         """Linear chain wrenches → rail forces and flexure stresses, see :meth:`chain_wrenches`."""
         F = self.chain_wrenches(poses, actuators)
+        S = self.segment_stress(F)
         return {
             # the chain carries F_i down to its slider: the force it exerts on the slider
             "rail_force": np.einsum("nia,ia->ni", F[:, :, :3], self.platform.directions),
-            "flexure_stress": self._flexure_stress(F),
+            "flexure_stress": _ends(S, self.platform),  # = self._flexure_stress(F)
+            "segment_stress": S,
         }
 
     def chain_wrenches(self, poses, actuators) -> np.ndarray:
@@ -238,32 +245,51 @@ class LinearModel(KinematicModel):
         return np.einsum("iab,nib->nia", self.chain_stiffness, d_joint)
 
     def _flexure_stress(self, F) -> np.ndarray:
-        """Max von Mises stress (MPa) in each leg's lower and upper flexure, shape (n, 6, 2).
+        """Max von Mises stress (MPa) in each leg's lowest and highest segment, shape (n, 6, 2)."""
+        return _ends(self.segment_stress(F), self.platform)
 
-        With no load along a body, its internal moment varies linearly, so the maximum is at
-        one of its ends.  At a section with axis n: axial N = f·n, bending |M − (M·n) n|,
-        torsion T = M·n; on the surface σ = |N|/A + |M_b|/W and τ = |T| r / J, and
-        σ_vm = √(σ² + 3τ²).  Transverse shear stress (zero at the outer fibre of bending) is
-        left out.
+    def segment_stress(self, F) -> np.ndarray:
+        """Max von Mises stress (MPa) in every segment, shape (n, 6, max segments); NaN for rigid
+        segments and beyond a leg's last segment.
+
+        With no load along a body its internal moment varies linearly, so the maximum is at one
+        of its ends.  At a section with axis n: axial N = f·n, torsion T = M·n, bending moment
+        ``M_b = M − T n`` with components M1, M2 along the section's principal axes; on the
+        surface σ = |N|/A + σ_b (round: |M_b|/W; rectangle: |M1|/W1 + |M2|/W2, the corner) and
+        τ = τ_T (round: |T| r/J; rectangle: |T|/(α w t²)), σ_vm = √(σ² + 3τ²)
+        (:meth:`elastokin.sections.Section.bending_stress`, ``torsion_stress``).  Transverse
+        shear stress (zero at the outer fibre of bending) is left out.
+
+        Parameters
+        ----------
+        F : ndarray, shape (n, 6, 6)
+            The chain wrenches at the upper joints (:meth:`chain_wrenches`), N and N·mm.
         """
         p = self.platform
         f, m = F[:, :, :3], F[:, :, 3:]
-        out = np.zeros(F.shape[:2] + (2,))
-        for k, (segment, t0) in enumerate(((0, 0.0), (2, p.leg_lengths - p.legs[0].upper_flexure.length))):
-            for i, leg in enumerate(p.legs):
-                flexure = leg.segments[segment]
-                sec = flexure.section
-                n = p.leg_axes[i]
-                start = t0 if np.isscalar(t0) else t0[i]
-                for t in (start, start + flexure.length):
-                    arm = p.upper_joints_home[i] - (p.base_joints[i] + t * n)  # section → P_i
-                    m_c = m[:, i] + np.cross(arm, f[:, i])
-                    axial = f[:, i] @ n
-                    torsion = m_c @ n
-                    bending = np.linalg.norm(m_c - torsion[:, None] * n, axis=1)
-                    sigma = np.abs(axial) / sec.area + bending / sec.section_modulus
-                    tau = np.abs(torsion) * sec.radius / sec.polar_moment
-                    out[:, i, k] = np.maximum(out[:, i, k], np.sqrt(sigma**2 + 3 * tau**2))
+        width = max(len(leg.segments) for leg in p.legs)
+        out = np.full(F.shape[:2] + (width,), np.nan)
+        for i, leg in enumerate(p.legs):
+            n = p.leg_axes[i]
+            start = 0.0
+            for j, segment in enumerate(leg.segments):
+                sec, end = segment.section, start + segment.length
+                if not segment.rigid:
+                    frame = segment.principal_frame(n)
+                    out[:, i, j] = 0.0
+                    for t in (start, end):
+                        arm = p.upper_joints_home[i] - (p.base_joints[i] + t * n)  # section → P_i
+                        m_c = m[:, i] + np.cross(arm, f[:, i])
+                        axial = f[:, i] @ n
+                        torsion = m_c @ n
+                        m_b = m_c - torsion[:, None] * n
+                        bending = np.linalg.norm(m_b, axis=1)
+                        sigma = np.abs(axial) / sec.area + sec.bending_stress(
+                            m_b @ frame[:, 0], m_b @ frame[:, 1], bending
+                        )
+                        tau = sec.torsion_stress(torsion)
+                        out[:, i, j] = np.maximum(out[:, i, j], np.sqrt(sigma**2 + 3 * tau**2))
+                start = end
         return out
 
     def stiffness(self) -> PlatformStiffness:
@@ -283,6 +309,12 @@ class LinearModel(KinematicModel):
         axial = 1.0 / np.einsum("ia,iab,ib->i", axes, C[:, :3, :3], axes)
         lateral = 1.0 / np.einsum("ia,iab,ib->i", lateral_dirs, C[:, :3, :3], lateral_dirs)
         return PlatformStiffness(platform=K_P, leg_axial=axial, leg_lateral=lateral)
+
+
+def _ends(segment_stress, platform) -> np.ndarray:
+    """``flexure_stress`` (n, 6, 2): the lowest and the highest segment's of ``segment_stress``."""
+    last = np.array([len(leg.segments) - 1 for leg in platform.legs])
+    return np.stack([segment_stress[:, :, 0], segment_stress[:, np.arange(6), last]], axis=-1)
 
 
 def _overflow_unreachable(out: dict) -> dict:

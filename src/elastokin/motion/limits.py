@@ -16,7 +16,8 @@ constraint                    margin                                            
 ============================  ====================================================  ======
 
 Flexure stresses come from the model: ``IKResult.extras["flexure_stress"]``, shape
-``(n, 6, 2)`` MPa, the maximum von Mises stress in the lower and upper flexure of each
+``(n, 6, 2)`` MPa, the maximum von Mises stress in the lower and upper flexure (the lowest and
+the highest segment of a chain, each by its section kind's formula) of each
 leg.  The allowable is the flexure material's ``yield_strength`` (or
 ``fatigue_strength``) from the platform file, divided by the safety factor; a material
 without it, or a model without stresses, makes the stress check *not set*, said in
@@ -353,6 +354,8 @@ def flexure_allowables(platform: Platform, allowable: str = "yield", safety_fact
     missing = {}
     for i, leg in enumerate(platform.legs):
         for e, seg in enumerate((leg.lower_flexure, leg.upper_flexure)):
+            if seg.rigid:  # no stress reported for a rigid body: nothing to check
+                continue
             strength = getattr(seg.material, key)
             if strength is None:
                 missing.setdefault(seg.material.name, []).append(f"{i + 1}{'LU'[e]}")

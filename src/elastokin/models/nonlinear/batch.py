@@ -97,15 +97,15 @@ def solve_point(mode, solver, target, start, load0, cold, s, t, Rp, lam, geo, lo
 
 @kernel_only()
 def postprocess(s, t, Rp, lam, ls, geo, load, ws, stress_out, rail_out, wrench_out):
-    """Closure residual (mm, rad), flexure stresses, rail forces and the net platform wrench."""
+    """Closure residual (mm, rad), segment stresses, rail forces and the net platform wrench."""
     clamp_targets(s, t, Rp, geo, ws)
     R0, seg = geo.clamp_frames, geo.segments
     integrate_chains(ws.r0, R0, lam, seg, geo.steps, STATE_ONLY, ws.Y, ws.rk, ws.stress, geo.integrator, STRESS)
     gmax = 0.0
     for i in range(6):
         gmax = nanmax(gmax, closure(ws.Y, i, ws.P[i], ws.Rt[i], STATE_ONLY, ws.g, ws.J, ws.MAt, ws.A))
-        stress_out[i, 0] = ws.stress[i, 0]
-        stress_out[i, 1] = ws.stress[i, 1]
+        for j in range(ws.stress.shape[1]):
+            stress_out[i, j] = ws.stress[i, j]
         rail_out[i] = lam[i, 0] * geo.rails[i, 0] + lam[i, 1] * geo.rails[i, 1] + lam[i, 2] * geo.rails[i, 2]
     equilibrium(lam, s, t, Rp, geo, load, ls, ws.wrench)
     for a in range(6):

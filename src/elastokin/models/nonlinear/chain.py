@@ -168,7 +168,7 @@ def centerlines(geo, solve, pose, actuators, points: int = 21) -> np.ndarray:
     ``solve(leg, s, joint, R_platform)`` returns the leg's :class:`ChainSolution`; its rod
     equations (``r' = (1 + n·d3/EA) d3``, with shear ``r' = d3 + R diag(1/κGA, 1/κGA, 1/EA) Rᵀ n``, ``R' = R [C⁻¹ Rᵀ m]×``, ``m = m0 + n × (r − r0)``)
     are integrated again with SciPy's adaptive DOP853 (rtol 1e-10), an integrator independent
-    of the kernels'.  Returns (6, 3·points, 3) points, base frame, mm.
+    of the kernels'.  Returns (6, segments·points, 3) points, base frame, mm.
     """
     from scipy.integrate import solve_ivp
 
@@ -178,7 +178,8 @@ def centerlines(geo, solve, pose, actuators, points: int = 21) -> np.ndarray:
     actuators = np.asarray(actuators, dtype=float)
     R_platform = rotation_matrix(pose[3:])
     seg = geo.segments
-    out = np.empty((6, 3 * points, 3))
+    nseg = int(np.count_nonzero(geo.steps))
+    out = np.empty((6, nseg * points, 3))
     for i in range(6):
         joint = geo.home + pose[:3] + R_platform @ geo.joints[i]
         sol = solve(i, actuators[i], joint, R_platform)
@@ -186,23 +187,32 @@ def centerlines(geo, solve, pose, actuators, points: int = 21) -> np.ndarray:
         r0 = geo.base[i] + actuators[i] * geo.rails[i]
         state = np.r_[r0, geo.clamp_frames[i].ravel()]
         k = 0
-        for j in range(3):
-            L, EA, EI, GJ = (seg[i, j, c] for c in (_rod.SEG_LENGTH, _rod.SEG_EA, _rod.SEG_EI, _rod.SEG_GJ))
-            compliance = np.array([1.0 / EI, 1.0 / EI, 1.0 / GJ])
-            # strain compliance diag(1/κGA, 1/κGA, 1/EA) (Simo–Reissner) or (0, 0, 1/EA) (Kirchhoff)
-            iga = 1.0 / seg[i, j, _rod.SEG_GA] if len(geo.shear) else 0.0
-            strain = np.array([iga, iga, 1.0 / EA])
+        for j in range(nseg):
+            row = seg[i, j]
+            L = row[_rod.SEG_LENGTH]
+            # compliances in the clamp frame's (d1, d2, d3) components (state.segment_table): bending
+            # and torsion C⁻¹, strain (κGA)⁻¹ block (Simo–Reissner) or 0 (Kirchhoff), 1/EA
+            compliance = np.zeros((3, 3))
+            compliance[:2, :2] = [[row[_rod.SEG_CB11], row[_rod.SEG_CB12]], [row[_rod.SEG_CB12], row[_rod.SEG_CB22]]]
+            compliance[2, 2] = 1.0 / row[_rod.SEG_GJ]
+            strain = np.zeros((3, 3))
+            if len(geo.shear):
+                strain[:2, :2] = [[row[_rod.SEG_G11], row[_rod.SEG_G12]], [row[_rod.SEG_G12], row[_rod.SEG_G22]]]
+            strain[2, 2] = 1.0 / row[_rod.SEG_EA]
 
             def rhs(_, y, strain=strain, compliance=compliance, n=n, m0=m0, r0=r0):
                 r, R = y[:3], y[3:].reshape(3, 3)
                 m = m0 + np.cross(n, r - r0)
-                kappa = compliance * (R.T @ m)
-                return np.r_[R[:, 2] + R @ (strain * (R.T @ n)), (R @ skew(kappa)).ravel()]
+                kappa = compliance @ (R.T @ m)
+                return np.r_[R[:, 2] + R @ (strain @ (R.T @ n)), (R @ skew(kappa)).ravel()]
 
             grid = np.linspace(0.0, L, points)
-            res = solve_ivp(rhs, (0.0, L), state, t_eval=grid, rtol=1e-10, atol=1e-12, method="DOP853")
-            out[i, k : k + points] = res.y[:3].T
-            state = res.y[:, -1]
+            if L > 0.0:
+                res = solve_ivp(rhs, (0.0, L), state, t_eval=grid, rtol=1e-10, atol=1e-12, method="DOP853")
+                out[i, k : k + points] = res.y[:3].T
+                state = res.y[:, -1]
+            else:  # padding of a shorter chain
+                out[i, k : k + points] = state[:3]
             k += points
     return out
 

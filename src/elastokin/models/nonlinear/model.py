@@ -20,7 +20,7 @@ from .chain import ChainSolution
 from .newton import MODE_EQ, MODE_FK, MODE_FREE, solver_address
 from .prepare import prepare
 from .._entry import integrator_address
-from .state import geometry, load_table, make_state
+from .state import MAX_SEGMENTS, geometry, is_anisotropic, load_table, make_state, segment_count
 
 IK_MODES = ("equilibrium", "free-sliders")
 #: Default Runge–Kutta steps per segment: lower flexure, rod, upper flexure (docs/nonlinear.md).
@@ -30,6 +30,34 @@ DEFAULT_STEPS = (6, 1, 6)
 #: ±6 mm/±3°, so Newton still contracts ≥ 1000× a step), while the residual, and hence the
 #: answer, is the state's (docs/nonlinear.md, "Speed").
 DEFAULT_TANGENT_STEPS = {"rk6": (1, 1, 1), "rk4": (2, 1, 2)}
+#: A segment whose bending compliance per length (1/EI of its softer axis) is below this fraction
+#: of the softest segment's of its leg is integrated in one step by default (the rod: ≈ 1/950).
+STIFF_SEGMENT = 1e-2
+
+
+def default_steps(platform, integrator: str = "rk6") -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Default ``(steps, tangent_steps)`` per segment: 6 steps in a flexible segment and 1 in a
+    rigid or stiff one (:data:`STIFF_SEGMENT`, for every leg), the tangent on
+    :data:`DEFAULT_TANGENT_STEPS`' grid (1 a segment for rk6; 2 in a flexible one for rk4) for
+    round sections, on the state's grid (exact Newton) with a rectangle.  For the paper's legs:
+    ``(6, 1, 6)`` and ``(1, 1, 1)``."""
+    flexible = [False] * segment_count(platform)
+    for leg in platform.legs:
+        soft = [
+            0.0 if sg.rigid else 1.0 / (sg.material.youngs_modulus * min(sg.section.i1, sg.section.i2))
+            for sg in leg.segments
+        ]
+        for j, c in enumerate(soft):
+            flexible[j] = flexible[j] or c >= STIFF_SEGMENT * max(soft)
+    steps = tuple(DEFAULT_STEPS[0] if f else 1 for f in flexible)
+    if is_anisotropic(platform):
+        # the coarse tangent grid was measured on round wires (docs/nonlinear.md, "Speed"); on
+        # leaves (3 × 0.3 mm, tests/test_segments_nonlinear.py) its Jacobian made Newton stall at
+        # 1e-7 mm from x = 2 mm on, where the tangent on the state's grid converges: exact Newton
+        return steps, steps
+    coarse = DEFAULT_TANGENT_STEPS[integrator][0]
+    return steps, tuple(coarse if f else 1 for f in flexible)
+
 
 __all__ = ["NonlinearModel", "Tracker", "ChainSolution", "IK_MODES", "DEFAULT_STEPS", "DEFAULT_TANGENT_STEPS"]
 
@@ -56,13 +84,14 @@ class NonlinearModel(KinematicModel):
     wrench : array_like, shape (6,)
         External wrench on the platform at P, base frame and fixed in it (a dead load):
         ``(fx, fy, fz, mx, my, mz)``, N and N·mm.
-    steps : tuple of 3 int
-        Runge–Kutta steps in the lower flexure, the rod and the upper flexure (default
-        ``(6, 1, 6)`` with ``integrator="rk6"``: discretisation error below 10 nm
-        in s at ±6 mm / ±3°; docs/nonlinear.md).
-    tangent_steps : tuple of 3 int, optional
+    steps : tuple of int, optional
+        Runge–Kutta steps in each segment of a chain, from the base (default
+        :func:`default_steps`: ``(6, 1, 6)`` for the paper's lower flexure, rod and upper
+        flexure, with ``integrator="rk6"``: discretisation error below 10 nm in s at
+        ±6 mm / ±3°; docs/nonlinear.md).
+    tangent_steps : tuple of int, optional
         Steps of the integration that gives Newton's Jacobian (the variational equations),
-        default ``(1, 1, 1)`` for ``"rk6"``: coarser than ``steps``, as only the convergence
+        default 1 a segment for ``"rk6"``: coarser than ``steps``, as only the convergence
         rate depends on it, not the answer (capped at ``steps``; ``tangent_steps=steps`` is
         exact Newton).
     tolerance : float
@@ -115,7 +144,7 @@ class NonlinearModel(KinematicModel):
         payload_com=(0.0, 0.0, 0.0),
         gravity=(0.0, 0.0, -9.81),
         wrench=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-        steps=DEFAULT_STEPS,
+        steps=None,
         integrator: str = "rk6",
         tangent_steps=None,
         tolerance: float = 1e-10,
@@ -134,12 +163,16 @@ class NonlinearModel(KinematicModel):
         self.payload_com = _vec(payload_com, 3, "payload_com (mm)")
         self.gravity = _vec(gravity, 3, "gravity (m/s^2)")
         self.wrench = _vec(wrench, 6, "wrench (N, N·mm)")
-        steps = tuple(int(k) for k in steps)
-        if len(steps) != 3 or min(steps) < 1:
-            raise ConfigError(f"steps must be 3 positive integers (lower flexure, rod, upper flexure), got {steps!r}")
-        self.steps = steps
         if integrator not in _rod.TABLEAUX:
             raise ConfigError(f"integrator must be one of {', '.join(map(repr, _rod.TABLEAUX))}, got {integrator!r}")
+        nseg = segment_count(platform)
+        auto_steps, auto_tangent = default_steps(platform, integrator)
+        steps = auto_steps if steps is None else tuple(int(k) for k in steps)
+        if len(steps) != nseg or min(steps) < 1:
+            raise ConfigError(
+                f"steps must be {nseg} positive integers (one per segment of a chain, from the base), got {steps!r}"
+            )
+        self.steps = steps
         self.integrator = integrator
         self.tolerance = float(tolerance)
         if not self.tolerance > 0.0:
@@ -149,15 +182,15 @@ class NonlinearModel(KinematicModel):
         if self.max_iterations < 1 or self.max_substeps < 1:
             raise ConfigError("max_iterations and max_substeps must be >= 1")
         self.warm_start = bool(warm_start)
-        if tangent_steps is None:
-            tangent_steps = DEFAULT_TANGENT_STEPS[integrator]
-        tangent_steps = tuple(int(k) for k in tangent_steps)
-        if len(tangent_steps) != 3 or min(tangent_steps) < 1:
-            raise ConfigError(f"tangent_steps must be 3 positive integers, got {tangent_steps!r}")
+        tangent_steps = auto_tangent if tangent_steps is None else tuple(int(k) for k in tangent_steps)
+        if len(tangent_steps) != nseg or min(tangent_steps) < 1:
+            raise ConfigError(f"tangent_steps must be {nseg} positive integers, got {tangent_steps!r}")
         self.tangent_steps = tuple(min(a, b) for a, b in zip(tangent_steps, steps))
         if not isinstance(shear, (bool, np.bool_)):
             raise ConfigError(f"shear must be True or False, got {shear!r}")
         self.shear = bool(shear)
+        #: The kernels' anisotropic variant: a section with two principal stiffnesses (a rectangle).
+        self.aniso = is_anisotropic(platform)
         self._geometry = None  # built on first use: see _geo
         self._load = load_table(self.payload_mass, self.payload_com, self.gravity, self.wrench)
         self._home_jac = {}
@@ -188,7 +221,9 @@ class NonlinearModel(KinematicModel):
         self._solvers = {}
         self._kernels = {}
         if self._geometry is not None:
-            self._geometry = self._geometry._replace(integrator=integrator_address(self.integrator, self.shear))
+            self._geometry = self._geometry._replace(
+                integrator=integrator_address(self.integrator, self.shear, self.aniso)
+            )
 
     def __repr__(self) -> str:
         tail = ", shear=True" if self.shear else ""
@@ -223,7 +258,7 @@ class NonlinearModel(KinematicModel):
         iters = np.empty(n, dtype=np.int64)
         subs = np.empty(n, dtype=np.int64)
         resid = np.empty(n)
-        stress = np.zeros((n, 6, 2))
+        stress = np.zeros((n, 6, MAX_SEGMENTS))
         rail = np.empty((n, 6))
         wrench = np.zeros((n, 6))
         lams = np.empty((n, 6, 6))
@@ -327,6 +362,21 @@ class NonlinearModel(KinematicModel):
         from the previous call's solution."""
         return Tracker(self)
 
+    def _segments(self, stress):
+        """``segment_stress`` (n, 6, segments), MPa: NaN for rigid segments and beyond a chain's end."""
+        out = stress[:, :, : segment_count(self.platform)].copy()
+        for i, leg in enumerate(self.platform.legs):
+            out[:, i, len(leg.segments) :] = np.nan
+            for j, sg in enumerate(leg.segments):
+                if sg.rigid:
+                    out[:, i, j] = np.nan
+        return out
+
+    def _ends(self, stress):
+        """``flexure_stress`` (n, 6, 2), MPa: each chain's lowest and highest segment's."""
+        last = np.array([len(leg.segments) - 1 for leg in self.platform.legs])
+        return np.stack([stress[:, :, 0], stress[:, np.arange(6), last]], axis=-1)
+
     def _pack(self, poses, actuators, codes, iters, subs, resid, stress, rail, wrench, what):
         status = status_from_codes(codes)
         reason = np.full(codes.shape[0], "", dtype=object)
@@ -347,7 +397,13 @@ class NonlinearModel(KinematicModel):
             converged=~bad,
             iterations=iters,
             residual=resid,
-            extras={"flexure_stress": stress, "rail_force": rail, "platform_wrench": wrench, "substeps": subs},
+            extras={
+                "flexure_stress": self._ends(stress),
+                "segment_stress": self._segments(stress),
+                "rail_force": rail,
+                "platform_wrench": wrench,
+                "substeps": subs,
+            },
         )
 
     def _reason(self, code, iters, resid, what):

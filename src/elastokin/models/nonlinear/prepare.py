@@ -40,7 +40,7 @@ IDLE_CPUS = 1.5
 #: A child compiling longer than this (s) is stopped; its part is then compiled here.
 CHILD_TIMEOUT = 600.0
 
-_PREPARED = set()  # (mode, integrator, shear) already prepared in this process
+_PREPARED = set()  # (mode, integrator, shear, aniso) already prepared in this process
 
 
 def _is_cached(cache, sig, codegen) -> bool:
@@ -69,7 +69,7 @@ def batch_arg_types(model, mode):
         f2,  # targets
         typeof(model.warm_start),
         types.boolean,  # post
-        geometry_type(model.integrator, model.shear),
+        geometry_type(model.integrator, model.shear, model.aniso),
         typeof(model._load),
         typeof(model.tolerance),
         typeof(model.max_iterations),
@@ -85,9 +85,9 @@ def batch_arg_types(model, mode):
 def _parts(model, mode):
     """The parts missing from the cache, largest first: ``(name, child arguments)``, or None
     without a writable cache."""
-    integrator, shear = model.integrator, model.shear
+    integrator, shear, aniso = model.integrator, model.shear, model.aniso
     entry = ccallback.CFunc(  # what numba.ccallback builds before it compiles, with its cache attached
-        _rod.integrator_entry(integrator, shear, compile=False),
+        _rod.integrator_entry(integrator, shear, aniso, compile=False),
         sigutils.normalize_signature(_rod._ENTRY_SIGNATURE),
         {},
         {"fastmath": _rod.FASTMATH},
@@ -95,15 +95,15 @@ def _parts(model, mode):
     entry.enable_caching()
     codegen = entry._targetdescr.target_context.codegen()
     solver, batch = SOLVERS[mode], _SOLVE_BATCH[mode]
-    solver_args = solver_arg_types(geometry_type(integrator, shear))
+    solver_args = solver_arg_types(geometry_type(integrator, shear, aniso))
     batch_args = batch_arg_types(model, mode)
     if not all(_cache_writable(c) for c in (entry._cache, solver._cache, batch._cache)):
         return None
     parts = []
     if solver_args not in solver.overloads and not _is_cached(solver._cache, solver_args, codegen):
-        parts.append(("solver", ("solver", integrator, str(shear), str(mode))))
+        parts.append(("solver", ("solver", integrator, str(shear), str(mode), str(aniso))))
     if not _is_cached(entry._cache, entry._sig, codegen):
-        parts.append(("integrator", ("integrator", integrator, str(shear))))
+        parts.append(("integrator", ("integrator", integrator, str(shear), None, str(aniso))))
     if batch_args not in batch.overloads and not _is_cached(batch._cache, batch_args, codegen):
         parts.append(("batch", None))  # here only: its argument types are this model's
     return parts
@@ -133,7 +133,7 @@ def prepare(model, mode) -> int:
     """Before ``model``'s first solve of ``mode`` in this process: compile its missing parts in
     parallel (module docstring).  Returns the number of child processes used (0: nothing to do
     in parallel)."""
-    key = (mode, model.integrator, model.shear)
+    key = (mode, model.integrator, model.shear, model.aniso)
     if key in _PREPARED:
         return 0
     _PREPARED.add(key)
@@ -177,18 +177,18 @@ def prepare(model, mode) -> int:
     return len(procs)
 
 
-def compile_part(part: str, integrator: str, shear: str, mode: str | None = None) -> None:
+def compile_part(part: str, integrator: str, shear: str, mode: str | None = None, aniso: str = "False") -> None:
     """Compile (into numba's cache) one part: ``"integrator"`` or ``"solver"`` (of ``mode``) for
-    ``integrator`` and ``shear`` (``"True"``/``"False"``).  What a child process of
+    ``integrator``, ``shear`` and ``aniso`` (``"True"``/``"False"``).  What a child process of
     :func:`prepare` runs."""
-    sheared = shear == "True"
+    sheared, anisotropic = shear == "True", aniso == "True"
     if part == "integrator":
         from .._entry import integrator_address
 
-        integrator_address(integrator, sheared)
+        integrator_address(integrator, sheared, anisotropic)
     elif part == "solver":
         from .newton import compile_solver
 
-        compile_solver(int(mode), geometry_type(integrator, sheared))
+        compile_solver(int(mode), geometry_type(integrator, sheared, anisotropic))
     else:
         raise ValueError(f"compile_part: unknown part {part!r} (integrator, solver)")

@@ -18,11 +18,10 @@ from collections import namedtuple
 
 import numpy as np
 from ...platform import Platform
-from ...sections import shear_coefficient
 from ...transforms import frame_along
 from .. import _rod
 from .._entry import integrator_address
-from .._rod import N_CHAINS, N_SEG_PROPS, N_STATE
+from .._rod import MAX_SEGMENTS, N_CHAINS, N_SEG_PROPS, N_STATE
 
 #: The constant arrays the kernels read (one argument).
 Geometry = namedtuple(
@@ -33,14 +32,16 @@ Geometry = namedtuple(
         "joints",  # (6, 3) upper joints p_i, platform frame, mm from P
         "home",  # (3,) P at home, base frame, mm
         "clamp_frames",  # (6, 3, 3) lower clamp section frames R0_i (d3 along the home leg axis)
-        "segments",  # (6, 3, N_SEG_PROPS) per leg and segment: length, EA, EI, GJ, radius, κGA
-        "steps",  # (3,) int: Runge–Kutta steps of the state, per segment
+        "segments",  # (6, MAX_SEGMENTS, N_SEG_PROPS) per leg and segment: the SEG_* table (segment_table)
+        "steps",  # (MAX_SEGMENTS,) int: Runge–Kutta steps of the state, per segment (0: none)
         "joint_radius",  # max |p_i|, mm: a rotation correction δφ (rad) counts as δφ · this (mm)
-        "tangent_steps",  # (3,) int: steps of the tangent (Newton Jacobian) integration
+        "tangent_steps",  # (MAX_SEGMENTS,) int: steps of the tangent (Newton Jacobian) integration
         "rk_weights",  # Butcher weights b of the integrator, a tuple: its length (a compile-time
         # constant) selects the method, so only the one in use is compiled
         "shear",  # () no shear (Kirchhoff rods), (True,) Simo–Reissner rods: selects the kernel
         # variant at compile time in the same way
+        "aniso",  # () round sections only, (True,) a section with two principal stiffnesses (a
+        # rectangle): the integrator's variant, chosen at compile time in the same way
         "integrator",  # address of the chain integrator of this method and rod theory
         # (_rod.integrator_address; the kernels call it through _rod.integrate_chains)
     ],
@@ -53,7 +54,7 @@ Workspace = namedtuple(
         "Y",  # (N_STATE, 6) chain states at the upper ends, fine grid
         "Yt",  # (N_STATE, 6) the same from the tangent integration (its own grid)
         "rk",  # integrator scratch (_rod.make_work)
-        "stress",  # (6, 2) flexure stresses of the last integration with stresses, MPa
+        "stress",  # (6, MAX_SEGMENTS) segment stresses of the last integration with stresses, MPa
         "g",  # (6,) closure residual of one chain
         "J",  # (6, 6) scratch Jacobian of one chain
         "MAt",  # (3, 3) ∂g_rot/∂φ of one chain (−MAt)
@@ -103,7 +104,7 @@ def make_workspace():
         np.zeros((N_STATE, N_CHAINS)),
         np.zeros((N_STATE, N_CHAINS)),
         _rod.make_work(),
-        np.zeros((N_CHAINS, 2)),
+        np.zeros((N_CHAINS, MAX_SEGMENTS)),
         np.zeros(6),
         np.zeros((6, 6)),
         np.zeros((3, 3)),
@@ -144,22 +145,82 @@ def make_state():
     )
 
 
-def geometry(platform: Platform, steps, tangent_steps, integrator, shear: bool = False) -> Geometry:
-    """The :class:`Geometry` of a platform for the given discretisation (and rod theory: ``shear``)."""
-    seg = np.zeros((6, 3, N_SEG_PROPS))
-    # Home is unstressed by definition: the segments are scaled to the joint span at home
-    # (the platform file closes the legs only to STRAIGHTNESS_TOLERANCE; the built-in to ~1e-7 mm).
+def is_anisotropic(platform: Platform) -> bool:
+    """True when a non-rigid segment's section has two different principal stiffnesses (a rectangle):
+    the kernels' anisotropic variant (``Geometry.aniso``)."""
+    return any(not sg.rigid and not sg.section.isotropic for leg in platform.legs for sg in leg.segments)
+
+
+def segment_count(platform: Platform) -> int:
+    """Segments of the longest chain (shorter chains are padded with rigid zero-length segments)."""
+    return max(len(leg.segments) for leg in platform.legs)
+
+
+def segment_table(platform: Platform) -> np.ndarray:
+    """The kernels' per-segment property table, shape (6, MAX_SEGMENTS, N_SEG_PROPS) (``_rod.SEG_*``).
+
+    Home is unstressed by definition: the segments are scaled to the joint span at home (the
+    platform file closes the legs only to STRAIGHTNESS_TOLERANCE; the built-in to ~1e-7 mm).
+    Stiffnesses: ``EA``, ``E f1 I1``, ``G J``, ``κ1 G A`` (``f1`` the plate factor of a leaf,
+    :meth:`~elastokin.platform.Segment.bending_factors`); the compliance blocks of the anisotropic
+    variant are those of the principal axes turned into the clamp frame (d1, d2) at home:
+    ``C = Q diag(1/EI1, 1/EI2) Qᵀ``, ``Q = [[cos φ, −sin φ], [sin φ, cos φ]]``, ``cos φ = a1·d1``,
+    ``sin φ = a1·d2``.  A rigid segment (and the padding): infinite stiffnesses, zero compliances.
+    """
+    seg = np.zeros((6, MAX_SEGMENTS, N_SEG_PROPS))
+    rigid = np.zeros(N_SEG_PROPS)
+    for col in (_rod.SEG_EA, _rod.SEG_EI, _rod.SEG_GJ, _rod.SEG_GA, _rod.SEG_AREA, _rod.SEG_W, _rod.SEG_TAU_AREA):
+        rigid[col] = np.inf
+    for col in (_rod.SEG_W1, _rod.SEG_W2, _rod.SEG_WT):
+        rigid[col] = np.inf
+    rigid[_rod.SEG_COS] = 1.0
+    seg[:] = rigid
+    seg[:, :, _rod.SEG_LENGTH] = 0.0
     span = np.linalg.norm(platform.upper_joints_home - platform.base_joints, axis=1)
+    clamp = frame_along(platform.leg_axes)
     for i, leg in enumerate(platform.legs):
         for j, sgm in enumerate(leg.segments):
+            row = seg[i, j]
+            row[_rod.SEG_LENGTH] = sgm.length * span[i] / leg.length
+            if sgm.rigid:
+                continue
             sec, mat = sgm.section, sgm.material
-            seg[i, j, _rod.SEG_LENGTH] = sgm.length * span[i] / leg.length
-            seg[i, j, _rod.SEG_EA] = mat.youngs_modulus * sec.area
-            seg[i, j, _rod.SEG_EI] = mat.youngs_modulus * sec.second_moment
-            seg[i, j, _rod.SEG_GJ] = mat.shear_modulus * sec.polar_moment
-            seg[i, j, _rod.SEG_RADIUS] = sec.radius
-            # κGA, N: κ of a solid circle, Cowper (1966) (sections.shear_coefficient)
-            seg[i, j, _rod.SEG_GA] = shear_coefficient(mat.poisson_ratio) * mat.shear_modulus * sec.area
+            E, G = mat.youngs_modulus, mat.shear_modulus
+            f1, f2 = sgm.bending_factors
+            k1, k2 = sec.shear_coefficients(mat.poisson_ratio)
+            row[_rod.SEG_EA] = E * sec.area
+            row[_rod.SEG_EI] = E * f1 * sec.i1  # (E · 1.0 is E exactly)
+            row[_rod.SEG_GJ] = G * sec.torsion_constant
+            row[_rod.SEG_RADIUS] = getattr(sec, "radius", 0.0)
+            row[_rod.SEG_GA] = k1 * G * sec.area  # κGA, N (Cowper's κ of the kind)
+            row[_rod.SEG_AREA], row[_rod.SEG_W], row[_rod.SEG_TAU_AREA] = sec.stress_constants()
+            a1 = sgm.principal_frame(platform.leg_axes[i])[:, 0]
+            co, si = float(a1 @ clamp[i][:, 0]), float(a1 @ clamp[i][:, 1])
+            b1, b2 = 1.0 / (E * f1 * sec.i1), 1.0 / (E * f2 * sec.i2)
+            g1, g2 = 1.0 / (k1 * G * sec.area), 1.0 / (k2 * G * sec.area)
+            row[_rod.SEG_CB11] = co * co * b1 + si * si * b2
+            row[_rod.SEG_CB22] = si * si * b1 + co * co * b2
+            row[_rod.SEG_CB12] = co * si * (b1 - b2)
+            row[_rod.SEG_G11] = co * co * g1 + si * si * g2
+            row[_rod.SEG_G22] = si * si * g1 + co * co * g2
+            row[_rod.SEG_G12] = co * si * (g1 - g2)
+            row[_rod.SEG_COS], row[_rod.SEG_SIN] = co, si
+            row[_rod.SEG_W1], row[_rod.SEG_W2], row[_rod.SEG_WT] = sec.w1, sec.w2, sec.torsion_modulus
+            row[_rod.SEG_ROUND] = 1.0 if sec.isotropic else 0.0
+    return seg
+
+
+def padded_steps(steps) -> np.ndarray:
+    """Steps per segment as the kernels read them, shape (MAX_SEGMENTS,), 0 beyond the chain."""
+    out = np.zeros(MAX_SEGMENTS, dtype=np.int64)
+    out[: len(steps)] = steps
+    return out
+
+
+def geometry(platform: Platform, steps, tangent_steps, integrator, shear: bool = False) -> Geometry:
+    """The :class:`Geometry` of a platform for the given discretisation (and rod theory: ``shear``)."""
+    seg = segment_table(platform)
+    aniso = is_anisotropic(platform)
     # copies, writeable: a platform's read-only arrays would give the kernels another argument
     # type (a compile of their own, and not the type of geometry_type, which prepare compiles for)
     joints = np.array(platform.platform_joints, dtype=float, order="C")
@@ -170,16 +231,17 @@ def geometry(platform: Platform, steps, tangent_steps, integrator, shear: bool =
         home=np.array(platform.home_position, dtype=float, order="C"),
         clamp_frames=np.ascontiguousarray(frame_along(platform.leg_axes)),
         segments=seg,
-        steps=np.asarray(steps, dtype=np.int64),
+        steps=padded_steps(steps),
         joint_radius=float(np.linalg.norm(joints, axis=1).max()),
-        tangent_steps=np.asarray(tangent_steps, dtype=np.int64),
+        tangent_steps=padded_steps(tangent_steps),
         rk_weights=tuple(float(b) for b in _rod.TABLEAUX[integrator][1]),
         shear=(True,) if shear else (),
-        integrator=integrator_address(integrator, shear),
+        aniso=(True,) if aniso else (),
+        integrator=integrator_address(integrator, shear, aniso),
     )
 
 
-def geometry_type(integrator: str, shear: bool = False):
+def geometry_type(integrator: str, shear: bool = False, aniso: bool = False):
     """numba's type of the :class:`Geometry` of any platform for ``integrator`` and ``shear``
     (the arrays' shapes are those of every 6-PSS platform; the method and rod theory are the
     tuple lengths), from placeholder values: no integrator is compiled or loaded."""
@@ -192,12 +254,13 @@ def geometry_type(integrator: str, shear: bool = False):
         joints=z((6, 3)),
         home=z(3),
         clamp_frames=z((6, 3, 3)),
-        segments=z((6, 3, N_SEG_PROPS)),
-        steps=z(3, dtype=np.int64),
+        segments=z((6, MAX_SEGMENTS, N_SEG_PROPS)),
+        steps=z(MAX_SEGMENTS, dtype=np.int64),
         joint_radius=0.0,
-        tangent_steps=z(3, dtype=np.int64),
+        tangent_steps=z(MAX_SEGMENTS, dtype=np.int64),
         rk_weights=tuple(float(b) for b in _rod.TABLEAUX[integrator][1]),
         shear=(True,) if shear else (),
+        aniso=(True,) if aniso else (),
         integrator=0,
     )
     return typeof(placeholder)
