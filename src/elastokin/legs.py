@@ -230,6 +230,32 @@ class Leg:
         """Total leg length, mm."""
         return sum(s.length for s in self.segments)
 
+    @property
+    def joint_segments(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """Indices of the segments that make the lower and the upper joint: those below and those
+        above the chain's stiffest segment in bending (the rod; rigid counts as stiffest) — the
+        paper's legs ``((0,), (2,))``, two crossed leaves a joint ``((0, 1), (3, 4))``.  A chain whose
+        stiffest segment is at an end: its first and its last segment."""
+        soft = [
+            0.0 if s.rigid else 1.0 / (s.material.youngs_modulus * min(s.section.i1, s.section.i2))
+            for s in self.segments
+        ]
+        k, last = int(np.argmin(soft)), len(self.segments) - 1
+        if 0 < k < last:
+            return tuple(range(k)), tuple(range(k + 1, last + 1))
+        return (0,), (last,)
+
+
+def joint_stress(segment_stress, legs) -> np.ndarray:
+    """``flexure_stress`` (n, 6, 2) from ``segment_stress`` (n, 6, segments), MPa: per leg the largest
+    of its lower and of its upper joint's segments (:attr:`Leg.joint_segments`; NaN-ignoring)."""
+    out = np.empty(segment_stress.shape[:2] + (2,))
+    for i, leg in enumerate(legs):
+        for e, group in enumerate(leg.joint_segments):
+            cols = segment_stress[:, i, list(group)]
+            out[:, i, e] = cols[:, 0] if len(group) == 1 else np.fmax.reduce(cols, axis=1)
+    return out
+
 
 def _set_fields(obj, **values) -> None:
     """Set a frozen dataclass's fields in its own ``__init__``."""

@@ -88,6 +88,11 @@ class Section:
         round kinds, where the maximum is ``|M_b| / W`` whatever its direction)."""
         return np.asarray(magnitude) / self.w1
 
+    @property
+    def outer_size(self) -> float:
+        """Largest extent of the section, mm (round: the diameter; rectangle: the longer side)."""
+        return getattr(self, "diameter", None) or max(self.width, self.thickness)
+
     def torsion_stress(self, torque):
         """Largest torsion shear stress ``|T| / torsion_modulus``, MPa, for torques ``T`` (N·mm)."""
         return np.abs(torque) / self.torsion_modulus

@@ -27,10 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._atomic import write_text
-from ..errors import SolverError
+from ..errors import ConfigError, SolverError
 from . import runner
 from .mesh import PlatformMesh
-from .results import prescribed_rotation, section_forces_local, von_mises
+from .results import prescribed_rotation, round_von_mises, section_forces_local, von_mises
 
 #: Longest number field ccx reads; longer ones are silently truncated.
 MAX_FIELD = 20
@@ -136,10 +136,17 @@ def write_deck(
     for name, m in materials.items():
         out += [f"*MATERIAL, NAME={name.upper()}", "*ELASTIC", _line(m.youngs_modulus, m.poisson_ratio)]
     for grp in mesh.groups:
-        r = 0.5 * grp.diameter
+        sec = grp.section
+        if not sec.isotropic or grp.bending_factors != (1.0, 1.0):
+            raise ConfigError(
+                f"{platform.source}: the CalculiX backend builds round sections only (solid circle, tube), "
+                f"not the {sec.kind} of {grp.name}; use solver='opensees'"
+            )
+        r = 0.5 * sec.diameter
+        wall = r - 0.5 * getattr(sec, "bore", 0.0)  # a solid circle is a pipe of wall r
         out += [
             f"*BEAM SECTION, ELSET={grp.name}, MATERIAL={grp.material.name.upper()}, SECTION=PIPE",
-            _line(r, r),
+            _line(r, wall),
             _line(*grp.orientation),
         ]
     # sliders: rotations clamped, held perpendicular to the rail
@@ -456,6 +463,7 @@ def _flexure_stresses(mesh: PlatformMesh, frd_steps: list) -> tuple[np.ndarray, 
     """
     n = len(frd_steps)
     diam = {(g.leg, g.kind): g.diameter for g in mesh.groups}
+    sections = {(g.leg, g.kind): g.section for g in mesh.groups}
     forces = np.zeros((n, 6, 2, 2, 4))
     vm = np.zeros((n, 6, 2))
     t = np.array([0.0, 0.0, 1.0])
@@ -484,7 +492,10 @@ def _flexure_stresses(mesh: PlatformMesh, frd_steps: list) -> tuple[np.ndarray, 
                 C[2] = loc[:, 3].mean()
                 along = np.linspace(0.0, L, ALONG_POINTS)  # the ends are its first and last point
                 F_along = np.polynomial.polynomial.polyval(along, coef).T
-                sections = section_forces_local(F_along, C - tcross(along), t)
-                forces[k, i, f] = sections[[0, -1]]
-                vm[k, i, f] = np.max(von_mises(sections, d))
+                along_forces = section_forces_local(F_along, C - tcross(along), t)
+                forces[k, i, f] = along_forces[[0, -1]]
+                sec = sections[(i, kind)]
+                vm[k, i, f] = np.max(
+                    von_mises(along_forces, d) if sec.kind == "circle" else round_von_mises(along_forces, sec)
+                )
     return forces, vm

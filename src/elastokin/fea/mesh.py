@@ -1,8 +1,9 @@
 """The shared beam discretisation of a platform, for every FEA backend.
 
 Each leg is a chain of straight beam elements from its slider node (the bottom
-of the lower flexure) to its upper joint P_i: the lower flexure, the rod and the
-upper flexure, each meshed on its own.  Flexure elements are graded towards both
+of the lower flexure) to its upper joint P_i: its segments, each meshed on its own —
+the first and the last as the *flexures* (graded), the others as *rods*
+(uniform; a rigid segment with the stiff material).  Flexure elements are graded towards both
 flexure ends (geometric growth to the middle), where the bending moment and the
 end effects are largest; without grading the solvers converge only to first
 order.  The moving platform is made rigid by six stiff *spokes* from the node P
@@ -22,11 +23,35 @@ import numpy as np
 from ..errors import ConfigError
 from ..resources import MAX_MESH_ELEMENTS, require_within
 from ..platform import Material, Platform
+from ..sections import CircularSection, Section
 from ..transforms import frame_along
 
-#: Kinds of element groups.
+#: Kinds of element groups (``flexure``: a flexible segment between the end ones, meshed as they are).
 FLEXURE_KINDS = ("lower_flexure", "upper_flexure")
-KINDS = ("lower_flexure", "rod", "upper_flexure", "spoke", "stub")
+KINDS = ("lower_flexure", "flexure", "rod", "upper_flexure", "spoke", "stub")
+#: A middle segment whose bending compliance per length is at least this fraction of its leg's
+#: softest is meshed as a flexure (graded); stiffer ones and rigid ones as rods (the models'
+#: ``STIFF_SEGMENT`` rule of the default Runge–Kutta steps).
+FLEXIBLE_FRACTION = 1e-2
+
+
+def segment_kinds(leg) -> list[str]:
+    """Mesh kind of each segment of a leg: the first and last are the flexures, the middle ones
+    ``flexure`` or ``rod`` (:data:`FLEXIBLE_FRACTION`)."""
+    soft = [
+        0.0 if s.rigid else 1.0 / (s.material.youngs_modulus * min(s.section.i1, s.section.i2)) for s in leg.segments
+    ]
+    last = len(leg.segments) - 1
+    return [
+        "lower_flexure"
+        if j == 0
+        else "upper_flexure"
+        if j == last
+        else "flexure"
+        if c >= FLEXIBLE_FRACTION * max(soft)
+        else "rod"
+        for j, c in enumerate(soft)
+    ]
 
 
 @dataclass(frozen=True)
@@ -115,21 +140,30 @@ class ElementGroup:
         0-based leg index.
     elements : ndarray of int, shape (k,)
         Indices into :attr:`PlatformMesh.elements`.
-    diameter : float
-        Solid circular section, mm.
+    section : Section
+        Its cross-section (:mod:`elastokin.sections`).
     material : Material
     orientation : ndarray, shape (3,)
-        Unit vector perpendicular to the elements: the section's local 1-axis
-        (CalculiX) / the ``vecxz`` vector (OpenSees), base frame.
+        Unit vector perpendicular to the elements, the section's principal axis 1 (a
+        rectangle's width direction): the section's local 1-axis (CalculiX) / the ``vecxz``
+        vector (OpenSees, so that local z is axis 1), base frame.
+    bending_factors : tuple of 2 float
+        Factors on E for bending about axes 1 and 2 (a leaf's plate modulus).
     """
 
     name: str
     kind: str
     leg: int
     elements: np.ndarray
-    diameter: float
+    section: Section
     material: Material
     orientation: np.ndarray
+    bending_factors: tuple = (1.0, 1.0)
+
+    @property
+    def diameter(self) -> float:
+        """Outer diameter of a round section, mm (its largest extent for others)."""
+        return self.section.outer_size
 
 
 @dataclass(frozen=True)
@@ -180,6 +214,10 @@ class PlatformMesh:
             ),
         )
 
+    def groups_of(self, leg: int) -> list:
+        """The element groups of leg ``leg``'s chain (its segments, base upwards)."""
+        return [g for g in self.groups if g.leg == leg and g.kind not in ("spoke", "stub")]
+
     def lumped_weights(self, g: float = 9810.0) -> np.ndarray:
         """Nodal weights of the legs (half of each element to each end node), −z, N.
 
@@ -197,7 +235,7 @@ class PlatformMesh:
         for grp in self.groups:
             if grp.kind in ("spoke", "stub"):
                 continue
-            area = np.pi * grp.diameter**2 / 4.0
+            area = grp.section.area
             rho = grp.material.density * 1e-12  # kg/m³ → t/mm³ (N·s²/mm⁴)
             for e in grp.elements:
                 a, b = self.elements[e]
@@ -227,9 +265,10 @@ class MeshInfo:
 
 
 def element_count(platform: Platform, spec: MeshSpec) -> int:
-    """Elements :func:`build_mesh` makes, counted from the spec without building (two flexures, a rod,
-    a spoke and a stub per leg)."""
-    return len(platform.legs) * (2 * int(spec.flexure_elements) + int(spec.rod_elements) + 2)
+    """Elements :func:`build_mesh` makes, counted from the spec without building (two flexures,
+    the segments between them as rods, a spoke and a stub per leg)."""
+    per = {"rod": int(spec.rod_elements)}
+    return sum(sum(per.get(k, int(spec.flexure_elements)) for k in segment_kinds(leg)) + 2 for leg in platform.legs)
 
 
 def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements=MAX_MESH_ELEMENTS) -> PlatformMesh:
@@ -265,9 +304,16 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements
         detail=f"{spec.flexure_elements} a flexure, {spec.rod_elements} a rod, {len(platform.legs)} legs",
         fix="use a coarser MeshSpec",
     )
+    short = [i + 1 for i, leg in enumerate(platform.legs) if len(leg.segments) < 2]
+    if short:
+        raise ConfigError(
+            f"{platform.source}: the FEA mesh needs at least two segments a leg (a flexure at each end), "
+            f"leg {short[0]} has one; split it into two segments"
+        )
     E_max = max(s.material.youngs_modulus for leg in platform.legs for s in leg.segments)
     rigid = Material("rigid", youngs_modulus=spec.stiff_modulus_factor * E_max, poisson_ratio=0.3, density=0.0)
-    d_stiff = max(s.diameter for leg in platform.legs for s in leg.segments)
+    d_stiff = max(s.section.outer_size for leg in platform.legs for s in leg.segments if s.section is not None)
+    stiff_section = CircularSection(d_stiff)
 
     nodes: list = []
     elements: list = []
@@ -277,7 +323,7 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements
         nodes.append(np.asarray(x, dtype=float))
         return len(nodes) - 1
 
-    def add_group(name, kind, leg, conn, diameter, material, orientation):
+    def add_group(name, kind, leg, conn, section, material, orientation, factors=(1.0, 1.0)):
         first = len(elements)
         elements.extend(conn)
         groups.append(
@@ -286,9 +332,10 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements
                 kind,
                 leg,
                 np.arange(first, len(elements)),
-                float(diameter),
+                section,
                 material,
                 np.asarray(orientation, dtype=float),
+                tuple(factors),
             )
         )
 
@@ -303,7 +350,8 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements
         prev = add_node(base)
         sliders.append(prev)
         leg_flex = []
-        for kind, seg in zip(("lower_flexure", "rod", "upper_flexure"), leg.segments):
+        last = len(leg.segments) - 1
+        for j, (seg, kind) in enumerate(zip(leg.segments, segment_kinds(leg))):
             if kind == "rod":
                 ts = np.linspace(0.0, seg.length, spec.rod_elements + 1)
             else:
@@ -312,7 +360,12 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements
             for t in ts[1:]:
                 ids.append(add_node(base + (start + t) * axis))
             conn = list(zip(ids[:-1], ids[1:]))
-            add_group(f"L{i + 1}_{kind.upper()}", kind, i, conn, seg.diameter, seg.material, perp)
+            name = f"L{i + 1}_{kind.upper()}" + (f"{j}" if kind in ("rod", "flexure") and last != 2 else "")
+            if seg.rigid:  # a stiff element of its own section (or the stiff circle)
+                add_group(name, kind, i, conn, seg.section or stiff_section, rigid, seg.principal_frame(axis)[:, 0])
+            else:
+                orient = seg.principal_frame(axis)[:, 0]  # round sections: frame_along's, as before
+                add_group(name, kind, i, conn, seg.section, seg.material, orient, seg.bending_factors)
             if kind != "rod":
                 leg_flex.append(ids)
             prev = ids[-1]
@@ -321,11 +374,12 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements
         flex_nodes.append(leg_flex)
         # spoke P -> P_i (closing the rigid platform)
         spoke_axis = platform.upper_joints_home[i] - platform.home_position
-        add_group(f"L{i + 1}_SPOKE", "spoke", i, [(centre, prev)], d_stiff, rigid, frame_along(spoke_axis)[:, 0])
+        add_group(f"L{i + 1}_SPOKE", "spoke", i, [(centre, prev)], stiff_section, rigid, frame_along(spoke_axis)[:, 0])
         # stub at the slider, at right angles to the leg
-        stub_len = spec.stub_length_factor * leg.lower_flexure.diameter
+        lower = leg.lower_flexure.section or stiff_section
+        stub_len = spec.stub_length_factor * lower.outer_size
         tip = add_node(base + stub_len * perp)
-        add_group(f"L{i + 1}_STUB", "stub", i, [(sliders[-1], tip)], leg.lower_flexure.diameter, rigid, R[:, 1])
+        add_group(f"L{i + 1}_STUB", "stub", i, [(sliders[-1], tip)], CircularSection(lower.outer_size), rigid, R[:, 1])
 
     nodes_a = np.array(nodes)
     ups = np.array(uppers)

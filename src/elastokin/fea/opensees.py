@@ -36,9 +36,8 @@ from .._atomic import atomic_path, write_text
 from ..errors import SolverError
 from ..transforms import frame_along
 from . import runner
-from ..sections import shear_coefficient
-from .mesh import MeshSpec, PlatformMesh, build_mesh
-from .results import prescribed_rotation, von_mises
+from .mesh import FLEXURE_KINDS, MeshSpec, PlatformMesh, build_mesh
+from .results import prescribed_rotation
 
 #: Gauss–Legendre points of the shear-deformable force-based elements: the elastic flexibility
 #: integrand is at most quadratic along an element (linear moment), so 3 points integrate it exactly.
@@ -94,6 +93,7 @@ def penalty_stiffness(platform) -> float:
         f.material.youngs_modulus * f.section.area / f.length
         for leg in platform.legs
         for f in (leg.lower_flexure, leg.upper_flexure)
+        if not f.rigid
     )
     return PENALTY_FACTOR * ea_l
 
@@ -188,9 +188,13 @@ def build_model(ops, platform, mesh: PlatformMesh, nlgeom: bool, shear: bool = F
     """Nodes, elements and slider supports of one OpenSees model (after ``ops.wipe()``).
 
     ``shear``: ``forceBeamColumn`` elements on an elastic section with shear (``section Elastic``
-    with the shear factors κ, i.e. shear areas ``κA`` in both directions, κ of a solid circle
-    from :func:`elastokin.sections.shear_coefficient`; :data:`SHEAR_POINTS` Gauss–Legendre points)
-    instead of the Euler–Bernoulli ``elasticBeamColumn``.
+    with the shear factors κ, i.e. shear areas ``κA``, κ of the section kind from
+    :meth:`elastokin.sections.Section.shear_coefficients`; :data:`SHEAR_POINTS` Gauss–Legendre
+    points) instead of the Euler–Bernoulli ``elasticBeamColumn``.
+
+    Sections: ``vecxz`` is the group's orientation, the section's principal axis 1 (a
+    rectangle's width direction), so local z is axis 1: ``Iz = f1·I1``, ``Iy = I2`` (``f1`` a
+    leaf's plate factor on E, folded into Iz), J the section's torsion constant.
     """
     ops.model("basic", "-ndm", 3, "-ndf", 6)
     for i, x in enumerate(mesh.nodes):
@@ -198,12 +202,11 @@ def build_model(ops, platform, mesh: PlatformMesh, nlgeom: bool, shear: bool = F
     transf = "Corotational" if nlgeom else "Linear"
     for g, grp in enumerate(mesh.groups):
         ops.geomTransf(transf, g + 1, *map(float, grp.orientation))
-        m = grp.material
-        r = 0.5 * grp.diameter
-        A, I, J = np.pi * r**2, np.pi * r**4 / 4.0, np.pi * r**4 / 2.0
+        m, sec = grp.material, grp.section
+        A, Iz, Iy, J = sec.area, grp.bending_factors[0] * sec.i1, grp.bending_factors[1] * sec.i2, sec.torsion_constant
         if shear:  # an elastic section with shear (ElasticShearSection3d), shear areas κA
-            kappa = shear_coefficient(m.poisson_ratio)
-            ops.section("Elastic", g + 1, m.youngs_modulus, A, I, I, m.shear_modulus, J, kappa, kappa)
+            k1, k2 = sec.shear_coefficients(m.poisson_ratio)  # along axes 1 (local z) and 2 (local y)
+            ops.section("Elastic", g + 1, m.youngs_modulus, A, Iz, Iy, m.shear_modulus, J, k2, k1)
             ops.beamIntegration("Legendre", g + 1, g + 1, SHEAR_POINTS)
         for e in grp.elements:
             a, b = mesh.elements[e]
@@ -219,8 +222,8 @@ def build_model(ops, platform, mesh: PlatformMesh, nlgeom: bool, shear: bool = F
                 m.youngs_modulus,
                 m.shear_modulus,
                 J,
-                I,
-                I,
+                Iy,
+                Iz,
                 g + 1,
             )
     for i, s in enumerate(mesh.sliders):
@@ -299,11 +302,11 @@ def _solve_one(ops, platform, mesh, analysis, value, rot, nlgeom, gravity, paylo
         for i, s in enumerate(mesh.sliders):
             a = mesh.n_nodes + 1 + i
             e = platform.directions[i]
-            length = ACTUATOR_LENGTH_FACTOR * platform.legs[i].lower_flexure.diameter
+            length = ACTUATOR_LENGTH_FACTOR * mesh.groups_of(i)[0].section.outer_size
             ops.node(a, *map(float, mesh.nodes[s] - length * e))
             ops.fix(a, 0, 0, 0, 1, 1, 1)
             ops.geomTransf("Linear", 1000 + i, *map(float, frame_along(e)[:, 0]))
-            r = 0.5 * max(seg.diameter for seg in platform.legs[i].segments)
+            r = 0.5 * max(grp.section.outer_size for grp in mesh.groups_of(i))
             Em = mesh.rigid_material.youngs_modulus
             ops.element(
                 "elasticBeamColumn",
@@ -360,7 +363,7 @@ def _solve_one(ops, platform, mesh, analysis, value, rot, nlgeom, gravity, paylo
     forces = np.zeros((6, 2, 2, 4))
     vm = np.zeros((6, 2))
     for grp in mesh.groups:
-        if not grp.kind.endswith("flexure"):
+        if grp.kind not in FLEXURE_KINDS:
             continue
         f = 0 if grp.kind == "lower_flexure" else 1
         loc = np.array([ops.eleResponse(int(e) + 1, "localForce") for e in grp.elements])  # (k, 12)
@@ -372,9 +375,19 @@ def _solve_one(ops, platform, mesh, analysis, value, rot, nlgeom, gravity, paylo
         )
         forces[grp.leg, f, 0] = sec[0]
         forces[grp.leg, f, 1] = sec[-1]
-        vm[grp.leg, f] = np.max(von_mises(sec, grp.diameter))
+        # local z = the section's axis 1, so Mz (both[:, 5]) bends about axis 1 and My about axis 2
+        vm[grp.leg, f] = np.max(section_von_mises(grp.section, both[:, 0], both[:, 3], both[:, 5], both[:, 4]))
     ops.wipe()
     return U, RF, forces, vm
+
+
+def section_von_mises(section, axial, torque, m1, m2) -> np.ndarray:
+    """Outer-fibre von Mises stress of any section kind from its section forces (N, N·mm; ``m1``,
+    ``m2`` the bending moments about principal axes 1 and 2), MPa: ``σ = |N|/A + σ_b``,
+    ``τ = τ_T`` (:meth:`elastokin.sections.Section.bending_stress`, ``torsion_stress``)."""
+    sigma = np.abs(axial) / section.area + section.bending_stress(m1, m2, np.hypot(m1, m2))
+    tau = section.torsion_stress(torque)
+    return np.sqrt(sigma**2 + 3.0 * tau**2)
 
 
 def main(argv=None) -> int:

@@ -216,6 +216,15 @@ def von_mises(forces: np.ndarray, diameter: float) -> np.ndarray:
     return np.sqrt(sigma**2 + 3.0 * tau**2)
 
 
+def round_von_mises(forces: np.ndarray, section) -> np.ndarray:
+    """Outer-fibre von Mises stress of a round section of any kind (a tube), MPa, from the
+    ``(axial, shear, torque, bending)`` of :data:`SECTION_FORCE_COMPONENTS`: ``σ = |N|/A + |M|/W``,
+    ``τ = |T| r/J`` (:meth:`elastokin.sections.Section.bending_stress`, ``torsion_stress``)."""
+    sigma = np.abs(forces[..., 0]) / section.area + section.bending_stress(0.0, 0.0, np.abs(forces[..., 3]))
+    tau = section.torsion_stress(forces[..., 2])
+    return np.sqrt(sigma**2 + 3.0 * tau**2)
+
+
 def section_forces_local(F: np.ndarray, M: np.ndarray, t: np.ndarray) -> np.ndarray:
     """(axial, |shear|, torque, |bending|) of a section wrench about a unit tangent ``t``.
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..legs import joint_stress
 from ..platform import Platform
 from ..transforms import adjoint, frame_along
 from ..errors import ConfigError
@@ -245,7 +246,8 @@ class LinearModel(KinematicModel):
         return np.einsum("iab,nib->nia", self.chain_stiffness, d_joint)
 
     def _flexure_stress(self, F) -> np.ndarray:
-        """Max von Mises stress (MPa) in each leg's lowest and highest segment, shape (n, 6, 2)."""
+        """Max von Mises stress (MPa) in each leg's lower and upper joint (:attr:`~elastokin.platform.Leg.joint_segments`:
+        the lower and upper flexure of the paper's legs), shape (n, 6, 2)."""
         return _ends(self.segment_stress(F), self.platform)
 
     def segment_stress(self, F) -> np.ndarray:
@@ -312,9 +314,8 @@ class LinearModel(KinematicModel):
 
 
 def _ends(segment_stress, platform) -> np.ndarray:
-    """``flexure_stress`` (n, 6, 2): the lowest and the highest segment's of ``segment_stress``."""
-    last = np.array([len(leg.segments) - 1 for leg in platform.legs])
-    return np.stack([segment_stress[:, :, 0], segment_stress[:, np.arange(6), last]], axis=-1)
+    """``flexure_stress`` (n, 6, 2): each leg's lower and upper joint's of ``segment_stress``."""
+    return joint_stress(segment_stress, platform.legs)
 
 
 def _overflow_unreachable(out: dict) -> dict:

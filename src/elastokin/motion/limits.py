@@ -16,8 +16,8 @@ constraint                    margin                                            
 ============================  ====================================================  ======
 
 Flexure stresses come from the model: ``IKResult.extras["flexure_stress"]``, shape
-``(n, 6, 2)`` MPa, the maximum von Mises stress in the lower and upper flexure (the lowest and
-the highest segment of a chain, each by its section kind's formula) of each
+``(n, 6, 2)`` MPa, the maximum von Mises stress in the lower and upper flexure (a chain's lower
+and upper joint: ``Leg.joint_segments``, each segment by its section kind's formula) of each
 leg.  The allowable is the flexure material's ``yield_strength`` (or
 ``fatigue_strength``) from the platform file, divided by the safety factor; a material
 without it, or a model without stresses, makes the stress check *not set*, said in
@@ -353,14 +353,18 @@ def flexure_allowables(platform: Platform, allowable: str = "yield", safety_fact
     allow = np.full((6, 2), np.nan)
     missing = {}
     for i, leg in enumerate(platform.legs):
-        for e, seg in enumerate((leg.lower_flexure, leg.upper_flexure)):
-            if seg.rigid:  # no stress reported for a rigid body: nothing to check
-                continue
-            strength = getattr(seg.material, key)
-            if strength is None:
-                missing.setdefault(seg.material.name, []).append(f"{i + 1}{'LU'[e]}")
-            else:
-                allow[i, e] = strength / safety_factor
+        for e, group in enumerate(leg.joint_segments):  # the paper's legs: the lower, the upper flexure
+            strengths = []
+            for seg in (leg.segments[j] for j in group):
+                if seg.rigid:  # no stress reported for a rigid body: nothing to check
+                    continue
+                strength = getattr(seg.material, key)
+                if strength is None:
+                    missing.setdefault(seg.material.name, []).append(f"{i + 1}{'LU'[e]}")
+                else:
+                    strengths.append(strength)
+            if strengths:  # the weakest material of the joint bounds its peak
+                allow[i, e] = min(strengths) / safety_factor
     notes = [
         f"stress limit not set for {'every flexure' if len(where) == 12 else 'flexures ' + ', '.join(where)}: "
         f"material {name!r} has no {key}; add '{key} = ... # MPa' to [materials.{name}] in the platform file"

@@ -20,6 +20,7 @@ from .chain import ChainSolution
 from .newton import MODE_EQ, MODE_FK, MODE_FREE, solver_address
 from .prepare import prepare
 from .._entry import integrator_address
+from ...legs import joint_stress
 from .state import MAX_SEGMENTS, geometry, is_anisotropic, load_table, make_state, segment_count
 
 IK_MODES = ("equilibrium", "free-sliders")
@@ -373,9 +374,8 @@ class NonlinearModel(KinematicModel):
         return out
 
     def _ends(self, stress):
-        """``flexure_stress`` (n, 6, 2), MPa: each chain's lowest and highest segment's."""
-        last = np.array([len(leg.segments) - 1 for leg in self.platform.legs])
-        return np.stack([stress[:, :, 0], stress[:, np.arange(6), last]], axis=-1)
+        """``flexure_stress`` (n, 6, 2), MPa: each chain's lower and upper joint's (``Leg.joint_segments``)."""
+        return joint_stress(stress, self.platform.legs)
 
     def _pack(self, poses, actuators, codes, iters, subs, resid, stress, rail, wrench, what):
         status = status_from_codes(codes)
