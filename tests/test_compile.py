@@ -142,8 +142,8 @@ def test_the_integrator_entry_point_is_built_per_variant_on_first_use():
         m = ek.NonlinearModel(ek.load_platform("hou-6pss"), integrator="rk4")
         assert _entry._ENTRIES == {}, _entry._ENTRIES
         m.inverse([[1.0, 0, 0, 0, 0, 0]])
-        assert sorted(_entry._ENTRIES) == [("rk4", False)], sorted(_entry._ENTRIES)
-        assert type(m._geo.integrator) is int and m._geo.integrator == _entry._ENTRIES["rk4", False].address
+        assert sorted(_entry._ENTRIES) == [("rk4", False, False)], sorted(_entry._ENTRIES)  # (method, shear, aniso)
+        assert type(m._geo.integrator) is int and m._geo.integrator == _entry._ENTRIES["rk4", False, False].address
         print("ok")
         """
     )
@@ -206,7 +206,7 @@ def test_a_second_process_loads_the_integrator_and_the_solver_from_the_cache():
         import elastokin as ek
         from elastokin.models import _entry
         ek.NonlinearModel(ek.load_platform("hou-6pss")).inverse([6.0, 0, 0, 0, 0, 0])
-        print(json.dumps({"compiled": names, "hits": _entry._ENTRIES["rk6", False].cache_hits}))
+        print(json.dumps({"compiled": names, "hits": _entry._ENTRIES["rk6", False, False].cache_hits}))
         """
     )
     first = _run(code)
@@ -268,8 +268,11 @@ def test_call_solver_refuses_arguments_of_another_type():
         call(st.s, st.t, st.Rp, st.lam, geo, np.zeros((3, 6))[:, ::2], st.ws)
 
 
-@pytest.mark.parametrize("integrator, shear", [("rk6", False), ("rk4", False), ("rk6", True)])
-def test_the_types_prepare_compiles_for_are_those_a_solve_uses(integrator, shear):
+@pytest.mark.parametrize(
+    "integrator, shear, name",
+    [("rk6", False, "hou-6pss"), ("rk4", False, "hou-6pss"), ("rk6", True, "hou-6pss"), ("rk6", False, "hou-6pss-leaf")],
+)
+def test_the_types_prepare_compiles_for_are_those_a_solve_uses(integrator, shear, name):
     """``prepare`` compiles the parts for types built from placeholders (no model geometry, no
     integrator): they must be the types of a real solve's arguments, else the solve would compile
     its kernels again (the geometry of the built-in platform, whose arrays are read-only, included)."""
@@ -281,8 +284,9 @@ def test_the_types_prepare_compiles_for_are_those_a_solve_uses(integrator, shear
     from elastokin.models.nonlinear.prepare import batch_arg_types
     from elastokin.models.nonlinear.state import geometry_type
 
-    model = ek.NonlinearModel(ek.load_platform("hou-6pss"), integrator=integrator, shear=shear)
-    assert geometry_type(integrator, shear) == typeof(model._geo)
+    model = ek.NonlinearModel(ek.load_platform(name), integrator=integrator, shear=shear)
+    assert model.aniso == (name == "hou-6pss-leaf")  # its leaves: the anisotropic kernels
+    assert geometry_type(integrator, shear, model.aniso) == typeof(model._geo)
     model.inverse([1.0, 0, 0, 0, 0, 0])
     assert batch_arg_types(model, MODE_EQ) in _SOLVE_BATCH[MODE_EQ].overloads
     assert solver_arg_types(typeof(model._geo)) in SOLVERS[MODE_EQ].overloads
