@@ -1,6 +1,6 @@
 """The FEA backends on legs of several segments and section kinds (issue 25, milestone 2):
-the mesh's sections and orientations, OpenSees against the models on ``hou-6pss-leaf``, and
-CalculiX's refusal of what it does not build yet."""
+the mesh's sections and orientations, OpenSees and CalculiX against the models on
+``hou-6pss-leaf``."""
 
 import numpy as np
 import pytest
@@ -9,7 +9,7 @@ import elastokin as ek
 from elastokin.fea.mesh import build_mesh, segment_kinds
 from elastokin.sections import RectangleSection
 
-from .test_segments import BRONZE, DURAL, segmented
+from .test_segments import BRONZE, DURAL, leaf, segmented
 
 
 @pytest.fixture(scope="module")
@@ -51,11 +51,23 @@ def test_mesh_sections_orientations_and_kinds(leafy):
     assert len(mesh.groups_of(0)[1].elements) == n and len(mesh.groups_of(0)[2].elements) == mesh.spec.rod_elements
 
 
-def test_calculix_refuses_a_rectangle_with_one_sentence(leafy, tmp_path):
+def test_calculix_builds_a_leaf_as_rect_and_refuses_the_plate_modulus(leafy):
+    """CalculiX: a leaf is ``SECTION=RECT`` (width along local 1, the width direction on the next
+    line, then the thickness); a leaf with ``plate = true`` is refused in one sentence (one
+    modulus per material in the expanded bricks)."""
     from elastokin.fea.calculix import write_deck
 
-    with pytest.raises(ek.ConfigError, match="builds round sections only .* use solver='opensees'") as info:
-        write_deck(leafy, build_mesh(leafy), "inverse", np.zeros((1, 6)), nlgeom=False)
+    deck = write_deck(leafy, build_mesh(leafy), "inverse", np.zeros((1, 6)), nlgeom=False)
+    text = deck if isinstance(deck, str) else deck[0]
+    lines = text[text.index("ELSET=L1_LOWER_FLEXURE, MATERIAL") :].splitlines()
+    assert lines[0].endswith("SECTION=RECT") and [float(x) for x in lines[1].split(",")] == [2.0, 0.53]
+    w = leafy.legs[0].segments[0].principal_frame(leafy.leg_axes[0])[:, 0]
+    np.testing.assert_allclose([float(x) for x in lines[2].split(",")], w, atol=1e-12)
+    plate = ek.platform_from_dict(
+        segmented([leaf(13.0, plate=True), {"length": 74.0, "diameter": 10.0, "material": DURAL}, leaf(13.0)])
+    )
+    with pytest.raises(ek.ConfigError, match="does not build a leaf's plate modulus .* plate = false") as info:
+        write_deck(plate, build_mesh(plate), "inverse", np.zeros((1, 6)), nlgeom=False)
     assert "\n" not in str(info.value)
 
 

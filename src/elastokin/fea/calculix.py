@@ -66,6 +66,29 @@ def _line(*values) -> str:
     )
 
 
+def _beam_section(platform, grp) -> list[str]:
+    """``*BEAM SECTION`` of a group: a round section as ``PIPE`` (outer radius, wall; a solid
+    circle is a pipe of wall r), a rectangle as ``RECT`` (its extents along local 1 — the width
+    direction, the group's orientation on the second line — and local 2).  B32R beams expand to
+    C3D20R bricks, so the section is the solid one; a leaf's plate modulus is not built (one
+    modulus per material): refused in one sentence."""
+    sec, head = grp.section, f"*BEAM SECTION, ELSET={grp.name}, MATERIAL={grp.material.name.upper()}"
+    if grp.bending_factors != (1.0, 1.0):
+        raise ConfigError(
+            f"{platform.source}: the CalculiX backend does not build a leaf's plate modulus ({grp.name}); "
+            "use solver='opensees' or plate = false"
+        )
+    if sec.kind == "rectangle":
+        return [f"{head}, SECTION=RECT", _line(sec.width, sec.thickness), _line(*grp.orientation)]
+    if not sec.isotropic:
+        raise ConfigError(
+            f"{platform.source}: the CalculiX backend has no {sec.kind} section ({grp.name}); use solver='opensees'"
+        )
+    r = 0.5 * sec.diameter
+    wall = r - 0.5 * getattr(sec, "bore", 0.0)
+    return [f"{head}, SECTION=PIPE", _line(r, wall), _line(*grp.orientation)]
+
+
 def _rail_axis(direction: np.ndarray) -> int | None:
     """Global axis (0..2) a rail is aligned with, or None."""
     k = int(np.argmax(np.abs(direction)))
@@ -136,19 +159,7 @@ def write_deck(
     for name, m in materials.items():
         out += [f"*MATERIAL, NAME={name.upper()}", "*ELASTIC", _line(m.youngs_modulus, m.poisson_ratio)]
     for grp in mesh.groups:
-        sec = grp.section
-        if not sec.isotropic or grp.bending_factors != (1.0, 1.0):
-            raise ConfigError(
-                f"{platform.source}: the CalculiX backend builds round sections only (solid circle, tube), "
-                f"not the {sec.kind} of {grp.name}; use solver='opensees'"
-            )
-        r = 0.5 * sec.diameter
-        wall = r - 0.5 * getattr(sec, "bore", 0.0)  # a solid circle is a pipe of wall r
-        out += [
-            f"*BEAM SECTION, ELSET={grp.name}, MATERIAL={grp.material.name.upper()}, SECTION=PIPE",
-            _line(r, wall),
-            _line(*grp.orientation),
-        ]
+        out += _beam_section(platform, grp)
     # sliders: rotations clamped, held perpendicular to the rail
     equations, boundary = [], []
     rail_dof = []
@@ -492,10 +503,16 @@ def _flexure_stresses(mesh: PlatformMesh, frd_steps: list) -> tuple[np.ndarray, 
                 C[2] = loc[:, 3].mean()
                 along = np.linspace(0.0, L, ALONG_POINTS)  # the ends are its first and last point
                 F_along = np.polynomial.polynomial.polyval(along, coef).T
-                along_forces = section_forces_local(F_along, C - tcross(along), t)
+                M_along = C - tcross(along)  # local (1, 2, tangent) components
+                along_forces = section_forces_local(F_along, M_along, t)
                 forces[k, i, f] = along_forces[[0, -1]]
                 sec = sections[(i, kind)]
-                vm[k, i, f] = np.max(
-                    von_mises(along_forces, d) if sec.kind == "circle" else round_von_mises(along_forces, sec)
-                )
+                if sec.kind == "circle":
+                    vm_along = von_mises(along_forces, d)
+                elif sec.isotropic:
+                    vm_along = round_von_mises(along_forces, sec)
+                else:  # local 1 = the section's axis 1 (the deck's orientation)
+                    sigma = np.abs(F_along[:, 2]) / sec.area + sec.bending_stress(M_along[:, 0], M_along[:, 1], None)
+                    vm_along = np.sqrt(sigma**2 + 3.0 * sec.torsion_stress(M_along[:, 2]) ** 2)
+                vm[k, i, f] = np.max(vm_along)
     return forces, vm
