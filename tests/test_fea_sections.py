@@ -102,11 +102,16 @@ def test_linear_opensees_matches_the_linear_model_on_the_leaf_platform(leafy):
 def test_large_deflection_forward_matches_opensees_on_the_leaf_platform(leafy):
     """Corotational OpenSees (default mesh) forward at the rod model's equilibrium-IK inputs of
     (0, 0, 0, 3°, 3°, 3°): within 0.05 µm and 1 µrad (measured 0.013 µm, 0.35 µrad; all three
-    issue poses in docs/leaf-platform.md)."""
+    issue poses in docs/leaf-platform.md), and each joint's peak von Mises stress (the
+    rectangle's σ = N/A + |M1|/W1 + |M2|/W2, τ = T/(α w t²) on the width direction, over both
+    leaves) within 1 % of the peak (measured 0.011 %)."""
     pytest.importorskip("openseespy")
     pose = np.array([0.0, 0.0, 0.0, 3.0, 3.0, 3.0])
     s = ek.NonlinearModel(leafy).inverse(pose)
-    fk = ek.fea.forward(leafy, s, solver="opensees", stresses=False)
-    q = ek.NonlinearModel(leafy).forward(s)
+    fk = ek.fea.forward(leafy, s, solver="opensees", stresses=True)
+    res = ek.NonlinearModel(leafy).solve_forward(s)
+    q = res.poses
     assert np.abs(fk.poses[:3] - q[:3]).max() < 0.05e-3
     assert np.radians(np.abs(fk.poses[3:] - q[3:]).max()) < 1e-6
+    ours = res.extras["flexure_stress"].reshape(6, 2)
+    assert np.abs(np.asarray(fk.max_von_mises).reshape(6, 2) - ours).max() <= 0.01 * ours.max()

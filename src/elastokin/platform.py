@@ -27,21 +27,17 @@ import numpy as np
 from ._text import read_text
 from .errors import ConfigError
 from ._config import _check_keys, _require, _toml_string, _vec, _vector, _number, _positive, _num
-from .legs import MAX_SEGMENTS, SEGMENT_NAMES, Leg, Material, Segment, chain_toml, check_segments, leg_segments
+from .legs import (  # noqa: F401  (Segment, MAX_SEGMENTS: re-exported, elastokin.platform.Segment as before)
+    MAX_SEGMENTS,
+    SEGMENT_NAMES,
+    Leg,
+    Material,
+    Segment,
+    chain_toml,
+    check_segments,
+    leg_segments,
+)
 
-__all__ = [
-    "Platform",
-    "Leg",
-    "Segment",
-    "Material",
-    "MAX_SEGMENTS",
-    "load_platform",
-    "builtin_platforms",
-    "platform_from_dict",
-    "DEFAULT_PLATFORM",
-    "STRAIGHTNESS_TOLERANCE",
-    "N_LEGS",
-]
 
 #: Leg lengths at home must close to within this, mm.
 STRAIGHTNESS_TOLERANCE = 1e-5

@@ -362,21 +362,28 @@ def _solve_one(ops, platform, mesh, analysis, value, rot, nlgeom, gravity, paylo
         RF += np.array([ops.nodeReaction(mesh.n_nodes + 1 + i)[:3] for i in range(6)])
     forces = np.zeros((6, 2, 2, 4))
     vm = np.zeros((6, 2))
-    for grp in mesh.groups:
-        if grp.kind not in FLEXURE_KINDS:
-            continue
-        f = 0 if grp.kind == "lower_flexure" else 1
-        loc = np.array([ops.eleResponse(int(e) + 1, "localForce") for e in grp.elements])  # (k, 12)
-        at_i = -loc[:, :6]  # section wrench (part above on part below) at each element's first node
-        at_j = loc[:, 6:]
-        both = np.vstack([at_i, at_j])
-        sec = np.stack(
-            [both[:, 0], np.hypot(both[:, 1], both[:, 2]), both[:, 3], np.hypot(both[:, 4], both[:, 5])], axis=-1
-        )
-        forces[grp.leg, f, 0] = sec[0]
-        forces[grp.leg, f, 1] = sec[-1]
-        # local z = the section's axis 1, so Mz (both[:, 5]) bends about axis 1 and My about axis 2
-        vm[grp.leg, f] = np.max(section_von_mises(grp.section, both[:, 0], both[:, 3], both[:, 5], both[:, 4]))
+    for i, leg in enumerate(platform.legs):
+        chain = mesh.groups_of(i)  # one group a segment, base upwards
+        joint = {j: e for e, group in enumerate(leg.joint_segments) for j in group}
+        for j, grp in enumerate(chain):
+            if j not in joint or leg.segments[j].rigid:
+                continue
+            loc = np.array([ops.eleResponse(int(e) + 1, "localForce") for e in grp.elements])  # (k, 12)
+            at_i = -loc[:, :6]  # section wrench (part above on part below) at each element's first node
+            at_j = loc[:, 6:]
+            both = np.vstack([at_i, at_j])
+            if grp.kind in FLEXURE_KINDS:  # the end forces of the first and the last segment
+                sec = np.stack(
+                    [both[:, 0], np.hypot(both[:, 1], both[:, 2]), both[:, 3], np.hypot(both[:, 4], both[:, 5])],
+                    axis=-1,
+                )
+                f = 0 if grp.kind == "lower_flexure" else 1
+                forces[i, f, 0] = sec[0]
+                forces[i, f, 1] = sec[-1]
+            # the joint's peak (Leg.joint_segments, as the models' flexure_stress); local z = the
+            # section's axis 1, so Mz (both[:, 5]) bends about axis 1 and My about axis 2
+            peak = np.max(section_von_mises(grp.section, both[:, 0], both[:, 3], both[:, 5], both[:, 4]))
+            vm[i, joint[j]] = max(vm[i, joint[j]], peak)
     ops.wipe()
     return U, RF, forces, vm
 

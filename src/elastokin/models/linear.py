@@ -257,8 +257,9 @@ class LinearModel(KinematicModel):
         With no load along a body its internal moment varies linearly, so the maximum is at one
         of its ends.  At a section with axis n: axial N = f·n, torsion T = M·n, bending moment
         ``M_b = M − T n`` with components M1, M2 along the section's principal axes; on the
-        surface σ = |N|/A + σ_b (round: |M_b|/W; rectangle: |M1|/W1 + |M2|/W2, the corner) and
-        τ = τ_T (round: |T| r/J; rectangle: |T|/(α w t²)), σ_vm = √(σ² + 3τ²)
+        surface ``σ = |N|/A + σ_b`` (round: ``|M_b|/W``; rectangle: ``|M1|/W1 + |M2|/W2``, the
+        corner) and ``τ = τ_T`` (round: ``|T| r/J``; rectangle: ``|T|/(α w t²)``),
+        ``σ_vm = √(σ² + 3τ²)``
         (:meth:`elastokin.sections.Section.bending_stress`, ``torsion_stress``).  Transverse
         shear stress (zero at the outer fibre of bending) is left out.
 
