@@ -315,7 +315,7 @@ def _segment(value, ctx, materials, where, name=None) -> Segment:
     _check_keys(value, _SEGMENT_KEYS if name is None else _SHORTHAND_KEYS, ctx, where)
     length = _positive(_require(value, "length", ctx, where), f"{ctx} length (mm)", where)
     mat = _require(value, "material", ctx, where)
-    if mat not in materials:
+    if not isinstance(mat, str) or mat not in materials:  # (a list is unhashable: found by fuzzing)
         raise ConfigError(
             f"{where}: {ctx} material {mat!r} is not defined; add a [materials.{mat}] table "
             f"or use one of: {', '.join(materials)}"

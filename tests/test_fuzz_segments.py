@@ -1,0 +1,77 @@
+"""Property-based tests of platform files with chains of segments (issue 25): the leaf platform's
+segment tables mutated key by key — a value replaced, a key dropped, a section key added — load
+as a Platform or fail with one ConfigError sentence, and the CLI keeps its contract (exit 2)."""
+
+from __future__ import annotations
+
+import re
+from importlib import resources
+
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
+
+import elastokin as ek
+from elastokin.errors import ConfigError
+
+from .fuzz_support import assert_contract, examples, run_cli, workdir
+from .test_fuzz_inputs import toml_value
+
+LEAF = (resources.files("elastokin") / "platforms" / "hou-6pss-leaf.toml").read_text(encoding="utf-8")
+LINES = LEAF.splitlines(keepends=True)
+#: The lines holding one segment's inline table.
+SEGMENT_LINES = [k for k, line in enumerate(LINES) if line.lstrip().startswith("{ name =")]
+KEYS = ("name", "length", "width", "thickness", "width_direction", "diameter", "material")
+EXTRA = ("bore", "plate", "rigid", "diameter", "width", "colour")
+
+
+@st.composite
+def leaf_text(draw):
+    lines = list(LINES)
+    for _ in range(draw(st.integers(1, 3))):
+        k = draw(st.sampled_from(SEGMENT_LINES))
+        line = lines[k]
+        op = draw(st.sampled_from(["value"] * 4 + ["drop", "add"]))
+        key = draw(st.sampled_from(KEYS))
+        pattern = rf"{key} = (\[[^\]]*\]|\"[^\"]*\"|[^,}}]+)"
+        if op == "value":
+            line = re.sub(pattern, f"{key} = {draw(toml_value)}", line, count=1)
+        elif op == "drop":
+            line = re.sub(pattern + r",? ?", "", line, count=1)
+        else:
+            line = line.replace(" }", f", {draw(st.sampled_from(EXTRA))} = {draw(toml_value)} }}", 1)
+        lines[k] = line
+    return "".join(lines).encode()
+
+
+@settings(max_examples=examples(60))
+@given(data=leaf_text(), model=st.sampled_from(["linear", "nonlinear"]))
+@example(data=LEAF.replace("thickness = 0.53", "thickness = 0.0", 1).encode(), model="linear")
+# found by the thorough profile: a material given as a list (unhashable: TypeError, not ConfigError)
+@example(data=LEAF.replace('material = "beryllium_bronze"', "material = [1, 2]", 1).encode(), model="linear")
+@example(data=LEAF.replace("width_direction = [", "bore = 1.0, width_direction = [", 1).encode(), model="linear")
+def test_mutated_segment_tables(data, model):
+    """Load (API): a Platform or a ConfigError of one line.  Then ik near home (CLI): the contract."""
+    with workdir() as d:
+        path = d / "p.toml"
+        path.write_bytes(data)
+        try:
+            ek.load_platform(path)
+        except ConfigError as exc:
+            loaded = False
+            assert "\n" not in str(exc)
+        else:
+            loaded = True
+        run = run_cli(
+            ["ik", "--pose", "0.5", "0", "-0.2", "0.1", "0", "0", "--platform", "p.toml", "--model", model], d
+        )
+        assert_contract(run)
+        if not loaded:
+            assert run.code == 2
+
+
+def test_the_leaf_file_loads_unmutated():
+    """The mutations start from a file that loads (else every case above would be a ConfigError)."""
+    assert len(SEGMENT_LINES) == 30
+    with workdir() as d:
+        (d / "p.toml").write_text(LEAF)
+        assert ek.load_platform(d / "p.toml").name == "hou-6pss-leaf"
