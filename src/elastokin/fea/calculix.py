@@ -149,7 +149,7 @@ def write_deck(
     for grp in mesh.groups:
         out.append(f"*ELEMENT, TYPE=B32R, ELSET={grp.name}")
         out += [_line(e + 1, mesh.elements[e, 0] + 1, nn + 1 + e, mesh.elements[e, 1] + 1) for e in grp.elements]
-    out += ["*ELSET, ELSET=EFLEX"] + [g.name for g in mesh.groups if g.kind.endswith("flexure")]
+    out += ["*ELSET, ELSET=EFLEX"] + [mesh.groups[g].name for leg in mesh.joint_groups for joint in leg for g in joint]
     out += ["*NSET, NSET=NP", str(mesh.centre + 1)]
     out += ["*NSET, NSET=NUPPER"] + [str(i + 1) for i in mesh.upper_joints]
     out += ["*NSET, NSET=NSLIDERS"] + [str(i + 1) for i in mesh.sliders]
@@ -473,46 +473,54 @@ def _flexure_stresses(mesh: PlatformMesh, frd_steps: list) -> tuple[np.ndarray, 
     an end.
     """
     n = len(frd_steps)
-    diam = {(g.leg, g.kind): g.diameter for g in mesh.groups}
-    sections = {(g.leg, g.kind): g.section for g in mesh.groups}
     forces = np.zeros((n, 6, 2, 2, 4))
     vm = np.zeros((n, 6, 2))
     t = np.array([0.0, 0.0, 1.0])
     for k, table in enumerate(frd_steps):
         for i in range(6):
-            for f, kind in enumerate(("lower_flexure", "upper_flexure")):
-                ids = mesh.flexure_nodes[i, f]
-                d = diam[(i, kind)]
-                z = np.linalg.norm(mesh.nodes[ids] - mesh.nodes[ids[0]], axis=1)
-                L = z[-1]
-                core = np.flatnonzero((z >= d) & (z <= L - d))
-                if core.size < 3:
-                    core = np.arange(1, len(ids) - 1)
-                try:
-                    loc = np.array([table[int(ids[j]) + 1] for j in core])  # (m, 6) V1 V2 N T M1 M2
-                except KeyError as exc:
-                    raise SolverError(f"CalculiX .frd lacks section forces at node {exc.args[0]}") from None
-                zc = z[core]
-                coef = np.polynomial.polynomial.polyfit(zc, loc[:, :3], 2)  # (3, 3): F(z) per component
-                integral = np.polynomial.polynomial.polyint(coef)  # ∫₀ᶻ F dz
-
-                def tcross(zz):
-                    return np.cross(t, np.polynomial.polynomial.polyval(zz, integral).T)
-
-                C = np.mean(loc[:, [4, 5, 3]] + tcross(zc), axis=0)
-                C[2] = loc[:, 3].mean()
-                along = np.linspace(0.0, L, ALONG_POINTS)  # the ends are its first and last point
-                F_along = np.polynomial.polynomial.polyval(along, coef).T
-                M_along = C - tcross(along)  # local (1, 2, tangent) components
-                along_forces = section_forces_local(F_along, M_along, t)
-                forces[k, i, f] = along_forces[[0, -1]]
-                sec = sections[(i, kind)]
-                if sec.kind == "circle":
-                    vm_along = von_mises(along_forces, d)
-                elif sec.isotropic:
-                    vm_along = round_von_mises(along_forces, sec)
-                else:  # local 1 = the section's axis 1 (the deck's orientation)
-                    sigma = np.abs(F_along[:, 2]) / sec.area + sec.bending_stress(M_along[:, 0], M_along[:, 1], None)
-                    vm_along = np.sqrt(sigma**2 + 3.0 * sec.torsion_stress(M_along[:, 2]) ** 2)
-                vm[k, i, f] = np.max(vm_along)
+            for f, joint in enumerate(mesh.joint_groups[i]):  # the paper's legs: one flexure a joint
+                for g in joint:
+                    grp = mesh.groups[g]
+                    els = mesh.elements[grp.elements]
+                    ids = np.r_[els[:, 0], els[-1, 1]]  # its nodes, bottom to top
+                    forces_along, vm_along = _along(table, mesh, ids, grp, t)
+                    if grp.kind in ("lower_flexure", "upper_flexure"):  # the chain's end segments
+                        forces[k, i, f] = forces_along[[0, -1]]
+                    vm[k, i, f] = max(vm[k, i, f], float(np.max(vm_along)))
     return forces, vm
+
+
+def _along(table, mesh, ids, grp, t):
+    """Section forces ``(N, |V|, T, |M|)`` and von Mises stress at ``ALONG_POINTS`` sections of one
+    segment's nodes ``ids`` (see :func:`_flexure_stresses`)."""
+    d, sec = grp.diameter, grp.section
+    z = np.linalg.norm(mesh.nodes[ids] - mesh.nodes[ids[0]], axis=1)
+    L = z[-1]
+    core = np.flatnonzero((z >= d) & (z <= L - d))
+    if core.size < 3:
+        core = np.arange(1, len(ids) - 1)
+    try:
+        loc = np.array([table[int(ids[j]) + 1] for j in core])  # (m, 6) V1 V2 N T M1 M2
+    except KeyError as exc:
+        raise SolverError(f"CalculiX .frd lacks section forces at node {exc.args[0]}") from None
+    zc = z[core]
+    coef = np.polynomial.polynomial.polyfit(zc, loc[:, :3], 2)  # (3, 3): F(z) per component
+    integral = np.polynomial.polynomial.polyint(coef)  # ∫₀ᶻ F dz
+
+    def tcross(zz):
+        return np.cross(t, np.polynomial.polynomial.polyval(zz, integral).T)
+
+    C = np.mean(loc[:, [4, 5, 3]] + tcross(zc), axis=0)
+    C[2] = loc[:, 3].mean()
+    along = np.linspace(0.0, L, ALONG_POINTS)  # the ends are its first and last point
+    F_along = np.polynomial.polynomial.polyval(along, coef).T
+    M_along = C - tcross(along)  # local (1, 2, tangent) components
+    forces_along = section_forces_local(F_along, M_along, t)
+    if sec.kind == "circle":
+        vm_along = von_mises(forces_along, d)
+    elif sec.isotropic:
+        vm_along = round_von_mises(forces_along, sec)
+    else:  # local 1 = the section's axis 1 (the deck's orientation)
+        sigma = np.abs(F_along[:, 2]) / sec.area + sec.bending_stress(M_along[:, 0], M_along[:, 1], None)
+        vm_along = np.sqrt(sigma**2 + 3.0 * sec.torsion_stress(M_along[:, 2]) ** 2)
+    return forces_along, vm_along

@@ -184,6 +184,9 @@ class PlatformMesh:
     sliders : ndarray of int, shape (6,)
     flexure_nodes : ndarray of int, shape (6, 2, flexure_elements + 1)
         Nodes of the lower (0) and upper (1) flexure of each leg, bottom to top.
+    joint_groups : tuple
+        Per leg, the indices into :attr:`groups` of the segments of its lower and its upper joint
+        (``Leg.joint_segments`` without rigid ones; the paper's legs: each flexure's group).
     """
 
     spec: MeshSpec
@@ -195,6 +198,7 @@ class PlatformMesh:
     sliders: np.ndarray
     flexure_nodes: np.ndarray
     rigid_material: Material = field(repr=False, default=None)
+    joint_groups: tuple = ()
 
     @property
     def n_nodes(self) -> int:
@@ -340,7 +344,7 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements
         )
 
     centre = add_node(platform.home_position)
-    uppers, sliders, flex_nodes = [], [], []
+    uppers, sliders, flex_nodes, joints = [], [], [], []
     for i, leg in enumerate(platform.legs):
         axis = platform.leg_axes[i]
         R = frame_along(axis)
@@ -351,7 +355,9 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements
         sliders.append(prev)
         leg_flex = []
         last = len(leg.segments) - 1
+        chain = []  # group index of each segment
         for j, (seg, kind) in enumerate(zip(leg.segments, segment_kinds(leg))):
+            chain.append(len(groups))
             if kind == "rod":
                 ts = np.linspace(0.0, seg.length, spec.rod_elements + 1)
             else:
@@ -372,6 +378,9 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements
             start += seg.length
         uppers.append(prev)
         flex_nodes.append(leg_flex)
+        joints.append(
+            tuple(tuple(chain[j] for j in group if not leg.segments[j].rigid) for group in leg.joint_segments)
+        )
         # spoke P -> P_i (closing the rigid platform)
         spoke_axis = platform.upper_joints_home[i] - platform.home_position
         add_group(f"L{i + 1}_SPOKE", "spoke", i, [(centre, prev)], stiff_section, rigid, frame_along(spoke_axis)[:, 0])
@@ -397,4 +406,5 @@ def build_mesh(platform: Platform, spec: MeshSpec | None = None, *, max_elements
         sliders=np.array(sliders),
         flexure_nodes=np.array(flex_nodes, dtype=int),
         rigid_material=rigid,
+        joint_groups=tuple(joints),
     )
