@@ -270,7 +270,12 @@ def test_call_solver_refuses_arguments_of_another_type():
 
 @pytest.mark.parametrize(
     "integrator, shear, name",
-    [("rk6", False, "hou-6pss"), ("rk4", False, "hou-6pss"), ("rk6", True, "hou-6pss"), ("rk6", False, "hou-6pss-leaf")],
+    [
+        ("rk6", False, "hou-6pss"),
+        ("rk4", False, "hou-6pss"),
+        ("rk6", True, "hou-6pss"),
+        ("rk6", False, "hou-6pss-leaf"),
+    ],
 )
 def test_the_types_prepare_compiles_for_are_those_a_solve_uses(integrator, shear, name):
     """``prepare`` compiles the parts for types built from placeholders (no model geometry, no
