@@ -11,9 +11,13 @@ setup: $(STAMP) ccx kernels
 
 # Compile (or load) the numba kernels once, so that a user's first nonlinear call takes ~1 s;
 # the cache is cleared automatically when src/elastokin/models/ changes (models/_cache.py).
-# Both variants: shear-free and shear-deformable legs (--shear, a set of kernels of its own).
+# Every variant the CLI and the tests use, in two processes side by side (one per core): round
+# sections with and without shear (--shear), and the rectangular sections' own kernels (the
+# leaf platform, issue 25), so that no test process compiles a kernel.
 kernels: $(STAMP)
-	$(VENV)/bin/elastokin compile --shear
+	ELASTOKIN_PARALLEL_COMPILE=0 $(VENV)/bin/elastokin compile --shear --platform hou-6pss-leaf & leaf=$$!; \
+	ELASTOKIN_PARALLEL_COMPILE=0 $(VENV)/bin/elastokin compile --shear; round=$$?; \
+	wait $$leaf && exit $$round
 
 # CalculiX for the FEA checks (Debian/Ubuntu package calculix-ccx); installed when missing and apt-get can.
 ccx:

@@ -27,10 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._atomic import write_text
-from ..errors import SolverError
+from ..errors import ConfigError, SolverError
 from . import runner
 from .mesh import PlatformMesh
-from .results import prescribed_rotation, section_forces_local, von_mises
+from .results import prescribed_rotation, round_von_mises, section_forces_local, von_mises
 
 #: Longest number field ccx reads; longer ones are silently truncated.
 MAX_FIELD = 20
@@ -64,6 +64,29 @@ def _line(*values) -> str:
     return ", ".join(
         v if isinstance(v, str) else (str(v) if isinstance(v, (int, np.integer)) else fmt(v)) for v in values
     )
+
+
+def _beam_section(platform, grp) -> list[str]:
+    """``*BEAM SECTION`` of a group: a round section as ``PIPE`` (outer radius, wall; a solid
+    circle is a pipe of wall r), a rectangle as ``RECT`` (its extents along local 1 — the width
+    direction, the group's orientation on the second line — and local 2).  B32R beams expand to
+    C3D20R bricks, so the section is the solid one; a leaf's plate modulus is not built (one
+    modulus per material): refused in one sentence."""
+    sec, head = grp.section, f"*BEAM SECTION, ELSET={grp.name}, MATERIAL={grp.material.name.upper()}"
+    if grp.bending_factors != (1.0, 1.0):
+        raise ConfigError(
+            f"{platform.source}: the CalculiX backend does not build a leaf's plate modulus ({grp.name}); "
+            "use solver='opensees' or plate = false"
+        )
+    if sec.kind == "rectangle":
+        return [f"{head}, SECTION=RECT", _line(sec.width, sec.thickness), _line(*grp.orientation)]
+    if not sec.isotropic:
+        raise ConfigError(
+            f"{platform.source}: the CalculiX backend has no {sec.kind} section ({grp.name}); use solver='opensees'"
+        )
+    r = 0.5 * sec.diameter
+    wall = r - 0.5 * getattr(sec, "bore", 0.0)
+    return [f"{head}, SECTION=PIPE", _line(r, wall), _line(*grp.orientation)]
 
 
 def _rail_axis(direction: np.ndarray) -> int | None:
@@ -126,7 +149,7 @@ def write_deck(
     for grp in mesh.groups:
         out.append(f"*ELEMENT, TYPE=B32R, ELSET={grp.name}")
         out += [_line(e + 1, mesh.elements[e, 0] + 1, nn + 1 + e, mesh.elements[e, 1] + 1) for e in grp.elements]
-    out += ["*ELSET, ELSET=EFLEX"] + [g.name for g in mesh.groups if g.kind.endswith("flexure")]
+    out += ["*ELSET, ELSET=EFLEX"] + [mesh.groups[g].name for leg in mesh.joint_groups for joint in leg for g in joint]
     out += ["*NSET, NSET=NP", str(mesh.centre + 1)]
     out += ["*NSET, NSET=NUPPER"] + [str(i + 1) for i in mesh.upper_joints]
     out += ["*NSET, NSET=NSLIDERS"] + [str(i + 1) for i in mesh.sliders]
@@ -136,12 +159,7 @@ def write_deck(
     for name, m in materials.items():
         out += [f"*MATERIAL, NAME={name.upper()}", "*ELASTIC", _line(m.youngs_modulus, m.poisson_ratio)]
     for grp in mesh.groups:
-        r = 0.5 * grp.diameter
-        out += [
-            f"*BEAM SECTION, ELSET={grp.name}, MATERIAL={grp.material.name.upper()}, SECTION=PIPE",
-            _line(r, r),
-            _line(*grp.orientation),
-        ]
+        out += _beam_section(platform, grp)
     # sliders: rotations clamped, held perpendicular to the rail
     equations, boundary = [], []
     rail_dof = []
@@ -455,36 +473,54 @@ def _flexure_stresses(mesh: PlatformMesh, frd_steps: list) -> tuple[np.ndarray, 
     an end.
     """
     n = len(frd_steps)
-    diam = {(g.leg, g.kind): g.diameter for g in mesh.groups}
     forces = np.zeros((n, 6, 2, 2, 4))
     vm = np.zeros((n, 6, 2))
     t = np.array([0.0, 0.0, 1.0])
     for k, table in enumerate(frd_steps):
         for i in range(6):
-            for f, kind in enumerate(("lower_flexure", "upper_flexure")):
-                ids = mesh.flexure_nodes[i, f]
-                d = diam[(i, kind)]
-                z = np.linalg.norm(mesh.nodes[ids] - mesh.nodes[ids[0]], axis=1)
-                L = z[-1]
-                core = np.flatnonzero((z >= d) & (z <= L - d))
-                if core.size < 3:
-                    core = np.arange(1, len(ids) - 1)
-                try:
-                    loc = np.array([table[int(ids[j]) + 1] for j in core])  # (m, 6) V1 V2 N T M1 M2
-                except KeyError as exc:
-                    raise SolverError(f"CalculiX .frd lacks section forces at node {exc.args[0]}") from None
-                zc = z[core]
-                coef = np.polynomial.polynomial.polyfit(zc, loc[:, :3], 2)  # (3, 3): F(z) per component
-                integral = np.polynomial.polynomial.polyint(coef)  # ∫₀ᶻ F dz
-
-                def tcross(zz):
-                    return np.cross(t, np.polynomial.polynomial.polyval(zz, integral).T)
-
-                C = np.mean(loc[:, [4, 5, 3]] + tcross(zc), axis=0)
-                C[2] = loc[:, 3].mean()
-                along = np.linspace(0.0, L, ALONG_POINTS)  # the ends are its first and last point
-                F_along = np.polynomial.polynomial.polyval(along, coef).T
-                sections = section_forces_local(F_along, C - tcross(along), t)
-                forces[k, i, f] = sections[[0, -1]]
-                vm[k, i, f] = np.max(von_mises(sections, d))
+            for f, joint in enumerate(mesh.joint_groups[i]):  # the paper's legs: one flexure a joint
+                for g in joint:
+                    grp = mesh.groups[g]
+                    els = mesh.elements[grp.elements]
+                    ids = np.r_[els[:, 0], els[-1, 1]]  # its nodes, bottom to top
+                    forces_along, vm_along = _along(table, mesh, ids, grp, t)
+                    if grp.kind in ("lower_flexure", "upper_flexure"):  # the chain's end segments
+                        forces[k, i, f] = forces_along[[0, -1]]
+                    vm[k, i, f] = max(vm[k, i, f], float(np.max(vm_along)))
     return forces, vm
+
+
+def _along(table, mesh, ids, grp, t):
+    """Section forces ``(N, |V|, T, |M|)`` and von Mises stress at ``ALONG_POINTS`` sections of one
+    segment's nodes ``ids`` (see :func:`_flexure_stresses`)."""
+    d, sec = grp.diameter, grp.section
+    z = np.linalg.norm(mesh.nodes[ids] - mesh.nodes[ids[0]], axis=1)
+    L = z[-1]
+    core = np.flatnonzero((z >= d) & (z <= L - d))
+    if core.size < 3:
+        core = np.arange(1, len(ids) - 1)
+    try:
+        loc = np.array([table[int(ids[j]) + 1] for j in core])  # (m, 6) V1 V2 N T M1 M2
+    except KeyError as exc:
+        raise SolverError(f"CalculiX .frd lacks section forces at node {exc.args[0]}") from None
+    zc = z[core]
+    coef = np.polynomial.polynomial.polyfit(zc, loc[:, :3], 2)  # (3, 3): F(z) per component
+    integral = np.polynomial.polynomial.polyint(coef)  # ∫₀ᶻ F dz
+
+    def tcross(zz):
+        return np.cross(t, np.polynomial.polynomial.polyval(zz, integral).T)
+
+    C = np.mean(loc[:, [4, 5, 3]] + tcross(zc), axis=0)
+    C[2] = loc[:, 3].mean()
+    along = np.linspace(0.0, L, ALONG_POINTS)  # the ends are its first and last point
+    F_along = np.polynomial.polynomial.polyval(along, coef).T
+    M_along = C - tcross(along)  # local (1, 2, tangent) components
+    forces_along = section_forces_local(F_along, M_along, t)
+    if sec.kind == "circle":
+        vm_along = von_mises(forces_along, d)
+    elif sec.isotropic:
+        vm_along = round_von_mises(forces_along, sec)
+    else:  # local 1 = the section's axis 1 (the deck's orientation)
+        sigma = np.abs(F_along[:, 2]) / sec.area + sec.bending_stress(M_along[:, 0], M_along[:, 1], None)
+        vm_along = np.sqrt(sigma**2 + 3.0 * sec.torsion_stress(M_along[:, 2]) ** 2)
+    return forces_along, vm_along

@@ -50,8 +50,11 @@ MODE_NAMES = {
 #: Seconds of one core per part compiled from an empty cache, rounded up (docs/nonlinear.md,
 #: "First call": ≈ 22–25 s for the three parts serially on the development machine).
 SECONDS_PER_PART = 8
+#: The rectangular sections' kernels (two bending stiffnesses, exact Newton tangent) take about
+#: three times as long (1-1.5 min for the three parts, measured with issue 25's leaf platform).
+ANISO_FACTOR = 3
 
-_PREPARED = set()  # (mode, integrator, shear) already prepared in this process
+_PREPARED = set()  # (mode, integrator, shear, aniso) already prepared in this process
 
 
 def _is_cached(cache, sig, codegen) -> bool:
@@ -80,7 +83,7 @@ def batch_arg_types(model, mode):
         f2,  # targets
         typeof(model.warm_start),
         types.boolean,  # post
-        geometry_type(model.integrator, model.shear),
+        geometry_type(model.integrator, model.shear, model.aniso),
         typeof(model._load),
         typeof(model.tolerance),
         typeof(model.max_iterations),
@@ -96,9 +99,9 @@ def batch_arg_types(model, mode):
 def _parts(model, mode):
     """The parts missing from the cache, largest first: ``(name, child arguments)``, or None
     without a writable cache."""
-    integrator, shear = model.integrator, model.shear
+    integrator, shear, aniso = model.integrator, model.shear, model.aniso
     entry = ccallback.CFunc(  # what numba.ccallback builds before it compiles, with its cache attached
-        _rod.integrator_entry(integrator, shear, compile=False),
+        _rod.integrator_entry(integrator, shear, aniso, compile=False),
         sigutils.normalize_signature(_rod._ENTRY_SIGNATURE),
         {},
         {"fastmath": _rod.FASTMATH},
@@ -106,15 +109,15 @@ def _parts(model, mode):
     entry.enable_caching()
     codegen = entry._targetdescr.target_context.codegen()
     solver, batch = SOLVERS[mode], _SOLVE_BATCH[mode]
-    solver_args = solver_arg_types(geometry_type(integrator, shear))
+    solver_args = solver_arg_types(geometry_type(integrator, shear, aniso))
     batch_args = batch_arg_types(model, mode)
     if not all(_cache_writable(c) for c in (entry._cache, solver._cache, batch._cache)):
         return None
     parts = []
     if solver_args not in solver.overloads and not _is_cached(solver._cache, solver_args, codegen):
-        parts.append(("solver", ("solver", integrator, str(shear), str(mode))))
+        parts.append(("solver", ("solver", integrator, str(shear), str(mode), str(aniso))))
     if not _is_cached(entry._cache, entry._sig, codegen):
-        parts.append(("integrator", ("integrator", integrator, str(shear))))
+        parts.append(("integrator", ("integrator", integrator, str(shear), None, str(aniso))))
     if batch_args not in batch.overloads and not _is_cached(batch._cache, batch_args, codegen):
         parts.append(("batch", None))  # here only: its argument types are this model's
     return parts
@@ -144,13 +147,13 @@ def prepare(model, mode) -> int:
     """Before ``model``'s first solve of ``mode`` in this process: compile its missing parts in
     parallel (module docstring).  Returns the number of child processes used (0: nothing to do
     in parallel)."""
-    key = (mode, model.integrator, model.shear)
+    key = (mode, model.integrator, model.shear, model.aniso)
     if key in _PREPARED:
         return 0
     _PREPARED.add(key)
     parts = _parts(model, mode)
     if parts is None or parts:
-        print(compile_notice(mode, model.shear, parts), file=sys.stderr, flush=True)
+        print(compile_notice(mode, model.shear, model.aniso, parts), file=sys.stderr, flush=True)
     wanted = _children_wanted()
     if wanted < 1 or not parts or len(parts) < 2:
         return 0
@@ -188,36 +191,36 @@ def prepare(model, mode) -> int:
     return len(procs)
 
 
-def compile_notice(mode, shear: bool, parts) -> str:
+def compile_notice(mode, shear: bool, aniso: bool, parts) -> str:
     """The one line a first solve prints on stderr before it compiles (issue 28: a first run
     says what it is doing): what, about how long, that it happens once, and the command that
     does it ahead.  ``parts``: :func:`_parts`' answer (None: the cache cannot be written)."""
-    what = f"{MODE_NAMES[mode]}{' with shear' if shear else ''}"
+    what = MODE_NAMES[mode] + (" with shear" if shear else "") + (" (rectangular sections)" if aniso else "")
+    seconds = SECONDS_PER_PART * (3 if parts is None else len(parts)) * (ANISO_FACTOR if aniso else 1)
     if parts is None:
         return (
-            f"elastokin: compiling the nonlinear model's kernels for {what} (about 25 s); numba's cache folder "
-            "cannot be written, so every run compiles again: set NUMBA_CACHE_DIR to a writable folder"
+            f"elastokin: compiling the nonlinear model's kernels for {what} (about {seconds} s); numba's cache "
+            "folder cannot be written, so every run compiles again: set NUMBA_CACHE_DIR to a writable folder"
         )
-    seconds = SECONDS_PER_PART * len(parts)
-    ahead = "elastokin compile --shear" if shear else "elastokin compile"
+    ahead = "elastokin compile" + (" --shear" if shear else "") + (" --platform YOUR-PLATFORM" if aniso else "")
     return (
         f"elastokin: compiling the nonlinear model's kernels for {what}: once, then cached "
         f"(about {seconds} s on one core); `{ahead}` does it ahead, as `make setup` does"
     )
 
 
-def compile_part(part: str, integrator: str, shear: str, mode: str | None = None) -> None:
+def compile_part(part: str, integrator: str, shear: str, mode: str | None = None, aniso: str = "False") -> None:
     """Compile (into numba's cache) one part: ``"integrator"`` or ``"solver"`` (of ``mode``) for
-    ``integrator`` and ``shear`` (``"True"``/``"False"``).  What a child process of
+    ``integrator``, ``shear`` and ``aniso`` (``"True"``/``"False"``).  What a child process of
     :func:`prepare` runs."""
-    sheared = shear == "True"
+    sheared, anisotropic = shear == "True", aniso == "True"
     if part == "integrator":
         from .._entry import integrator_address
 
-        integrator_address(integrator, sheared)
+        integrator_address(integrator, sheared, anisotropic)
     elif part == "solver":
         from .newton import compile_solver
 
-        compile_solver(int(mode), geometry_type(integrator, sheared))
+        compile_solver(int(mode), geometry_type(integrator, sheared, anisotropic))
     else:
         raise ValueError(f"compile_part: unknown part {part!r} (integrator, solver)")
