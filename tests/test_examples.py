@@ -20,7 +20,7 @@ def run(name, *args):
 
 
 def test_every_example_is_exercised():
-    tested = {"ik_fk.py", "trajectory.py", "check_limits.py", "fea_comparison.py"}
+    tested = {"ik_fk.py", "trajectory.py", "check_limits.py", "fea_comparison.py", "leaf_platform.py"}
     tested |= {"align_gcs.py"}  # tests/test_align_gcs.py runs it against the GCS server
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
@@ -33,6 +33,27 @@ def test_ik_fk(capsys):
         np.testing.assert_allclose(back, [6, 0, 0, 0, 0, 0], atol=1e-8)
     assert list(out["batch"].status) == ["ok", "ok"]
     assert "forward error" in capsys.readouterr().out
+
+
+def test_leaf_platform(capsys):
+    out = run("leaf_platform.py")
+    for name in ("hou-6pss", "hou-6pss-leaf"):
+        r = out[name]
+        np.testing.assert_allclose(r["forward"], [6, 0, 0, 0, 0, 0], atol=1e-8)  # FK∘IK: solved to 1e-10
+        s = r["actuators"]
+        # x = 6 mm is mirror-symmetric about the xz-plane: legs 1↔6 and 3↔4 (rails along x) equal,
+        # 2↔5 (rails along y) opposite
+        np.testing.assert_allclose(s[[0, 2, 1]], [s[5], s[3], -s[4]], atol=1e-9)
+    # same joint layout and bending compliance: the inputs agree to 0.027 mm at x = 6
+    # (docs/leaf-platform.md: at most 0.057 mm over x = 6, z = 6, (3°, 3°, 3°)), but not exactly
+    assert 0.01 < out["difference"].max() <= 0.03
+    leaf, wire = out["hou-6pss-leaf"]["segment_stress"], out["hou-6pss"]["segment_stress"]
+    # legs 2 and 5 carry the peaks on both; the leaf's inner (soft-bending) leaf peaks at 407 MPa
+    # against the wire's 418, its outer leaf at 150
+    assert np.nanargmax(np.nanmax(leaf, axis=1)) in (1, 4) and np.nanargmax(np.nanmax(wire, axis=1)) in (1, 4)
+    np.testing.assert_allclose(leaf[1, [0, 1, 3, 4]], [150.3, 407.1, 407.1, 150.3], atol=0.5)
+    assert np.nanmax(wire) == pytest.approx(418.0, abs=1.0)
+    assert "inputs differ by at most" in capsys.readouterr().out
 
 
 def test_trajectory(tmp_path):

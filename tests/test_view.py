@@ -2,6 +2,8 @@
 
 import json
 import re
+import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -273,3 +275,171 @@ def test_report_views_x6_and_circle(platform, model, tmp_path):
     # On the 6 mm circle; 1e-4 mm: the JSON rounds each coordinate to 1e-4 mm (radius error <= 7e-5).
     np.testing.assert_allclose(np.hypot(P[:, 0], P[:, 1]).max(), 6.0, atol=1e-4)
     assert circle["mode"] == "trajectory" and len(circle["states"]["t"]) == 60
+
+
+# -- legs of any chain: hou-6pss-leaf (five segments, rectangular leaves) ------------------------
+LEAF_FILE = Path(ek.__file__).parent / "platforms" / "hou-6pss-leaf.toml"
+
+
+@pytest.fixture(scope="module")
+def leaf():
+    return ek.load_platform("hou-6pss-leaf")
+
+
+@pytest.fixture(scope="module")
+def leaf_model(leaf):
+    return ek.NonlinearModel(leaf)
+
+
+@pytest.fixture(scope="module")
+def leaf_x6(leaf, leaf_model):
+    return pose_scene(leaf, X6, model=leaf_model, magnify=10.0)
+
+
+def leaf_file_width_directions():
+    """The leaves' width directions as the platform file gives them, projected normal to each leg's
+    home axis (read with tomllib; the axis from the file's joints and home position)."""
+    data = tomllib.loads(LEAF_FILE.read_text(encoding="utf-8"))
+    home = np.array(data["home"]["position"])
+    out = []
+    for leg in data["legs"]:
+        axis = home + np.array(leg["platform_joint"]) - np.array(leg["base_joint"])
+        axis /= np.linalg.norm(axis)
+        dirs = []
+        for seg in leg["segments"]:
+            if "width" not in seg:
+                dirs.append(None)
+                continue
+            w = np.array(seg["width_direction"], dtype=float)
+            w -= (w @ axis) * axis
+            dirs.append(w / np.linalg.norm(w))
+        out.append(dirs)
+    return data, out
+
+
+def test_leaf_scene_has_every_segment_with_its_section_from_the_platform_file(leaf_x6):
+    data, _ = leaf_file_width_directions()
+    table = leaf_x6["platform"]["legs"]
+    legs = leaf_x6["states"]["legs"][0]
+    assert len(table) == len(legs) == 6
+    for i, leg in enumerate(data["legs"]):
+        assert len(table[i]) == len(legs[i]) == len(leg["segments"]) == 5
+        assert np.array(legs[i]).shape == (5, leaf_x6["points_per_segment"], 3)
+        for g, seg in zip(table[i], leg["segments"]):
+            assert g["name"] == seg["name"] and g["length"] == seg["length"]
+            if "width" in seg:
+                assert g["kind"] == "rectangle" and g["joint"]
+                assert (g["width"], g["thickness"]) == (seg["width"], seg["thickness"]) == (2.0, 0.53)
+                # drawn 2.4x, proportions kept (a 4.8 x 1.272 mm bar)
+                np.testing.assert_allclose(g["drawn"], [2.4 * seg["width"], 2.4 * seg["thickness"]], rtol=1e-12)
+            else:
+                assert g["kind"] == "circle" and not g["joint"] and g["drawn"] == [seg["diameter"]] == [10.0]
+    # segments join, the legs start at the sliders and end at the upper joints (as on hou-6pss)
+    pts = np.array(legs)
+    np.testing.assert_allclose(pts[:, :-1, -1], pts[:, 1:, 0], atol=1e-4)
+    np.testing.assert_allclose(pts[:, 0, 0], leaf_x6["states"]["sliders"][0], atol=2e-4)
+
+
+def test_leaf_width_directions_at_home_are_the_files(leaf, leaf_model):
+    """At home every material frame is the clamp frame: the drawn width directions are the
+    file's, projected normal to the leg axis."""
+    _, ref = leaf_file_width_directions()
+    sc = pose_scene(leaf, np.zeros(6), model=leaf_model, magnify=10.0)
+    W = sc["states"]["width_directions"][0]
+    for i in range(6):
+        for j, w in enumerate(ref[i]):
+            if w is None:
+                assert W[i][j] is None
+            else:
+                np.testing.assert_allclose(W[i][j], np.broadcast_to(w, (sc["points_per_segment"], 3)), atol=2e-6)
+
+
+def test_leaf_width_directions_turn_with_the_rod_and_close_on_the_platform(leaf, leaf_model, leaf_x6):
+    """The width direction is carried by the model's material frame: unchanged at the slider (it
+    only translates), the platform's rotation of the file's direction at the upper clamp (the
+    chain closes on the platform's frame: an independent check of the integration), and drawn
+    across the magnified centreline."""
+    from elastokin.view.scene import leg_frames
+
+    _, ref = leaf_file_width_directions()
+    pose = np.array([2.0, -1.0, 1.0, 2.0, -1.5, 3.0])
+    s = leaf_model.inverse(pose)
+    dirs = leg_frames(leaf_model, pose, s, range(6))
+    R = rotation_matrix(pose[3:])
+    for i in range(6):
+        np.testing.assert_allclose(dirs[i][0, 0], ref[i][0], atol=1e-9)
+        np.testing.assert_allclose(dirs[i][-1, -1], R @ ref[i][-1], atol=1e-6)
+        # the rod between: the leaves' directions really turn (> 0.1 deg) over the leg
+        assert np.degrees(np.arccos(np.clip(dirs[i][1, -1] @ ref[i][1], -1, 1))) > 0.1
+    st = leaf_x6["states"]
+    for i in range(6):
+        for j in (0, 1, 3, 4):
+            w, pts = np.array(st["width_directions"][0][i][j]), np.array(st["legs"][0][i][j])
+            np.testing.assert_allclose(np.linalg.norm(w, axis=1), 1.0, atol=1e-5)
+            tangent = np.gradient(pts, axis=0)
+            tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+            # 2e-4: the tangent of points rounded to 1e-4 mm, 0.8 mm apart (1.9e-5 measured)
+            assert np.abs(np.sum(w * tangent, axis=1)).max() < 2e-4
+        assert st["width_directions"][0][i][2] is None  # the round rod
+
+
+def test_leaf_segments_are_coloured_by_their_own_stress(leaf, leaf_model, leaf_x6):
+    res = leaf_model.solve_inverse(np.array([X6]))
+    seg = res.extras["segment_stress"][0]
+    np.testing.assert_allclose(leaf_x6["states"]["segment_stress"][0], seg, atol=1e-3)
+    # the joints' flexure_stress is the largest of their leaves (Leg.joint_segments)
+    np.testing.assert_allclose(
+        leaf_x6["states"]["flexure_stress"][0], np.stack([seg[:, :2].max(axis=1), seg[:, 3:].max(axis=1)], 1), atol=1e-3
+    )
+    # the two leaves of a joint differ (legs 2 and 5 most: 150 vs 407 MPa)
+    assert np.abs(seg[1, 0] - seg[1, 1]) > 100
+
+
+def test_hou_6pss_segments_are_drawn_as_before(x6):
+    """The three-segment legs: flexures at radius 1.2 mm (2.4 x the 1 mm wire, as before sections
+    had kinds), rods at their 5 mm radius, no bar directions, the segment stresses the flexures'."""
+    for leg in x6["platform"]["legs"]:
+        assert [g["kind"] for g in leg] == ["circle"] * 3 and [g["joint"] for g in leg] == [True, False, True]
+        assert [g["drawn"] for g in leg] == [[2.4], [10.0], [2.4]]
+    st = x6["states"]
+    assert all(w is None for leg in st["width_directions"][0] for w in leg)
+    np.testing.assert_allclose(np.array(st["segment_stress"][0])[:, [0, 2]], st["flexure_stress"][0], atol=1e-12)
+
+
+def test_cli_view_of_the_leaf_platform(tmp_path, capsys):
+    out = tmp_path / "v.html"
+    assert main(["view", "--platform", "hou-6pss-leaf", "--pose", "6", "0", "0", "0", "0", "0", "-o", str(out)]) == 0
+    sc = scene_of(out.read_text(encoding="utf-8"))
+    assert [len(leg) for leg in sc["states"]["legs"][0]] == [5] * 6
+    assert sc["platform"]["legs"][1][0]["kind"] == "rectangle"
+
+
+def test_a_chain_with_a_tube_and_a_rigid_link_is_drawn_segment_by_segment(platform, tmp_path):
+    """Four segments a leg: wire, tube (true size: not a thin flexure), rigid link (a body, no
+    stress), wire."""
+    import dataclasses
+
+    from elastokin.legs import Segment
+    from elastokin.sections import TubeSection
+
+    legs = []
+    for leg in platform.legs:
+        m = leg.rod.material
+        tube = Segment(30.0, m, TubeSection(10.0, 8.0), name="tube")
+        link = Segment(44.0, m, None, name="link", rigid=True)
+        legs.append(dataclasses.replace(leg, segments=[leg.lower_flexure, tube, link, leg.upper_flexure]))
+    chain = dataclasses.replace(platform, legs=tuple(legs))
+    sc = scene_of(ek.view(chain, pose=X6, output=tmp_path / "v.html"))
+    for g in sc["platform"]["legs"]:
+        assert [s["kind"] for s in g] == ["circle", "tube", "rigid", "circle"]
+        assert [s["drawn"] for s in g] == [[2.4], [10.0], [6.0, 6.0], [2.4]]
+        assert (g[1]["diameter"], g[1]["bore"]) == (10.0, 8.0) and not g[2]["joint"]
+    st = sc["states"]
+    assert [len(leg) for leg in st["legs"][0]] == [4] * 6
+    assert all(leg[2] is None for leg in st["segment_stress"][0])  # rigid: no stress (NaN -> null)
+    # the link is straight and drawn as a bar across it
+    for pts, w in zip(st["legs"][0], st["width_directions"][0]):
+        link = np.array(pts[2])
+        assert w[0] is None and w[1] is None and w[3] is None
+        axis = (link[-1] - link[0]) / np.linalg.norm(link[-1] - link[0])
+        assert np.abs(np.array(w[2]) @ axis).max() < 1e-3

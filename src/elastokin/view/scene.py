@@ -10,10 +10,14 @@ Legs are the deformed centrelines of the nonlinear model
 (:meth:`elastokin.NonlinearModel.centerlines`), with their *bending magnified*: each point
 ``r`` moves to ``c + k (r − c)``, where ``c`` is the point at the same arc-length fraction on
 the chord from the slider to the upper joint and ``k`` the ``magnify`` factor; both ends
-stay where the model puts them (``k = 1`` is the true shape).  Each flexure is coloured by
-its maximum von Mises stress from the model (``IKResult.extras["flexure_stress"]`` through
-:func:`elastokin.check`, MPa); the colour bar marks the allowable stress the limit check
-uses (material strength / safety factor).
+stay where the model puts them (``k = 1`` is the true shape).  A leg is its chain of
+segments (``Leg.segments``, any number), each drawn with its own section
+(``platform["legs"]``): a circle or tube as a tube, a rectangle as a rectangular bar oriented
+by its width direction — the section's axis 1 carried along by the model's material frame
+(``states["width_directions"]``, :func:`leg_frames`) —, a rigid segment as a body.  Each joint
+segment (``Leg.joint_segments``) is coloured by its own maximum von Mises stress from the
+model (``IKResult.extras["segment_stress"]``, MPa); the colour bar marks the allowable stress
+the limit check uses (material strength / safety factor).
 """
 
 from __future__ import annotations
@@ -32,7 +36,9 @@ __all__ = [
     "COLORMAP",
     "camera",
     "LIMIT_COLORS",
+    "leg_frames",
     "magnify_bending",
+    "segment_table",
     "pose_scene",
     "trajectory_scene",
     "workspace_scene",
@@ -60,8 +66,17 @@ LIMIT_COLORS = {
     "actuator_velocity": "#8e6cc4",
     "stress": "#d43d51",
 }
-#: Centreline points per leg segment (lower flexure, rod, upper flexure) drawn.
+#: Centreline points per leg segment drawn.
 POINTS_PER_SEGMENT = 9
+#: Thin joint segments (the flexures: at most ``FLEXURE_MAX_SCALED`` mm across) are drawn this
+#: much larger than they are, and at least ``FLEXURE_MIN_DRAWN`` mm across, so a ⌀1 mm wire or a
+#: 0.5 mm leaf is visible next to the rods (the section keeps its proportions); every other
+#: segment (rods, tubes, rigid bodies) is drawn at its true size.
+FLEXURE_DRAW_SCALE = 2.4
+FLEXURE_MIN_DRAWN = 2.0
+FLEXURE_MAX_SCALED = 3.0
+#: A rigid segment without a section is drawn as a bar this wide, mm.
+RIGID_DRAWN = 6.0
 #: Coordinates in the JSON are rounded to this many decimals of a mm (0.1 µm).
 DECIMALS = 4
 #: Vertical field of view of the viewer's perspective camera, degrees.
@@ -150,9 +165,46 @@ def _transform_rows(T) -> list:
     return np.round(np.hstack([R, t]), 9).tolist()
 
 
+def segment_table(platform: Platform) -> list:
+    """Each leg's segments as the viewer draws them, from the base upwards: per segment its
+    ``name``, ``kind`` (``"circle"``, ``"tube"``, ``"rectangle"`` or ``"rigid"``), ``length`` (mm),
+    whether it is part of a ``joint`` (``Leg.joint_segments``: stress-coloured), its true section
+    (``diameter``, ``bore``, ``width``, ``thickness``, mm, as the kind has them) and ``drawn``:
+    the size drawn (mm, ``[diameter]`` round, ``[width, thickness]`` a bar), the true size for
+    rods and rigid bodies, ``max(FLEXURE_DRAW_SCALE, FLEXURE_MIN_DRAWN / outer size)`` times it
+    for a joint segment at most ``FLEXURE_MAX_SCALED`` across (a flexure)."""
+    out = []
+    for leg in platform.legs:
+        joint = set(leg.joint_segments[0]) | set(leg.joint_segments[1])
+        rows = []
+        for j, sg in enumerate(leg.segments):
+            sec = sg.section
+            row = {"name": sg.name or f"segment {j + 1}", "length": float(sg.length), "joint": j in joint}
+            if sec is not None:
+                row.update(
+                    {k: float(v) for k, v in sec.toml_items() if k in ("diameter", "bore", "width", "thickness")}
+                )
+            if sg.rigid:
+                row["kind"], row["joint"] = "rigid", False
+            else:
+                row["kind"] = sec.kind
+            if sec is None:
+                drawn = [RIGID_DRAWN, RIGID_DRAWN]
+            elif "width" in row:
+                drawn = [row["width"], row["thickness"]]
+            else:
+                drawn = [row["diameter"]]
+            if row["joint"] and sec.outer_size <= FLEXURE_MAX_SCALED:
+                scale = max(FLEXURE_DRAW_SCALE, FLEXURE_MIN_DRAWN / sec.outer_size)
+                drawn = [scale * v for v in drawn]
+            row["drawn"] = [round(v, 9) for v in drawn]
+            rows.append(row)
+        out.append(rows)
+    return out
+
+
 def _static(platform: Platform, frames: Frames) -> dict:
-    """What does not move: base layout, rails, platform outline, work/tool frames, pivot."""
-    flex = [seg.diameter for leg in platform.legs for seg in (leg.lower_flexure, leg.upper_flexure)]
+    """What does not move: base layout, rails, platform outline, leg segments, work/tool frames, pivot."""
     return {
         "name": platform.name,
         "source": platform.source,
@@ -161,8 +213,7 @@ def _static(platform: Platform, frames: Frames) -> dict:
         "directions": platform.directions.tolist(),
         "strokes": platform.strokes.tolist(),
         "platform_joints": platform.platform_joints.tolist(),
-        "flexure_diameter": float(max(flex)),
-        "rod_diameter": float(max(leg.rod.diameter for leg in platform.legs)),
+        "legs": segment_table(platform),
         "frames": {
             "work": _transform_rows(frames.work)[0],
             "tool": _transform_rows(frames.tool)[0],
@@ -170,6 +221,83 @@ def _static(platform: Platform, frames: Frames) -> dict:
             "default": frames.is_default,
         },
     }
+
+
+def leg_frames(model, pose, actuators, legs, points: int = POINTS_PER_SEGMENT) -> dict:
+    """The rectangle segments' width directions along the deformed legs (base frame, unit).
+
+    Each listed leg's chain is solved (:meth:`NonlinearModel.solve_chain`) and its rod equations
+    integrated with the material frame ``R(s)`` kept — the same equations, integrator (DOP853,
+    rtol 1e-10) and grid as :meth:`NonlinearModel.centerlines`, which keeps only the points.  The
+    material frame is the clamp frame ``R0`` at the slider, so a section's axis 1 (its width
+    direction projected normal to the home leg axis, ``Segment.principal_frame``) is
+    ``R(s) R0ᵀ a1`` along the leg: it bends and twists with the rod.
+
+    Parameters
+    ----------
+    model : NonlinearModel
+    pose, actuators : array_like, shape (6,)
+        Platform pose (mm, degrees) and slider inputs (mm).
+    legs : iterable of int
+        0-based legs to integrate.
+    points : int
+        Points per segment.
+
+    Returns
+    -------
+    dict of int -> ndarray, shape (segments, points, 3)
+        Per leg the width direction at each point of each of its segments.
+    """
+    from scipy.integrate import solve_ivp
+
+    from ..models import _rod
+    from ..models.nonlinear.chain import skew
+
+    geo, platform = model._geo, model.platform
+    pose, actuators = np.asarray(pose, dtype=float), np.asarray(actuators, dtype=float)
+    Rp = rotation_matrix(pose[3:])
+    out = {}
+    for i in legs:
+        leg, R0 = platform.legs[i], geo.clamp_frames[i]
+        sol = model.solve_chain(i, actuators[i], geo.home + pose[:3] + Rp @ geo.joints[i], Rp)
+        n, m0 = sol.base_wrench[:3], sol.base_wrench[3:]
+        r0 = geo.base[i] + actuators[i] * geo.rails[i]
+        state = np.r_[r0, R0.ravel()]
+        dirs = np.empty((len(leg.segments), points, 3))
+        for j, sg in enumerate(leg.segments):
+            row = geo.segments[i, j]
+            a1 = R0.T @ sg.principal_frame(platform.leg_axes[i])[:, 0]  # material components
+            C = np.zeros((3, 3))
+            C[:2, :2] = [[row[_rod.SEG_CB11], row[_rod.SEG_CB12]], [row[_rod.SEG_CB12], row[_rod.SEG_CB22]]]
+            C[2, 2] = 1.0 / row[_rod.SEG_GJ]
+            S = np.zeros((3, 3))
+            if len(geo.shear):
+                S[:2, :2] = [[row[_rod.SEG_G11], row[_rod.SEG_G12]], [row[_rod.SEG_G12], row[_rod.SEG_G22]]]
+            S[2, 2] = 1.0 / row[_rod.SEG_EA]
+
+            def rhs(_, y, S=S, C=C):
+                r, R = y[:3], y[3:].reshape(3, 3)
+                m = m0 + np.cross(n, r - r0)
+                return np.r_[R[:, 2] + R @ (S @ (R.T @ n)), (R @ skew(C @ (R.T @ m))).ravel()]
+
+            L = row[_rod.SEG_LENGTH]
+            res = solve_ivp(
+                rhs, (0.0, L), state, t_eval=np.linspace(0.0, L, points), rtol=1e-10, atol=1e-12, method="DOP853"
+            )
+            frames = res.y[3:].T.reshape(points, 3, 3)
+            dirs[j] = frames @ a1
+            state = res.y[:, -1]
+        out[i] = dirs
+    return out
+
+
+def _across(direction, polyline) -> np.ndarray:
+    """``direction`` (m, 3) made normal to the polyline's (m, 3) tangent and unit (a bar's
+    width across a magnified centreline)."""
+    tangent = np.gradient(polyline, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    u = direction - np.sum(direction * tangent, axis=1, keepdims=True) * tangent
+    return u / np.linalg.norm(u, axis=1, keepdims=True)
 
 
 def _stress_scale(result, stress) -> dict:
@@ -205,13 +333,26 @@ def _states(platform, mdl, user_poses, frames, magnify, allowable, safety_factor
     q = frames.to_platform(user_poses)
     s = np.asarray(result.actuators).reshape(-1, 6)
     stress = np.asarray(result.stress).reshape(-1, 6, 2)
-    # Whole legs are magnified (chord slider -> upper joint), then split into their three segments.
-    legs = np.stack(
-        [
-            magnify_bending(mdl.centerlines(q[k], s[k], points=points), magnify).reshape(6, 3, points, 3)
-            for k in range(len(q))
-        ]
-    )
+    counts = [len(leg.segments) for leg in platform.legs]
+    seg_stress = np.asarray(mdl.solve_inverse(q, check_limits=False).extras["segment_stress"]).reshape(len(q), 6, -1)
+    table = segment_table(platform)
+    bars = [i for i in range(6) if any(len(g["drawn"]) == 2 for g in table[i])]
+    legs, widths = [], []
+    for k in range(len(q)):
+        # Whole legs are magnified (chord slider -> upper joint), then split into their segments
+        # (a shorter chain's padding dropped).
+        drawn = magnify_bending(mdl.centerlines(q[k], s[k], points=points), magnify).reshape(6, -1, points, 3)
+        legs.append([np.round(drawn[i, : counts[i]], DECIMALS).tolist() for i in range(6)])
+        dirs = leg_frames(mdl, q[k], s[k], bars, points) if bars else {}
+        widths.append(
+            [
+                [
+                    np.round(_across(dirs[i][j], drawn[i, j]), 6).tolist() if len(g["drawn"]) == 2 else None
+                    for j, g in enumerate(table[i])
+                ]
+                for i in range(6)
+            ]
+        )
     R = rotation_matrix(q[:, 3:])
     t = platform.home_position + q[:, :3]
     sliders = platform.base_joints + s[:, :, None] * platform.directions
@@ -221,8 +362,12 @@ def _states(platform, mdl, user_poses, frames, magnify, allowable, safety_factor
         "actuators": np.round(s, 9).tolist(),
         "T_base_platform": np.round(np.hstack([R.reshape(-1, 9), t]), 9).tolist(),
         "sliders": np.round(sliders, DECIMALS).tolist(),
-        "legs": np.round(legs, DECIMALS).tolist(),
+        "legs": legs,
+        "width_directions": widths,
         "flexure_stress": np.round(stress, 3).tolist(),
+        "segment_stress": [
+            [np.round(seg_stress[k, i, : counts[i]], 3).tolist() for i in range(6)] for k in range(len(q))
+        ],
     }
     notes = list(result.notes)
     for name in ("stroke", "stress"):
