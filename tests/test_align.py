@@ -178,8 +178,9 @@ def test_pivot_holds_on_a_calibrated_platform(platform):
     rails ±0.5 mrad, flexures ±0.4 %, seed 14), the controller believes the platform ek.calibrate
     identified from 40 pose-sensor readings of it (0.05 µm, 1 µrad).  Reference: the simulated truth
     (the as-built platform's equilibrium at the true slider positions).  Measured (±1°, 5 stops per
-    axis): calibrated nonlinear 0.006 µm, linear 6.5 µm, rigid 2.2 µm; the nominal nonlinear
-    controller on the same machine 0.31 µm."""
+    axis; rerun 2026-12-22, rails tilted in ``frame_along``'s basis): calibrated nonlinear
+    0.006 µm, linear 6.5 µm, rigid 2.2 µm; the nominal nonlinear controller on the same machine
+    0.26 µm (0.31 µm before the rail-basis change)."""
     from elastokin.device import Controller, SimulatedPlatform
 
     from .test_align_asbuilt import as_built_machine, calibrated_machine

@@ -110,6 +110,38 @@ def test_plan_beats_random_poses_and_commands_nominal_inputs():
     assert plan.observability > random_index + 1.0  # ≥ 10× in the product of singular values
 
 
+def test_greedy_plan_picks_by_log_det_without_a_parameter_square_matrix():
+    """The greedy D-optimal pick: the same picks as log det(I + Σ J_kᵀ J_k) recomputed from scratch,
+    and no (m, m) matrix per pick (the cost that made a 244-pose plan spend ≈ 60 s CPU there).
+
+    Regression, not timed: the former pick kept M⁻¹ (m × m) and formed J_k M⁻¹ J_kᵀ from it for
+    every candidate (O(n c m²) per pick); now J_k M⁻¹ is updated (O(n c² m)).  With m = 3000
+    parameters M⁻¹ alone is 72 MB; the candidates' J is 1.4 MB.
+    """
+    import tracemalloc
+
+    from elastokin.calibration.poses import _greedy_d_optimal
+
+    rng = np.random.default_rng(7)
+    J = rng.normal(size=(40, 3, 8)) * rng.uniform(0.1, 3.0, 8)
+    chosen, M = [], np.eye(8)
+    for _ in range(6):  # brute force: the total index of every candidate added to the chosen ones
+        gain = [np.linalg.slogdet(M + J[k].T @ J[k])[1] if k not in chosen else -np.inf for k in range(40)]
+        chosen.append(int(np.argmax(gain)))
+        M += J[chosen[-1]].T @ J[chosen[-1]]
+    assert _greedy_d_optimal(J, 6).tolist() == chosen
+
+    big = rng.normal(size=(20, 3, 3000))
+    tracemalloc.start()
+    try:
+        picks = _greedy_d_optimal(big, 4)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(set(picks.tolist())) == 4
+    assert peak < 8 * big.nbytes < 3000**2 * 8 / 4, peak  # a few copies of J, never M⁻¹
+
+
 @pytest.mark.fea
 def test_paper_machine_misses_6mm_by_the_papers_error_on_opensees():
     """The paper experiment's machine, checked by a second code: OpenSees corotational beams of the

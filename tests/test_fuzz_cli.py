@@ -272,8 +272,12 @@ def test_view_pose(pose, magnify, safety):
 @example(count="3", within=["1e308", "1"], measured="xyz", seed="0")  # OverflowError in the uniform draw
 @example(count="3", within=["1", "1"], measured="xyz", seed="-1")  # ValueError from default_rng
 def test_calibrate_plan(count, within, measured, seed):
+    """``--max-poses 24``: a valid plan costs ≈ 70 ms CPU per pose, and the examples drawn depend on
+    which of the project's modules are already imported (Hypothesis draws constants from their
+    source: after tests/test_calibration.py the same derandomized run plans 244 poses three
+    times), so a count over 24 is refused (exit 2) instead of planned."""
     argv = ["calibrate", "plan", "--count", count, "--output", "plan.csv", "--within", *within]
-    argv += ["--measured", measured, "--seed", seed]
+    argv += ["--measured", measured, "--seed", seed, "--max-poses", "24"]
     with workdir() as d:
         assert_contract(run_cli(argv, d))
 

@@ -128,12 +128,31 @@ def test_every_caption_states_its_evidence(report_dir):
     assert not missing, missing
 
 
-def test_calibration_section_recovers_the_as_built_platform(results, report_dir):
-    """Section 7: errors scaled to the paper's 19.8 µm at 6 mm; after calibration from x-only
-    readings (0.05 µm noise) the miss is sub-micrometre (docs/calibration.md: ≤ 0.15 µm)."""
+def test_calibration_section_recovers_the_as_built_platform(results, report_dir, platform):
+    """Section 7 [model-vs-model]: the paper's x experiment on a scaled as-built platform.
+
+    The 19.8 µm at 6 mm is the construction (the tolerances' scale is solved for it from one trial
+    at scale 1), not evidence.  What can fail here is the linearity it rests on: the trial
+    machine's x errors along the whole path, times the reported scale, must give the reported
+    errors of the scaled machine (measured: within 0.084 % at every point; asserted 1 %).
+    The independent check of the machine is the OpenSees FEA of it (tests/test_calibration_fit.py,
+    fea: 19.75 µm).  After calibration from 120 x-only readings (0.05 µm noise): a regression
+    bound, the machine being the rod model itself (measured ≤ 0.054 µm, docs/calibration.md;
+    asserted ≤ 0.2 µm, 4 × the readings' σ)."""
+    from elastokin.calibration.experiment import PAPER_SEED, TOLERANCES
+    from elastokin.manufacturing import as_built_platform
+
     cal = results["calibration"]
-    assert cal["error_before_um"][-1] == pytest.approx(19.8, abs=0.5)
-    assert max(cal["error_after_um"]) < 1.0 and cal["converged"]
+    assert cal["machine"] == "nonlinear" and cal["converged"]
+    before = np.array(cal["error_before_um"])
+    assert before[-1] == pytest.approx(19.8, rel=2e-3)  # the construction (measured 19.789 µm)
+    path = np.zeros((len(cal["x_mm"]), 6))
+    path[:, 0] = cal["x_mm"]
+    trial = as_built_platform(platform, seed=PAPER_SEED, **TOLERANCES)
+    reached = ek.NonlinearModel(trial).forward(ek.NonlinearModel(platform).inverse(path))
+    linear = 1e3 * cal["scale"] * np.abs(reached[:, 0] - path[:, 0])
+    np.testing.assert_allclose(before, linear, rtol=1e-2, atol=1e-3)  # µm
+    assert max(cal["error_after_um"]) <= 0.2
     html_text = (report_dir / "report.html").read_text(encoding="utf-8")
     assert "7. Calibration" in html_text and "[model-vs-model]" in html_text
 

@@ -113,7 +113,7 @@ def calibration_poses(
         keyword="max_poses",
         flag="--max-poses",
         bytes_each=CANDIDATES_PER_POSE * 5_000,
-        seconds_each=CANDIDATES_PER_POSE * 1e-3,
+        seconds_each=CANDIDATES_PER_POSE * 8e-3,  # 244 full poses, nonlinear: 16 s CPU (2026-12-22)
         detail=f"{CANDIDATES_PER_POSE} candidates and their Jacobian each",
         fix="lower --count",
     )
@@ -157,19 +157,27 @@ def calibration_poses(
 
 
 def _greedy_d_optimal(J, count) -> np.ndarray:
-    """Indices of ``count`` candidates (rows of J, shape (n, c, m)) picked greedily for log det(I + ΣJᵀJ)."""
+    """Indices of ``count`` candidates (rows of J, shape (n, c, m)) picked greedily for log det(I + ΣJᵀJ).
+
+    The gain of candidate k is log det(I_c + J_k M⁻¹ J_kᵀ).  ``B_k = J_k M⁻¹`` is kept for every
+    candidate through the rank-c update of M⁻¹ at each pick (Woodbury), so a pick costs
+    O(n c² m) multiply-adds (BLAS matrix products), and no m × m matrix is formed.  (Forming J_k M⁻¹ J_kᵀ
+    from M⁻¹ in one unoptimised einsum was O(n c² m²) per pick: a plan of 244 full poses,
+    m = 54, spent ≈ 60 of its 80 s CPU there; now ≈ 16 s in all, nearly all the model's solves.)
+    """
     n, c, m = J.shape
-    Minv = np.eye(m)
+    B = np.array(J, dtype=float)  # J_k M⁻¹, M = I at the start
+    Jt = np.swapaxes(J, 1, 2)
+    eye = np.eye(c)
     chosen = []
     free = np.ones(n, dtype=bool)
     for _ in range(count):
-        # gain of candidate k: log det(I_c + J_k M⁻¹ J_kᵀ)
-        G = np.einsum("kcm,mn,kdn->kcd", J, Minv, J) + np.eye(c)
+        G = B @ Jt + eye  # (n, c, c): I + J_k M⁻¹ J_kᵀ
         gain = np.linalg.slogdet(G)[1]
         gain[~free] = -np.inf
         k = int(np.argmax(gain))
         chosen.append(k)
         free[k] = False
-        A = J[k]
-        Minv = Minv - Minv @ A.T @ np.linalg.solve(np.eye(c) + A @ Minv @ A.T, A @ Minv)
+        # M⁻¹ ← M⁻¹ − M⁻¹ Aᵀ G_k⁻¹ A M⁻¹ (A = J_k, M⁻¹ symmetric), so B ← B − (B Aᵀ) G_k⁻¹ (A M⁻¹)
+        B -= (B @ J[k].T) @ np.linalg.solve(G[k], B[k])
     return np.array(chosen)
