@@ -1,9 +1,17 @@
-import numpy as np
-import pytest
+import os
 
-import elastokin as ek
+# One BLAS thread per test process, set before NumPy loads: `make test` runs one xdist worker per
+# core, and OpenBLAS's own threads spin on the busy cores: at a load of 6 on the 2-core machine a
+# fit's 240 x 42 SVD cost 35 ms of CPU instead of 0.7 ms, and the calibration, view and sweep
+# test files 123 s instead of 68 s.  A setting in the environment wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from . import references
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import elastokin as ek  # noqa: E402
+
+from . import references  # noqa: E402
 
 
 def pytest_sessionstart(session):
