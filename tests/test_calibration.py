@@ -18,6 +18,8 @@ import pytest
 import elastokin as ek
 from elastokin.cli import main
 
+from .xdist_shared import shared_value
+
 DATA = Path(__file__).parent / "data" / "calibration"
 NOMINAL = ek.load_platform("hou-6pss")
 SIGMA_T, SIGMA_R = 0.05e-3, np.degrees(1e-6)  # the generating noise: mm, deg
@@ -38,13 +40,18 @@ def _errors(platform, holdout):
 
 
 @pytest.fixture(scope="module")
-def full_pose():
-    return ek.calibrate(
-        NOMINAL,
-        ek.read_measurements(MEASUREMENTS),
-        parameters="geometry+stiffness",
-        sigma_translation=SIGMA_T,
-        sigma_rotation=SIGMA_R,
+def full_pose(tmp_path_factory):
+    # fitted once per session (≈ 600 forward solves of 60 poses), not once per xdist worker
+    return shared_value(
+        tmp_path_factory,
+        "calibration-full-pose",
+        lambda: ek.calibrate(
+            NOMINAL,
+            ek.read_measurements(MEASUREMENTS),
+            parameters="geometry+stiffness",
+            sigma_translation=SIGMA_T,
+            sigma_rotation=SIGMA_R,
+        ),
     )
 
 
