@@ -21,6 +21,7 @@ from elastokin.cli import main
 from elastokin.view.scene import COLORMAP, LIMIT_COLORS
 
 from . import references
+from .xdist_shared import shared_folder
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 OUT = Path(__file__).resolve().parents[1] / "out"
@@ -36,13 +37,18 @@ def model(platform):
 
 @pytest.fixture(scope="module")
 def track_html(tmp_path_factory, model):
-    """A 1,000-sample trajectory (6 mm circle, the CLI's CSV) viewed with the default settings."""
-    folder = tmp_path_factory.mktemp("track")
-    csv = folder / "track.csv"
-    assert main(["trajectory", "circle", "--radius", "6", "--plane", "xy", "--rate", "131", "-o", str(csv)]) == 0
-    html = folder / "track.html"
-    ek.view(model.platform, trajectory=csv, model=model, output=html)
-    return csv, html
+    """A 1,000-sample trajectory (6 mm circle, the CLI's CSV) viewed with the default settings.
+
+    Built once per session (its 60 key frames' deformed legs cost ≈ 10 s), not once per xdist
+    worker that runs a test of it."""
+
+    def build(folder):
+        csv = folder / "track.csv"
+        assert main(["trajectory", "circle", "--radius", "6", "--plane", "xy", "--rate", "131", "-o", str(csv)]) == 0
+        ek.view(model.platform, trajectory=csv, model=model, output=folder / "track.html")
+
+    folder = shared_folder(tmp_path_factory, "view-track", build)
+    return folder / "track.csv", folder / "track.html"
 
 
 def test_1000_sample_trajectory_file_is_at_most_3_mb(track_html):
@@ -162,18 +168,28 @@ COLOUR_TOL = 6.0  # RGB distance, of 441
 PIXEL_TOL = 1.5
 
 
+def distinct_colours(px) -> tuple[np.ndarray, np.ndarray]:
+    """The picture's distinct RGB colours, shape (k, 3) in lexicographic order, and each pixel's
+    index into them, shape (h * w,): what ``np.unique(..., axis=0, return_inverse=True)`` gives,
+    from the colours packed into one integer each (0xRRGGBB sorts as the rows do)."""
+    rgb = px.reshape(-1, 3).astype(np.uint32)
+    codes, inverse = np.unique(rgb[:, 0] << 16 | rgb[:, 1] << 8 | rgb[:, 2], return_inverse=True)
+    return np.stack([codes >> 16, codes >> 8 & 0xFF, codes & 0xFF], axis=-1), inverse.reshape(-1)
+
+
 def flexure_pixels(px, scene) -> list:
     """Where each flexure's stress colour is in the picture: per leg and flexure (lower, upper),
     a KD-tree of the centres (x, y) of the pixels within COLOUR_TOL of it (None if there are none)."""
     stress = np.array(scene["states"]["flexure_stress"][0])  # (6, 2), MPa
     scale = scene["stress"]
-    flat = px.reshape(-1, 3).astype(float)
+    colours, inverse = distinct_colours(px)
+    colours = colours.astype(float)
     trees = []
     for i in range(6):
         row = []
         for k in range(2):
             rgb = map_colour((stress[i, k] - scale["min"]) / (scale["max"] - scale["min"]))
-            j = np.flatnonzero(np.linalg.norm(flat - rgb, axis=-1) <= COLOUR_TOL)
+            j = np.flatnonzero((np.linalg.norm(colours - rgb, axis=-1) <= COLOUR_TOL)[inverse])
             xy = np.stack([j % px.shape[1], j // px.shape[1]], axis=-1) + 0.5
             row.append(cKDTree(xy) if len(j) else None)
         trees.append(row)
@@ -264,14 +280,24 @@ def heat_of(px) -> tuple[np.ndarray, np.ndarray]:
     stops = np.array(COLORMAP, float)
     u = np.linspace(0, 1, 401)
     curve = np.array([np.interp(u * (len(stops) - 1), np.arange(len(stops)), stops[:, j]) for j in range(3)]).T
-    colours, inverse = np.unique(px.reshape(-1, 3), axis=0, return_inverse=True)
+    colours, inverse = distinct_colours(px)
     heat, dist = np.empty(len(colours)), np.empty(len(colours))
     for a in range(0, len(colours), 4096):  # bounded memory
         d = np.linalg.norm(colours[a : a + 4096, None, :].astype(float) - curve[None], axis=-1)
         k = d.argmin(axis=1)
         heat[a : a + 4096], dist[a : a + 4096] = u[k], d[np.arange(len(k)), k]
-    inverse = inverse.reshape(-1)
     return heat[inverse].reshape(px.shape[:2]), dist[inverse].reshape(px.shape[:2])
+
+
+def mark_disc(mask, x, y, r):
+    """Set the pixels of ``mask`` (shape (h, w)) whose centres (i + 0.5, j + 0.5) lie within ``r``
+    px of (x, y); only the disc's bounding box is visited."""
+    h, w = mask.shape
+    i0, i1 = max(int(np.floor(x - r)) - 1, 0), min(int(np.ceil(x + r)) + 1, w)
+    j0, j1 = max(int(np.floor(y - r)) - 1, 0), min(int(np.ceil(y + r)) + 1, h)
+    if i0 < i1 and j0 < j1:
+        jj, ii = np.mgrid[j0:j1, i0:i1]
+        mask[j0:j1, i0:i1] |= (ii + 0.5 - x) ** 2 + (jj + 0.5 - y) ** 2 <= r**2
 
 
 @pytest.fixture(scope="module")
@@ -337,12 +363,11 @@ def test_x6_two_most_loaded_legs_are_the_hottest_in_the_picture(x6_page, model):
     sc = x6_page.page.evaluate("() => window.elastokinView.data")
     legs = np.array(sc["states"]["legs"][0])
     h, w = heat.shape
-    yy, xx = np.mgrid[0:h, 0:w]
     near_leg = np.full((6, h, w), False)
     for i in range(6):
         for seg in (0, 2):  # lower and upper flexure
             for x, y in pinhole(legs[i, seg], sc["camera"], w, h):
-                near_leg[i] |= (xx + 0.5 - x) ** 2 + (yy + 0.5 - y) ** 2 <= 5**2
+                mark_disc(near_leg[i], x, y, 5)
     leg_heat = np.array([heat[near_leg[i] & on_map].max(initial=0.0) for i in range(6)])
     assert set(np.argsort(leg_heat)[-2:]) == loaded
     # The colour read back is the model's stress on the bar's scale (to one bar step, ~2 %).
