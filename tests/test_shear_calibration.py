@@ -113,22 +113,38 @@ def test_bad_model_options_are_config_errors(platform, bench):
         ek.calibrate(platform, data, model_options=["shear"])
 
 
-def test_cli_shear(platform, bench, tmp_path, capsys):
+def test_cli_shear(platform, bench, tmp_path, capsys, monkeypatch):
+    import elastokin.calibration
+
     _, actuators, exact, _ = bench
     csv = tmp_path / "m.csv"
     rows = np.hstack([actuators[:12], exact[:12]])
     csv.write_text("s1,s2,s3,s4,s5,s6,x,y,z,rx,ry,rz\n" + "\n".join(",".join(f"{v:.15g}" for v in r) for r in rows))
+    # the fit of ek.calibrate(model_options={"shear": True}) with the CLI's defaults
+    api = ek.calibrate(platform, ek.read_measurements(csv), model_options={"shear": True})
+    # The CLI's fits: the first one is computed; a later call with the same platform, data and
+    # options (the text-output run below) is the same deterministic fit, so it is served again.
+    real, fitted = elastokin.calibration.calibrate, {}
+
+    def calibrate_once(platform, data, **kw):
+        key = (platform.to_toml(), data.source, data.actuators.tobytes(), data.poses.tobytes(), repr(kw))
+        if key not in fitted:
+            fitted[key] = real(platform, data, **kw)
+        return fitted[key]
+
+    # the CLI imports calibrate when it runs (a lazy import), so it finds this one
+    monkeypatch.setattr(elastokin.calibration, "calibrate", calibrate_once)
     out = tmp_path / "cal.toml"
     args = ["calibrate", "--measurements", str(csv), "--output", str(out)]
     assert main([*args, "--shear", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["model"] == "nonlinear" and doc["model_options"] == {"shear": True}
-    # the fit of ek.calibrate(model_options={"shear": True}) with the CLI's defaults, number for number
-    api = ek.calibrate(platform, ek.read_measurements(csv), model_options={"shear": True})
+    # the CLI's fit is the API's, number for number
     for comp, value in api.residuals_after.rms.items():
         assert doc["rms_after"][comp] == pytest.approx(value, rel=1e-9, abs=1e-15)
     assert "shear=True" in out.read_text()
     assert main([*args, "--shear"]) == 0
+    assert len(fitted) == 1  # the text run asked for the same fit
     assert "model nonlinear (shear-deformable legs)" in capsys.readouterr().out
     for model in ("linear", "rigid"):
         assert main([*args, "--shear", "--model", model]) == 2
