@@ -16,6 +16,8 @@ import pytest
 import elastokin as ek
 from elastokin.paper import TABLE2_FEA, TABLE2_POSES
 
+from .xdist_shared import shared_value
+
 PLATFORM = ek.load_platform("hou-6pss")
 SOLVERS = ["calculix", "opensees"]
 X6 = np.array([6.0, 0, 0, 0, 0, 0])
@@ -23,14 +25,23 @@ X6 = np.array([6.0, 0, 0, 0, 0, 0])
 pytestmark = pytest.mark.fea
 
 
+# each solved once for the session, also when xdist gives this module's tests to both workers
 @pytest.fixture(scope="module")
-def linear_ik():
-    return {s: ek.fea.inverse(PLATFORM, TABLE2_POSES, solver=s, nlgeom=False) for s in SOLVERS}
+def linear_ik(tmp_path_factory):
+    return shared_value(
+        tmp_path_factory,
+        "fea-solvers-linear-ik",
+        lambda: {s: ek.fea.inverse(PLATFORM, TABLE2_POSES, solver=s, nlgeom=False) for s in SOLVERS},
+    )
 
 
 @pytest.fixture(scope="module")
-def x6_nlgeom():
-    return {s: ek.fea.inverse(PLATFORM, X6, solver=s, nlgeom=True) for s in SOLVERS}
+def x6_nlgeom(tmp_path_factory):
+    return shared_value(
+        tmp_path_factory,
+        "fea-solvers-x6-nlgeom",
+        lambda: {s: ek.fea.inverse(PLATFORM, X6, solver=s, nlgeom=True) for s in SOLVERS},
+    )
 
 
 @pytest.mark.parametrize("solver", SOLVERS)

@@ -89,21 +89,28 @@ def _check_inverse(platform, models, poses, solver, tol, mesh=None):
     assert rows[0].max() <= tol * UM, f"max |Δs| = {rows[0].max():.3g} µm vs {solver}"
 
 
-def _check_forward(platform, models, poses, solver, tol_pos, tol_rot, mesh=None):
+def _check_forward(platform, models, poses, solver, tol_pos, tol_rot, mesh=None, beside=True):
+    """``beside``: also run the FEA forward of the linear model's inputs, for the printed table
+    only (the full sets; the default suite's two poses assert the nonlinear inputs alone)."""
     _need(solver)
     s = models["eq"].inverse(poses, check_limits=False)
-    got = fea.forward(platform, s, solver=solver, nlgeom=True, mesh=mesh, **BATCH).poses
+    s_lin = models["linear"].inverse(poses, check_limits=False) if beside else s[:0]
+    if solver == "opensees" or not beside:  # one batch for both: OpenSees solves each row from
+        # home, so the numbers are those of two calls, from half the solver processes
+        both = fea.forward(platform, np.r_[s, s_lin], solver=solver, nlgeom=True, mesh=mesh, **BATCH).poses
+        got, got_lin = both[: len(poses)], both[len(poses) :]
+    else:  # CalculiX steps each row from the previous one: the batches as they were measured
+        got = fea.forward(platform, s, solver=solver, nlgeom=True, mesh=mesh, **BATCH).poses
+        got_lin = fea.forward(platform, s_lin, solver=solver, nlgeom=True, mesh=mesh, **BATCH).poses
     dpos = np.abs(got[:, :3] - poses[:, :3]).max(axis=1)
     drot = np.abs(got[:, 3:] - poses[:, 3:]).max(axis=1) * math.pi / 180
-    s_lin = models["linear"].inverse(poses, check_limits=False)
-    got_lin = fea.forward(platform, s_lin, solver=solver, nlgeom=True, mesh=mesh, **BATCH).poses
+    rows = [{"pos": a * UM, "rot": b * 1e6} for a, b in zip(dpos, drot)]
+    for row, c in zip(rows, np.abs(got_lin[:, :3] - poses[:, :3]).max(axis=1)):  # none unless beside
+        row["lin pos"] = c * UM
     _report(
-        f"equilibrium IK → {solver} forward: pose error (µm, µrad), linear inputs beside",
+        f"equilibrium IK → {solver} forward: pose error (µm, µrad)" + (", linear inputs beside" if beside else ""),
         poses,
-        [
-            {"pos": a * UM, "rot": b * 1e6, "lin pos": c * UM}
-            for a, b, c in zip(dpos, drot, np.abs(got_lin[:, :3] - poses[:, :3]).max(axis=1))
-        ],
+        rows,
     )
     assert dpos.max() <= tol_pos, f"position error {dpos.max() * UM:.3g} µm"
     assert drot.max() <= tol_rot, f"rotation error {drot.max() * 1e6:.3g} µrad"
@@ -118,7 +125,9 @@ def test_free_sliders_vs_opensees(platform, models):
 
 
 def test_equilibrium_ik_through_opensees_forward(platform, models):
-    _check_forward(platform, models, REPRESENTATIVE, "opensees", OPENSEES_POSE, OPENSEES_ROT, REFERENCE_MESH)
+    _check_forward(
+        platform, models, REPRESENTATIVE, "opensees", OPENSEES_POSE, OPENSEES_ROT, REFERENCE_MESH, beside=False
+    )
 
 
 #: A dead wrench at P (N, N·mm, base frame): about a 0.5 kg payload 30 mm off P, with side loads.

@@ -11,12 +11,17 @@ import elastokin as ek
 from elastokin import paper
 from elastokin.cli import main
 
+from .xdist_shared import shared_folder
+
+
+def _reproduce_quick(out):
+    assert main(["reproduce", "--quick", "--out", str(out)]) == 0
+
 
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce")
-    assert main(["reproduce", "--quick", "--out", str(out)]) == 0
-    return out
+    # one run for the session, also when xdist gives this module's tests to both workers
+    return shared_folder(tmp_path_factory, "reproduce", _reproduce_quick)
 
 
 @pytest.fixture(scope="module")

@@ -21,6 +21,8 @@ from elastokin.cli import main
 from elastokin.fea import MeshSpec
 from elastokin.fea.cache import CACHE_FORMAT, FEACache
 
+from .xdist_shared import shared_folder
+
 FIXTURE = "test fixture: NonlinearModel values, not CalculiX"
 
 
@@ -44,14 +46,20 @@ def _prepare(platform, out):
     return json.loads((out / "fea_cache.json").read_text())
 
 
-@pytest.fixture(scope="module")
-def cached_run(tmp_path_factory, platform):
-    out = tmp_path_factory.mktemp("cached")
+def _cached_run(platform, out):
     cache = _prepare(platform, out)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("PATH", str(out))  # no ccx: a run that needed the solver would exit 1
         code = main(["reproduce", "--out", str(out), "--no-calibration", "--no-views"])
-    return code, out, cache
+    (out / "exit-code.json").write_text(json.dumps({"code": code, "cache": cache}))
+
+
+@pytest.fixture(scope="module")
+def cached_run(tmp_path_factory, platform):
+    # one run for the session, also when xdist gives this module's tests to both workers
+    out = shared_folder(tmp_path_factory, "reproduce-cached", lambda folder: _cached_run(platform, folder))
+    run = json.loads((out / "exit-code.json").read_text())
+    return run["code"], out, run["cache"]
 
 
 def test_full_run_reads_every_column_from_the_cache(cached_run):

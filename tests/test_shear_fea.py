@@ -21,14 +21,25 @@ from . import references
 pytestmark = pytest.mark.fea
 
 
+X6 = np.array([6.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+
 def _need_opensees():
     references.need("openseespy")
 
 
-def test_opensees_timoshenko_is_shear_deformable_and_matches(platform):
+@pytest.fixture(scope="module")
+def timoshenko_x6(platform):
+    """OpenSees Timoshenko beams at x = 6 mm on the default mesh, actuators (6,) mm: the coarse
+    mesh of the extrapolation and the API's answer the CLI must print (one solve for both)."""
     _need_opensees()
-    pose = np.array([6.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    coarse = fea.inverse(platform, pose, solver="opensees", shear=True).actuators
+    return fea.inverse(platform, X6, solver="opensees", shear=True).actuators
+
+
+def test_opensees_timoshenko_is_shear_deformable_and_matches(platform, timoshenko_x6):
+    _need_opensees()
+    pose = X6
+    coarse = timoshenko_x6
     fine = fea.inverse(platform, pose, solver="opensees", mesh=fea.MeshSpec().refined(), shear=True).actuators
     extrapolated = (4 * fine - coarse) / 3
     error_left = 2 * np.abs(extrapolated - fine).max() + 1e-6  # mm
@@ -39,7 +50,7 @@ def test_opensees_timoshenko_is_shear_deformable_and_matches(platform):
     assert np.abs(plain - extrapolated).max() > 2 * np.abs(model - extrapolated).max()
 
 
-def test_fea_cli_shear_is_the_api_option(platform, capsys):
+def test_fea_cli_shear_is_the_api_option(platform, timoshenko_x6, capsys):
     """``elastokin fea ik --solver opensees --shear`` runs the Timoshenko beams of the API option
     (the same actuators to the last printed digit); with CalculiX it is refused (exit 2)."""
     import json
@@ -50,9 +61,9 @@ def test_fea_cli_shear_is_the_api_option(platform, capsys):
     argv = ["fea", "ik", "--pose", "6", "0", "0", "0", "0", "0", "--solver", "opensees", "--json"]
     assert main(argv + ["--shear"]) == 0
     out = json.loads(capsys.readouterr().out)
-    api = fea.inverse(platform, np.array([6.0, 0, 0, 0, 0, 0]), solver="opensees", shear=True).actuators
+    api = timoshenko_x6  # fea.inverse(platform, X6, solver="opensees", shear=True).actuators
     assert out["shear"] is True and np.allclose(out["actuators"], api, rtol=0, atol=1e-12)
-    plain = fea.inverse(platform, np.array([6.0, 0, 0, 0, 0, 0]), solver="opensees").actuators
+    plain = fea.inverse(platform, X6, solver="opensees").actuators
     assert np.abs(np.array(out["actuators"]) - plain).max() > 1e-5  # mm: shear moves sliders 2, 5 by 0.025 µm
     assert main(argv[:-3] + ["--shear"]) == 2
     assert "--shear applies to --solver opensees only" in capsys.readouterr().err

@@ -21,6 +21,8 @@ from elastokin import fea
 from elastokin.fea.results import von_mises
 from elastokin.transforms import rotation_matrix
 
+from .xdist_shared import shared_value
+
 pytestmark = pytest.mark.fea
 
 POSES = np.array([[6.0, 0, 0, 0, 0, 0], [0, 0, 6.0, 0, 0, 0], [0, 0, 0, 3.0, 3.0, 3.0]])
@@ -93,8 +95,11 @@ def own(model, inputs):
 
 
 @pytest.fixture(scope="module")
-def opensees(platform, inputs):
-    return fea.forward(platform, inputs, solver="opensees", nlgeom=True)
+def opensees(platform, inputs, tmp_path_factory):
+    # one solve for the session, also when xdist gives this module's tests to both workers
+    return shared_value(
+        tmp_path_factory, "stress-opensees", lambda: fea.forward(platform, inputs, solver="opensees", nlgeom=True)
+    )
 
 
 def _compare_stresses(platform, model, own, ref, rows):
