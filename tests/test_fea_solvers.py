@@ -35,13 +35,17 @@ def linear_ik(tmp_path_factory):
     )
 
 
+def x6_inverse(tmp_path_factory, solver):
+    """``ek.fea.inverse(hou-6pss, x = 6 mm, solver, nlgeom=True)`` on the default mesh, once per
+    session (tests/test_shear_fea.py compares the shear-free OpenSees answer too)."""
+    return shared_value(
+        tmp_path_factory, f"x6-nlgeom-{solver}", lambda: ek.fea.inverse(PLATFORM, X6, solver=solver, nlgeom=True)
+    )
+
+
 @pytest.fixture(scope="module")
 def x6_nlgeom(tmp_path_factory):
-    return shared_value(
-        tmp_path_factory,
-        "fea-solvers-x6-nlgeom",
-        lambda: {s: ek.fea.inverse(PLATFORM, X6, solver=s, nlgeom=True) for s in SOLVERS},
-    )
+    return {s: x6_inverse(tmp_path_factory, s) for s in SOLVERS}
 
 
 @pytest.mark.parametrize("solver", SOLVERS)

@@ -105,7 +105,7 @@ def _check_forward(platform, models, poses, solver, tol_pos, tol_rot, mesh=None,
     dpos = np.abs(got[:, :3] - poses[:, :3]).max(axis=1)
     drot = np.abs(got[:, 3:] - poses[:, 3:]).max(axis=1) * math.pi / 180
     rows = [{"pos": a * UM, "rot": b * 1e6} for a, b in zip(dpos, drot)]
-    for row, c in zip(rows, np.abs(got_lin[:, :3] - poses[:, :3]).max(axis=1)):  # none unless beside
+    for row, c in zip(rows, np.abs(got_lin[:, :3] - poses[: len(got_lin), :3]).max(axis=1)):  # none unless beside
         row["lin pos"] = c * UM
     _report(
         f"equilibrium IK → {solver} forward: pose error (µm, µrad)" + (", linear inputs beside" if beside else ""),

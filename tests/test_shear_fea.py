@@ -17,6 +17,8 @@ import elastokin as ek
 from elastokin import fea
 
 from . import references
+from .test_fea_solvers import x6_inverse
+from .xdist_shared import shared_value
 
 pytestmark = pytest.mark.fea
 
@@ -29,11 +31,14 @@ def _need_opensees():
 
 
 @pytest.fixture(scope="module")
-def timoshenko_x6(platform):
+def timoshenko_x6(platform, tmp_path_factory):
     """OpenSees Timoshenko beams at x = 6 mm on the default mesh, actuators (6,) mm: the coarse
-    mesh of the extrapolation and the API's answer the CLI must print (one solve for both)."""
+    mesh of the extrapolation and the API's answer the CLI must print (one solve for both, also
+    when xdist gives the two tests to different workers)."""
     _need_opensees()
-    return fea.inverse(platform, X6, solver="opensees", shear=True).actuators
+    return shared_value(
+        tmp_path_factory, "x6-timoshenko", lambda: fea.inverse(platform, X6, solver="opensees", shear=True).actuators
+    )
 
 
 def test_opensees_timoshenko_is_shear_deformable_and_matches(platform, timoshenko_x6):
@@ -50,7 +55,7 @@ def test_opensees_timoshenko_is_shear_deformable_and_matches(platform, timoshenk
     assert np.abs(plain - extrapolated).max() > 2 * np.abs(model - extrapolated).max()
 
 
-def test_fea_cli_shear_is_the_api_option(platform, timoshenko_x6, capsys):
+def test_fea_cli_shear_is_the_api_option(platform, timoshenko_x6, tmp_path_factory, capsys):
     """``elastokin fea ik --solver opensees --shear`` runs the Timoshenko beams of the API option
     (the same actuators to the last printed digit); with CalculiX it is refused (exit 2)."""
     import json
@@ -63,7 +68,8 @@ def test_fea_cli_shear_is_the_api_option(platform, timoshenko_x6, capsys):
     out = json.loads(capsys.readouterr().out)
     api = timoshenko_x6  # fea.inverse(platform, X6, solver="opensees", shear=True).actuators
     assert out["shear"] is True and np.allclose(out["actuators"], api, rtol=0, atol=1e-12)
-    plain = fea.inverse(platform, X6, solver="opensees").actuators
+    # fea.inverse(platform, X6, solver="opensees").actuators, shared with tests/test_fea_solvers.py
+    plain = x6_inverse(tmp_path_factory, "opensees").actuators
     assert np.abs(np.array(out["actuators"]) - plain).max() > 1e-5  # mm: shear moves sliders 2, 5 by 0.025 µm
     assert main(argv[:-3] + ["--shear"]) == 2
     assert "--shear applies to --solver opensees only" in capsys.readouterr().err
