@@ -5,7 +5,8 @@ Profiles (``settings.register_profile``), chosen by the environment variable
 ``ELASTOKIN_HYPOTHESIS_PROFILE``:
 
 * ``quick`` (default): the default suite, ≈ 10³ examples over all the fuzz tests, derandomized
-  (the same examples on every run, so the default suite is deterministic);
+  (the same examples on every run, so the default suite is deterministic — with every elastokin
+  module imported first, see :data:`ELASTOKIN_MODULES`);
 * ``thorough``: ``THOROUGH_FACTOR`` × as many examples, random (a new sample each run);
   ``tests/test_fuzz_thorough.py`` (marked ``slow``) runs the fuzz tests under it.
 
@@ -15,9 +16,11 @@ Each test states its quick example count with :func:`examples`, which scales it 
 from __future__ import annotations
 
 import contextlib
+import importlib
 import io
 import math
 import os
+import pkgutil
 import re
 import tempfile
 import warnings
@@ -27,6 +30,7 @@ from pathlib import Path
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
+import elastokin
 from elastokin.cli import main
 
 PROFILE_ENV = "ELASTOKIN_HYPOTHESIS_PROFILE"
@@ -43,6 +47,16 @@ PROFILE = os.environ.get(PROFILE_ENV, "quick")
 if PROFILE not in ("quick", "thorough"):
     raise RuntimeError(f"{PROFILE_ENV}={PROFILE!r}: use 'quick' or 'thorough'")
 settings.load_profile(PROFILE)
+
+#: Every elastokin module, imported before the first draw.  Hypothesis mixes the literal constants
+#: of the project's imported modules into what it draws, so a derandomized test drew other examples
+#: depending on what earlier tests (or this xdist worker's share of them) had imported: after
+#: tests/test_calibration.py, test_calibrate_plan drew 244-pose plans (minutes) instead of refusals.
+ELASTOKIN_MODULES = [
+    importlib.import_module(m.name)
+    for m in pkgutil.walk_packages(elastokin.__path__, "elastokin.")
+    if not m.name.endswith("__main__")
+]
 
 
 def examples(quick: int) -> int:

@@ -268,6 +268,23 @@ def test_the_rigid_models_first_compile_is_announced_once(tmp_path):
     assert notices(ik) == []
 
 
+def test_a_read_only_pose_array_reaches_the_kernels_as_the_compiled_type():
+    """numba types a read-only array (``paper.TABLE2_POSES``) apart from a writeable one, so a
+    read-only input would compile every kernel it reaches a second time (seen: ≈ 9 s in the
+    first ``elastokin table2``): the models' input normalisation copies it."""
+    from numba import typeof
+
+    from elastokin.models.base import _as_floats
+    from elastokin.paper import TABLE2_POSES
+
+    assert not TABLE2_POSES.flags.writeable
+    poses = _as_floats(TABLE2_POSES, "poses")
+    assert poses.flags.writeable and typeof(poses) == typeof(np.zeros((5, 6)))
+    np.testing.assert_array_equal(poses, TABLE2_POSES)
+    writeable = np.zeros((2, 6))
+    assert _as_floats(writeable, "poses") is writeable  # the fast path keeps its no-copy case
+
+
 def test_copy_into_copies_and_refuses_what_it_cannot_copy():
     """The ``memcpy`` intrinsic: the same bytes as a slice assignment; a non-contiguous array or a
     dtype mismatch is a typing error naming it, different sizes a ``ValueError``."""

@@ -268,7 +268,9 @@ def closed_form_result(poses, actuators, status=None, reason=None, extras=None) 
 def _as_floats(x, name) -> np.ndarray:
     """``np.asarray(x, dtype=float)``, with a ConfigError for what is not real numbers."""
     if type(x) is np.ndarray and x.dtype == np.float64:  # the common case, at single-pose speed
-        return x
+        # a read-only array (paper.TABLE2_POSES) is copied: numba types it as an array type of its
+        # own, and the kernels would compile a second variant of themselves for it (≈ 9 s)
+        return x if x.flags.writeable else x.copy()
     try:
         is_complex = np.iscomplexobj(x)  # float() of a complex array would drop the imaginary part
         a = None if is_complex else np.asarray(x, dtype=float)
