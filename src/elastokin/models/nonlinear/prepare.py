@@ -50,9 +50,6 @@ MODE_NAMES = {
 #: Seconds of one core per part compiled from an empty cache, rounded up (docs/nonlinear.md,
 #: "First call": ≈ 22–25 s for the three parts serially on the development machine).
 SECONDS_PER_PART = 8
-#: The rectangular sections' kernels (two bending stiffnesses, exact Newton tangent) take about
-#: three times as long (1-1.5 min for the three parts, measured with issue 25's leaf platform).
-ANISO_FACTOR = 3
 
 _PREPARED = set()  # (mode, integrator, shear, aniso) already prepared in this process
 
@@ -196,7 +193,7 @@ def compile_notice(mode, shear: bool, aniso: bool, parts) -> str:
     says what it is doing): what, about how long, that it happens once, and the command that
     does it ahead.  ``parts``: :func:`_parts`' answer (None: the cache cannot be written)."""
     what = MODE_NAMES[mode] + (" with shear" if shear else "") + (" (rectangular sections)" if aniso else "")
-    seconds = SECONDS_PER_PART * (3 if parts is None else len(parts)) * (ANISO_FACTOR if aniso else 1)
+    seconds = SECONDS_PER_PART * (3 if parts is None else len(parts))  # rectangles' kernels: about as long
     if parts is None:
         return (
             f"elastokin: compiling the nonlinear model's kernels for {what} (about {seconds} s); numba's cache "
