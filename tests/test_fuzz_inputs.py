@@ -208,14 +208,21 @@ def _scaled(body, f):
     data=VALID.replace("direction      = [1.0, 0.0, 0.0]", "direction      = [1e300, 0, 0]", 1).encode(), model="linear"
 )
 def test_platform_files(data, model):
-    """Load (API): a Platform or a ConfigError.  Then ik at home and near it (CLI): the contract."""
+    """Load (API): a Platform or a ConfigError of one line.  Then ik near home (CLI): the contract."""
+    check_platform_file(data, model)
+
+
+def check_platform_file(data: bytes, model: str) -> None:
+    """The platform file ``data`` loads (API) or is refused with a ConfigError of one line, and
+    ``elastokin ik`` near home on it keeps the CLI's contract (exit 2 when the file is refused)."""
     with workdir() as d:
         path = d / "p.toml"
         path.write_bytes(data)
         try:
             ek.load_platform(path)
-        except ConfigError:
+        except ConfigError as exc:
             loaded = False
+            assert "\n" not in str(exc)
         else:
             loaded = True
         run = run_cli(

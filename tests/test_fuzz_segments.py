@@ -11,10 +11,9 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import elastokin as ek
-from elastokin.errors import ConfigError
 
-from .fuzz_support import assert_contract, examples, run_cli, workdir
-from .test_fuzz_inputs import toml_value
+from .fuzz_support import examples, workdir
+from .test_fuzz_inputs import check_platform_file, toml_value
 
 LEAF = (resources.files("elastokin") / "platforms" / "hou-6pss-leaf.toml").read_text(encoding="utf-8")
 LINES = LEAF.splitlines(keepends=True)
@@ -51,22 +50,7 @@ def leaf_text(draw):
 @example(data=LEAF.replace("width_direction = [", "bore = 1.0, width_direction = [", 1).encode(), model="linear")
 def test_mutated_segment_tables(data, model):
     """Load (API): a Platform or a ConfigError of one line.  Then ik near home (CLI): the contract."""
-    with workdir() as d:
-        path = d / "p.toml"
-        path.write_bytes(data)
-        try:
-            ek.load_platform(path)
-        except ConfigError as exc:
-            loaded = False
-            assert "\n" not in str(exc)
-        else:
-            loaded = True
-        run = run_cli(
-            ["ik", "--pose", "0.5", "0", "-0.2", "0.1", "0", "0", "--platform", "p.toml", "--model", model], d
-        )
-        assert_contract(run)
-        if not loaded:
-            assert run.code == 2
+    check_platform_file(data, model)
 
 
 def test_the_leaf_file_loads_unmutated():
