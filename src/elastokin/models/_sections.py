@@ -36,19 +36,24 @@ ROW_Y = 0
 
 
 @njit(inline="always", fastmath=FASTMATH)
+def _wrench_at(Y, c, lam, r0):
+    """Force ``n`` (N) and moment ``m = m0 + n × (r − r0)`` (N·mm) of chain ``c`` about the
+    section's centre ``r`` (base frame), from the costate ``lam`` = (n, m0 about ``r0``)."""
+    ex = Y[0, c] - r0[0, c]
+    ey = Y[1, c] - r0[1, c]
+    ez = Y[2, c] - r0[2, c]
+    n0, n1, n2 = lam[0, c], lam[1, c], lam[2, c]
+    return n0, n1, n2, lam[3, c] + n1 * ez - n2 * ey, lam[4, c] + n2 * ex - n0 * ez, lam[5, c] + n0 * ey - n1 * ex
+
+
+@njit(inline="always", fastmath=FASTMATH)
 def _section_forces(Y, c, lam, r0):
     """Section forces of chain ``c`` at the state ``Y``: axial force ``N`` (N), torque ``T``,
     bending moment ``|M_b|`` (N·mm) and transverse shear force ``V = |n − N d3|`` (N).
 
     ``m = m0 + n × (r − r0)`` about ``r`` (module docstring), ``d3`` the section normal.
     """
-    ex = Y[0, c] - r0[0, c]
-    ey = Y[1, c] - r0[1, c]
-    ez = Y[2, c] - r0[2, c]
-    n0, n1, n2 = lam[0, c], lam[1, c], lam[2, c]
-    mx = lam[3, c] + n1 * ez - n2 * ey
-    my = lam[4, c] + n2 * ex - n0 * ez
-    mz = lam[5, c] + n0 * ey - n1 * ex
+    n0, n1, n2, mx, my, mz = _wrench_at(Y, c, lam, r0)
     d0, d1, d2 = Y[5, c], Y[8, c], Y[11, c]
     N = n0 * d0 + n1 * d1 + n2 * d2
     T = mx * d0 + my * d1 + mz * d2
@@ -102,13 +107,7 @@ def _von_mises_principal(Y, c, lam, r0, seg, j, shear):
     transverse shear ``4V/(3A_τ)`` added to the torsion shear (as :func:`_von_mises_shear`), the
     larger of the two.
     """
-    ex = Y[0, c] - r0[0, c]
-    ey = Y[1, c] - r0[1, c]
-    ez = Y[2, c] - r0[2, c]
-    n0, n1, n2 = lam[0, c], lam[1, c], lam[2, c]
-    mx = lam[3, c] + n1 * ez - n2 * ey
-    my = lam[4, c] + n2 * ex - n0 * ez
-    mz = lam[5, c] + n0 * ey - n1 * ex
+    n0, n1, n2, mx, my, mz = _wrench_at(Y, c, lam, r0)
     co, si = seg[c, j, SEG_COS], seg[c, j, SEG_SIN]
     a0 = co * Y[3, c] + si * Y[4, c]
     a1 = co * Y[6, c] + si * Y[7, c]
